@@ -1,0 +1,89 @@
+"""The interface every dynamics model offers: rigid-body dynamics of eq. (1),
+
+    M(q) a + C(q, v) v + G(q) = tau,
+
+with configuration ``q`` (length ``nq``), velocity ``v`` and acceleration ``a`` (length
+``nv``). Units: rad and m for q, rad/s and m/s for v, N·m and N for tau.
+
+Controllers, the simulator and metrics see robots only through this interface, so a
+Pinocchio model of any URDF and the paper's closed-form model are interchangeable.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from ..checks import as_vector
+
+__all__ = ["Dynamics"]
+
+
+class Dynamics(ABC):
+    """Rigid-body dynamics of a fixed-base robot.
+
+    Attributes set by subclasses: ``name``, ``nq``, ``nv``, ``joint_names`` (one per
+    movable joint), ``lower_position_limit`` and ``upper_position_limit`` (length nq),
+    ``velocity_limit`` and ``effort_limit`` (length nv, ``inf`` where none), ``damping``
+    [N·m·s/rad] and ``friction`` [N·m] (length nv, the URDF's ``<dynamics>``).
+    """
+
+    name: str
+    nq: int
+    nv: int
+    joint_names: tuple[str, ...]
+    lower_position_limit: np.ndarray
+    upper_position_limit: np.ndarray
+    velocity_limit: np.ndarray
+    effort_limit: np.ndarray
+    damping: np.ndarray
+    friction: np.ndarray
+
+    # -- argument checks shared by the subclasses ------------------------------------
+    def _q(self, q, name: str = "q") -> np.ndarray:
+        return as_vector(name, q, self.nq)
+
+    def _v(self, v, name: str = "v") -> np.ndarray:
+        return as_vector(name, v, self.nv)
+
+    # -- dynamics ----------------------------------------------------------------------
+    @abstractmethod
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia matrix M(q), symmetric, shape (nv, nv) [kg·m^2, kg]."""
+
+    @abstractmethod
+    def nonlinear_effects(self, q, v) -> np.ndarray:
+        """n(q, v) = C(q, v) v + G(q), shape (nv,) [N·m]."""
+
+    @abstractmethod
+    def gravity(self, q) -> np.ndarray:
+        """Generalized gravity G(q), shape (nv,) [N·m]."""
+
+    @abstractmethod
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        """A Coriolis matrix C(q, v) with C v = n(q, v) - G(q), shape (nv, nv)."""
+
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """tau = M(q) a + n(q, v) [N·m]."""
+        return self.mass_matrix(q) @ self._v(a, "a") + self.nonlinear_effects(q, v)
+
+    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+        """a = M(q)^-1 (tau - n(q, v)) [rad/s^2]."""
+        return np.linalg.solve(self.mass_matrix(q), self._v(tau, "tau") - self.nonlinear_effects(q, v))
+
+    # -- configuration space ---------------------------------------------------------
+    @abstractmethod
+    def neutral(self) -> np.ndarray:
+        """The neutral configuration (all joint angles zero), shape (nq,)."""
+
+    @abstractmethod
+    def difference(self, q0, q1) -> np.ndarray:
+        """Tangent vector that moves q0 to q1 in unit time, q1 (-) q0, shape (nv,)."""
+
+    @abstractmethod
+    def integrate(self, q, v) -> np.ndarray:
+        """Configuration reached from q moving with velocity v for unit time, q (+) v."""
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name!r}: nq={self.nq}, nv={self.nv}>"

@@ -1,0 +1,82 @@
+"""Pinocchio-backed dynamics of any fixed-base robot.
+
+Pinocchio supplies M(q) by CRBA, n(q, v) = C v + G by RNEA, forward dynamics by ABA and
+the Lie-group operations ``difference`` / ``integrate``, so continuous joints (nq = 2,
+nv = 1) and prismatic joints work unchanged.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .base import Dynamics
+
+__all__ = ["RobotDynamics"]
+
+
+class RobotDynamics(Dynamics):
+    """Dynamics of the Pinocchio ``model``; build it with :func:`adsmc.load_robot`.
+
+    ``model`` and ``data`` are the Pinocchio objects, public for code that calls
+    Pinocchio directly in a hot loop. ``urdf_path`` and ``package_dirs`` say where the
+    model and its meshes came from (the viewer needs them); ``home`` is the robot
+    file's default configuration, or the neutral one.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        *,
+        name: str,
+        urdf_path: Path | None = None,
+        package_dirs: tuple[Path, ...] = (),
+        home=None,
+        description: str = "",
+    ):
+        self.model = model
+        self.data = model.createData()
+        self.name = name
+        self.description = description
+        self.urdf_path = urdf_path
+        self.package_dirs = tuple(package_dirs)
+        self.nq = model.nq
+        self.nv = model.nv
+        self.joint_names = tuple(model.names[1:])
+        self.lower_position_limit = np.array(model.lowerPositionLimit, dtype=float)
+        self.upper_position_limit = np.array(model.upperPositionLimit, dtype=float)
+        self.velocity_limit = np.array(model.velocityLimit, dtype=float)
+        self.effort_limit = np.array(model.effortLimit, dtype=float)
+        self.damping = np.array(model.damping, dtype=float)
+        self.friction = np.array(model.friction, dtype=float)
+        self.home = self.neutral() if home is None else self._q(home)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        M = pin.crba(self.model, self.data, self._q(q))
+        return np.triu(M) + np.triu(M, 1).T  # CRBA may fill only the upper triangle
+
+    def nonlinear_effects(self, q, v) -> np.ndarray:
+        return pin.nonLinearEffects(self.model, self.data, self._q(q), self._v(v))
+
+    def gravity(self, q) -> np.ndarray:
+        return pin.computeGeneralizedGravity(self.model, self.data, self._q(q))
+
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        return pin.computeCoriolisMatrix(self.model, self.data, self._q(q), self._v(v))
+
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        return pin.rnea(self.model, self.data, self._q(q), self._v(v), self._v(a, "a"))
+
+    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+        return pin.aba(self.model, self.data, self._q(q), self._v(v), self._v(tau, "tau"))
+
+    def neutral(self) -> np.ndarray:
+        return pin.neutral(self.model)
+
+    def difference(self, q0, q1) -> np.ndarray:
+        return pin.difference(self.model, self._q(q0, "q0"), self._q(q1, "q1"))
+
+    def integrate(self, q, v) -> np.ndarray:
+        return pin.integrate(self.model, self._q(q), self._v(v))

@@ -1,0 +1,46 @@
+"""Exceptions raised by adsmc.
+
+Every error adsmc raises derives from :class:`AdsmcError` and also from the builtin that
+matches it (``ValueError``, ``FileNotFoundError``, ``LookupError``), so callers may catch
+either. Messages say what was expected and what was given.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "AdsmcError",
+    "InputError",
+    "ModelError",
+    "NotPositiveDefiniteError",
+    "RobotFileError",
+    "RobotNotFoundError",
+    "UnknownRobotError",
+]
+
+
+class AdsmcError(Exception):
+    """Base class of every error raised by adsmc."""
+
+
+class InputError(AdsmcError, ValueError):
+    """A value passed to adsmc has the wrong shape, type or is not finite."""
+
+
+class ModelError(AdsmcError, ValueError):
+    """A robot model (URDF) is unusable: malformed, floating-base, without movable joints."""
+
+
+class NotPositiveDefiniteError(AdsmcError, ValueError):
+    """The mass matrix is not positive definite at the requested configuration."""
+
+
+class RobotFileError(AdsmcError, ValueError):
+    """A robot file (``robots/*.toml``) breaks the schema: unknown key, wrong type, missing field."""
+
+
+class RobotNotFoundError(AdsmcError, FileNotFoundError):
+    """A URDF or robot file that was named by path does not exist."""
+
+
+class UnknownRobotError(AdsmcError, LookupError):
+    """A robot was named that is neither bundled nor a path to a file."""
