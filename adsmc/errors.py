@@ -12,6 +12,7 @@ __all__ = [
     "InputError",
     "ModelError",
     "NotPositiveDefiniteError",
+    "OutputError",
     "RobotFileError",
     "RobotNotFoundError",
     "UnknownRobotError",
@@ -32,6 +33,10 @@ class ModelError(AdsmcError, ValueError):
 
 class NotPositiveDefiniteError(AdsmcError, ValueError):
     """The mass matrix is not positive definite at the requested configuration."""
+
+
+class OutputError(AdsmcError, OSError):
+    """An output file cannot be written."""
 
 
 class RobotFileError(AdsmcError, ValueError):

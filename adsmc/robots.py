@@ -140,9 +140,10 @@ def _check_urdf(urdf: Path) -> None:
                 f"fixed-base robot (joints of type {', '.join(_MOVABLE)} or fixed)"
             )
     if not any(joint.get("type") in _MOVABLE for joint in joints):
+        found = ", ".join(sorted({str(joint.get("type")) for joint in joints})) or "no joints"
         raise ModelError(
-            f"{urdf}: no movable joint (expected at least one of type {', '.join(_MOVABLE)}, "
-            f"found {len(joints)} joint(s) of other types)"
+            f"{urdf}: no movable joint (expected at least one of type {', '.join(_MOVABLE)}; "
+            f"found: {found})"
         )
 
 

@@ -75,6 +75,20 @@ class RobotDynamics(Dynamics):
     def neutral(self) -> np.ndarray:
         return pin.neutral(self.model)
 
+    def random_configuration(self, rng=None) -> np.ndarray:
+        """A configuration drawn uniformly within the position limits (clipped to ±pi for
+        revolute joints, whose limits are often ±2pi); continuous joints get a uniform
+        angle. ``rng``: a seed or ``numpy.random.Generator``."""
+        rng = np.random.default_rng(rng)
+        low, high = np.full(self.nv, -np.pi), np.full(self.nv, np.pi)
+        for joint in self.model.joints[1:]:
+            if joint.nq == joint.nv:  # revolute or prismatic: limits apply; neutral is 0
+                span = slice(joint.idx_v, joint.idx_v + joint.nv)
+                limits = slice(joint.idx_q, joint.idx_q + joint.nq)
+                low[span] = np.maximum(self.lower_position_limit[limits], -np.pi)
+                high[span] = np.minimum(self.upper_position_limit[limits], np.pi)
+        return pin.integrate(self.model, self.neutral(), rng.uniform(low, high))
+
     def difference(self, q0, q1) -> np.ndarray:
         return pin.difference(self.model, self._q(q0, "q0"), self._q(q1, "q1"))
 

@@ -1,0 +1,121 @@
+"""The ``adsmc`` command.
+
+``adsmc robots [ROBOT ...] [--json PATH]`` loads and describes robots: every bundled one
+by default, or the names, URDFs and robot files given. Bad arguments and bad robots
+print one line on stderr and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .errors import AdsmcError
+from .io import write_atomic
+from .robots import bundled_robots, load_robot
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit status 2, no usage dump
+        self.exit(2, f"adsmc: error: {message}\n")
+
+
+def _describe(name_or_path: str) -> dict:
+    robot = load_robot(name_or_path)
+    q = robot.home
+    M = robot.mass_matrix(q)
+    return {
+        "name": robot.name,
+        "description": robot.description,
+        "urdf": str(robot.urdf_path),
+        "nq": robot.nq,
+        "nv": robot.nv,
+        "home": q.tolist(),
+        "joints": [
+            {
+                "name": joint,
+                "type": robot.model.joints[j + 1].shortname().removeprefix("JointModel"),
+                "lower": float(robot.lower_position_limit[robot.model.idx_qs[j + 1]]),
+                "upper": float(robot.upper_position_limit[robot.model.idx_qs[j + 1]]),
+                "velocity_limit": float(robot.velocity_limit[robot.model.idx_vs[j + 1]]),
+                "effort_limit": float(robot.effort_limit[robot.model.idx_vs[j + 1]]),
+                "damping": float(robot.damping[robot.model.idx_vs[j + 1]]),
+                "friction": float(robot.friction[robot.model.idx_vs[j + 1]]),
+            }
+            for j, joint in enumerate(robot.joint_names)
+        ],
+        "total_mass": float(sum(inertia.mass for inertia in robot.model.inertias[1:])),
+        "mass_matrix_eigenvalues_at_home": np.linalg.eigvalsh(M).tolist(),
+        "gravity_at_home": robot.gravity(q).tolist(),
+    }
+
+
+def _print_description(info: dict) -> None:
+    print(f"{info['name']}: {info['description']}")
+    print(f"  urdf: {info['urdf']}")
+    print(f"  nq = {info['nq']}, nv = {info['nv']}, moving mass {info['total_mass']:.4g} kg")
+    print(f"  {'joint':<22} {'type':<10} {'lower':>8} {'upper':>8} {'v max':>7} {'effort':>7}")
+    for joint in info["joints"]:
+        print(
+            f"  {joint['name']:<22} {joint['type']:<10} {joint['lower']:>8.3f} {joint['upper']:>8.3f}"
+            f" {joint['velocity_limit']:>7.3g} {joint['effort_limit']:>7.3g}"
+        )
+    home = ", ".join(f"{x:.3g}" for x in info["home"])
+    eig = ", ".join(f"{x:.3g}" for x in info["mass_matrix_eigenvalues_at_home"])
+    gravity = ", ".join(f"{x:.3g}" for x in info["gravity_at_home"])
+    print(f"  at home q = [{home}]: eig M = [{eig}], G = [{gravity}] N·m")
+
+
+def _paper_fixture_table() -> str:
+    from .dynamics.paper import table1
+    from .fixture import deviation_table, eq28_parameters
+
+    nominal, half_width = table1()
+    a_hat = eq28_parameters(load_robot("paper_2dof").model)
+    return "  eq. (28) parameters of the fixture against Table 1:\n" + "\n".join(
+        "  " + row for row in deviation_table(a_hat, nominal, half_width).splitlines()
+    )
+
+
+def _robots(args) -> int:
+    names = args.robots or list(bundled_robots())
+    infos = []
+    for name in names:
+        info = _describe(name)
+        infos.append(info)
+        _print_description(info)
+        if name == "paper_2dof":
+            print(_paper_fixture_table())
+        print()
+    if args.json:
+        write_atomic(args.json, json.dumps({"robots": infos}, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="adsmc", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
+    robots.add_argument("robots", nargs="*", metavar="ROBOT", help="bundled name, .urdf or robot file")
+    robots.add_argument("--json", metavar="PATH", help="also write the descriptions as JSON")
+    robots.set_defaults(run=_robots)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except (AdsmcError, OSError) as error:
+        print(f"adsmc: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
