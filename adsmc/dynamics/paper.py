@@ -125,19 +125,23 @@ class PaperTwoDof(Dynamics):
         q = self._q(q)
         return bool(self.m11(q[1]) > 0 and self.a[5] > 0)
 
-    # -- Dynamics interface -----------------------------------------------------------
+    def _gravity2(self, q2: float) -> float:
+        return self.a[6] * math.sin(q2) + self.a[7] * math.cos(q2)
+
+    def _nonlinear(self, q2: float, v) -> np.ndarray:
+        f = self._coriolis_coefficient(q2)
+        return np.array([f * v[0] * v[1], -0.5 * f * v[0] ** 2 + self._gravity2(q2)])
+
+    # -- Dynamics interface (each argument validated once) -----------------------------
     def mass_matrix(self, q) -> np.ndarray:
         q = self._q(q)
         return np.array([[self._checked_m11(q[1]), 0.0], [0.0, self.a[5]]])
 
     def gravity(self, q) -> np.ndarray:
-        q2 = self._q(q)[1]
-        return np.array([0.0, self.a[6] * math.sin(q2) + self.a[7] * math.cos(q2)])
+        return np.array([0.0, self._gravity2(self._q(q)[1])])
 
     def nonlinear_effects(self, q, v) -> np.ndarray:
-        q, v = self._q(q), self._v(v)
-        f = self._coriolis_coefficient(q[1])
-        return np.array([f * v[0] * v[1], -0.5 * f * v[0] ** 2]) + self.gravity(q)
+        return self._nonlinear(self._q(q)[1], self._v(v))
 
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """C = [[f q2'/2, f q1'/2], [-f q1'/2, 0]]: the Christoffel factorization of n - G."""
@@ -145,10 +149,16 @@ class PaperTwoDof(Dynamics):
         f = self._coriolis_coefficient(q[1])
         return 0.5 * f * np.array([[v[1], v[0]], [-v[0], 0.0]])
 
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        q2 = self._q(q)[1]
+        a = self._v(a, "a")
+        n = self._nonlinear(q2, self._v(v))
+        return np.array([self._checked_m11(q2) * a[0] + n[0], self.a[5] * a[1] + n[1]])
+
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
-        q, tau = self._q(q), self._v(tau, "tau")
-        rhs = tau - self.nonlinear_effects(q, v)
-        return np.array([rhs[0] / self._checked_m11(q[1]), rhs[1] / self.a[5]])
+        q2 = self._q(q)[1]
+        rhs = self._v(tau, "tau") - self._nonlinear(q2, self._v(v))
+        return np.array([rhs[0] / self._checked_m11(q2), rhs[1] / self.a[5]])
 
     def neutral(self) -> np.ndarray:
         return np.zeros(2)

@@ -52,10 +52,12 @@ class RobotDynamics(Dynamics):
         self.damping = np.array(model.damping, dtype=float)
         self.friction = np.array(model.friction, dtype=float)
         self.home = self.neutral() if home is None else self._q(home)
+        self._lower_triangle = np.tril_indices(self.nv, -1)
 
     def mass_matrix(self, q) -> np.ndarray:
         M = pin.crba(self.model, self.data, self._q(q))
-        return np.triu(M) + np.triu(M, 1).T  # CRBA may fill only the upper triangle
+        M[self._lower_triangle] = M.T[self._lower_triangle]  # CRBA may fill only the upper triangle
+        return M
 
     def nonlinear_effects(self, q, v) -> np.ndarray:
         return pin.nonLinearEffects(self.model, self.data, self._q(q), self._v(v))
