@@ -1,0 +1,35 @@
+"""The README stays true: its snippet prints what it shows, its two commands are the
+ones .ci/run runs."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def block_after(marker: str) -> str:
+    match = re.search(rf"<!-- {marker} -->\n```\w*\n(.*?)```", README, flags=re.S)
+    assert match, f"README has no code block after <!-- {marker} -->"
+    return match.group(1)
+
+
+def test_snippet_prints_what_the_readme_shows(tmp_path):
+    result = subprocess.run([sys.executable, "-c", block_after("snippet")], cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == block_after("snippet-output")
+
+
+def test_ci_runs_the_readme_commands():
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    function = re.search(r"^readme_command\(\) \{.*?^\}", ci, flags=re.S | re.M).group(0)
+    for marker in ("main-command", "test-command"):
+        assert f"$(readme_command {marker})" in ci
+        command = block_after(marker).strip()
+        assert "\n" not in command, f"{marker} must be one command line"
+        extracted = subprocess.run(
+            ["bash", "-c", f"{function}\nreadme_command {marker}"], cwd=ROOT, capture_output=True, text=True
+        ).stdout.strip()
+        assert extracted == command
