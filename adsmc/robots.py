@@ -23,6 +23,7 @@ __all__ = ["bundled_robots", "load_robot"]
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 _FLOATING = ("floating", "planar")
+_ALL_ATTRIBUTES_REQUIRED = ("mass", "inertia")  # elsewhere an absent attribute has a default
 # Numeric attributes that shape the dynamics, with how many numbers each holds. urdfdom
 # only prints a warning for a bad one and drops the element, which would silently give
 # wrong dynamics, so they are checked here.
@@ -150,7 +151,7 @@ def _check_urdf(urdf: Path) -> None:
 def _check_numbers(urdf, tag, owner, element, attribute, count) -> None:
     text = element.get(attribute)
     if text is None:
-        if element.tag == "inertia" or (element.tag == "mass"):
+        if element.tag in _ALL_ATTRIBUTES_REQUIRED:
             raise ModelError(
                 f"{urdf}: {tag} {owner.get('name')!r}: <{element.tag}> lacks attribute {attribute!r}"
             )
@@ -166,22 +167,20 @@ def _check_numbers(urdf, tag, owner, element, attribute, count) -> None:
         )
 
 
-def _check_mass_matrix(model: pin.Model, urdf: Path) -> None:
+def _check_mass_matrix(robot: RobotDynamics) -> None:
     """Refuse models whose mass matrix is singular: a joint that moves no inertia."""
-    data = model.createData()
-    q = pin.neutral(model)
-    M = pin.crba(model, data, q)
-    M = np.triu(M) + np.triu(M, 1).T
+    M = robot.mass_matrix(robot.neutral())
     scale = max(float(np.max(np.abs(np.diag(M)))), 1e-300)
     if np.min(np.linalg.eigvalsh(M)) > 1e-12 * scale:
         return
+    model = robot.model
     dofs = [i for i in range(model.nv) if M[i, i] <= 1e-12 * scale]
     names = [model.names[j] for j in range(1, model.njoints) if model.idx_vs[j] in dofs]
     detail = f"joint(s) {', '.join(names)} move no mass or inertia" if names else (
         "its joints' inertias are linearly dependent"
     )
     raise ModelError(
-        f"{urdf}: the mass matrix is singular at the neutral configuration: {detail} "
+        f"{robot.urdf_path}: the mass matrix is singular at the neutral configuration: {detail} "
         f"(give every link a positive mass and inertia)"
     )
 
@@ -200,20 +199,17 @@ def _from_urdf(
         model = pin.buildModelFromUrdf(str(urdf))
     except Exception as error:  # Pinocchio raises ValueError/RuntimeError with its own text
         raise ModelError(f"{urdf}: Pinocchio could not build the model: {error}") from None
-    _check_mass_matrix(model, urdf)
+    if home is not None and len(home) != model.nq:
+        raise RobotFileError(
+            f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {urdf.name}), got {len(home)}"
+        )
     robot = RobotDynamics(
         model,
         name=name,
         urdf_path=urdf,
         package_dirs=package_dirs,
-        home=None,
+        home=home,
         description=description or f"URDF {urdf.name}",
     )
-    if home is not None:
-        if len(home) != model.nq:
-            raise RobotFileError(
-                f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {urdf.name}), "
-                f"got {len(home)}"
-            )
-        robot.home = np.array(home, dtype=float)
+    _check_mass_matrix(robot)
     return robot
