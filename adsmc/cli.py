@@ -25,10 +25,24 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"adsmc: error: {message}\n")
 
 
+def _joint_info(robot, index: int) -> dict:
+    joint = robot.model.joints[index]
+    bounded = joint.nq == joint.nv  # continuous joints (nq = 2, nv = 1) have no angle limits
+    return {
+        "name": robot.model.names[index],
+        "type": joint.shortname().removeprefix("JointModel"),
+        "lower": float(robot.lower_position_limit[joint.idx_q]) if bounded else None,
+        "upper": float(robot.upper_position_limit[joint.idx_q]) if bounded else None,
+        "velocity_limit": float(robot.velocity_limit[joint.idx_v]),
+        "effort_limit": float(robot.effort_limit[joint.idx_v]),
+        "damping": float(robot.damping[joint.idx_v]),
+        "friction": float(robot.friction[joint.idx_v]),
+    }
+
+
 def _describe(name_or_path: str) -> dict:
     robot = load_robot(name_or_path)
     q = robot.home
-    M = robot.mass_matrix(q)
     return {
         "name": robot.name,
         "description": robot.description,
@@ -36,21 +50,9 @@ def _describe(name_or_path: str) -> dict:
         "nq": robot.nq,
         "nv": robot.nv,
         "home": q.tolist(),
-        "joints": [
-            {
-                "name": joint,
-                "type": robot.model.joints[j + 1].shortname().removeprefix("JointModel"),
-                "lower": float(robot.lower_position_limit[robot.model.idx_qs[j + 1]]),
-                "upper": float(robot.upper_position_limit[robot.model.idx_qs[j + 1]]),
-                "velocity_limit": float(robot.velocity_limit[robot.model.idx_vs[j + 1]]),
-                "effort_limit": float(robot.effort_limit[robot.model.idx_vs[j + 1]]),
-                "damping": float(robot.damping[robot.model.idx_vs[j + 1]]),
-                "friction": float(robot.friction[robot.model.idx_vs[j + 1]]),
-            }
-            for j, joint in enumerate(robot.joint_names)
-        ],
+        "joints": [_joint_info(robot, j) for j in range(1, robot.model.njoints)],
         "total_mass": float(sum(inertia.mass for inertia in robot.model.inertias[1:])),
-        "mass_matrix_eigenvalues_at_home": np.linalg.eigvalsh(M).tolist(),
+        "mass_matrix_eigenvalues_at_home": np.linalg.eigvalsh(robot.mass_matrix(q)).tolist(),
         "gravity_at_home": robot.gravity(q).tolist(),
     }
 
@@ -61,8 +63,9 @@ def _print_description(info: dict) -> None:
     print(f"  nq = {info['nq']}, nv = {info['nv']}, moving mass {info['total_mass']:.4g} kg")
     print(f"  {'joint':<22} {'type':<10} {'lower':>8} {'upper':>8} {'v max':>7} {'effort':>7}")
     for joint in info["joints"]:
+        limits = [f"{x:>8.3f}" if x is not None else f"{'-':>8}" for x in (joint["lower"], joint["upper"])]
         print(
-            f"  {joint['name']:<22} {joint['type']:<10} {joint['lower']:>8.3f} {joint['upper']:>8.3f}"
+            f"  {joint['name']:<22} {joint['type']:<10} {' '.join(limits)}"
             f" {joint['velocity_limit']:>7.3g} {joint['effort_limit']:>7.3g}"
         )
     home = ", ".join(f"{x:.3g}" for x in info["home"])

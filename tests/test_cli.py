@@ -34,12 +34,17 @@ def test_robots_json_holds_every_printed_number(tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
-def test_robots_accepts_a_urdf_path():
+def test_robots_accepts_a_urdf_path(tmp_path):
     from conftest import TREE_URDF
 
-    result = run("robots", str(TREE_URDF))
+    out = tmp_path / "tree.json"
+    result = run("robots", str(TREE_URDF), "--json", str(out))
     assert result.returncode == 0, result.stderr
     assert "nq = 6, nv = 4" in result.stdout
+    joints = json.loads(out.read_text())["robots"][0]["joints"]
+    assert [(j["name"], j["lower"], j["upper"]) for j in joints] == [
+        ("yaw", None, None), ("shoulder", -2.0, 2.0), ("slide", -0.1, 0.2), ("wrist", None, None)
+    ]
 
 
 @pytest.mark.parametrize(
