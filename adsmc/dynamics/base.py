@@ -72,6 +72,19 @@ class Dynamics(ABC):
         """a = M(q)^-1 (tau - n(q, v)) [rad/s^2]."""
         return np.linalg.solve(self.mass_matrix(q), self._v(tau, "tau") - self.nonlinear_effects(q, v))
 
+    # -- hot-loop variants: no argument checks (callers have checked) -----------------
+    def inverse_dynamics_unchecked(self, q, v, a) -> np.ndarray:
+        """:meth:`inverse_dynamics` on float64 vectors of the right sizes, unchecked."""
+        return self.inverse_dynamics(q, v, a)
+
+    def forward_dynamics_unchecked(self, q, v, tau) -> np.ndarray:
+        """:meth:`forward_dynamics` on float64 vectors of the right sizes, unchecked."""
+        return self.forward_dynamics(q, v, tau)
+
+    def difference_unchecked(self, q0, q1) -> np.ndarray:
+        """:meth:`difference` on float64 vectors of the right sizes, unchecked."""
+        return self.difference(q0, q1)
+
     # -- configuration space ---------------------------------------------------------
     @abstractmethod
     def neutral(self) -> np.ndarray:

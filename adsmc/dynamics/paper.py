@@ -150,15 +150,21 @@ class PaperTwoDof(Dynamics):
         return 0.5 * f * np.array([[v[1], v[0]], [-v[0], 0.0]])
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
-        q2 = self._q(q)[1]
-        a = self._v(a, "a")
-        n = self._nonlinear(q2, self._v(v))
-        return np.array([self._checked_m11(q2) * a[0] + n[0], self.a[5] * a[1] + n[1]])
+        return self.inverse_dynamics_unchecked(self._q(q), self._v(v), self._v(a, "a"))
 
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
-        q2 = self._q(q)[1]
-        rhs = self._v(tau, "tau") - self._nonlinear(q2, self._v(v))
-        return np.array([rhs[0] / self._checked_m11(q2), rhs[1] / self.a[5]])
+        return self.forward_dynamics_unchecked(self._q(q), self._v(v), self._v(tau, "tau"))
+
+    def inverse_dynamics_unchecked(self, q, v, a) -> np.ndarray:
+        n = self._nonlinear(q[1], v)
+        return np.array([self._checked_m11(q[1]) * a[0] + n[0], self.a[5] * a[1] + n[1]])
+
+    def forward_dynamics_unchecked(self, q, v, tau) -> np.ndarray:
+        rhs = tau - self._nonlinear(q[1], v)
+        return np.array([rhs[0] / self._checked_m11(q[1]), rhs[1] / self.a[5]])
+
+    def difference_unchecked(self, q0, q1) -> np.ndarray:
+        return q1 - q0
 
     def neutral(self) -> np.ndarray:
         return np.zeros(2)

@@ -74,6 +74,15 @@ class RobotDynamics(Dynamics):
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         return pin.aba(self.model, self.data, self._q(q), self._v(v), self._v(tau, "tau"))
 
+    def inverse_dynamics_unchecked(self, q, v, a) -> np.ndarray:
+        return pin.rnea(self.model, self.data, q, v, a)
+
+    def forward_dynamics_unchecked(self, q, v, tau) -> np.ndarray:
+        return pin.aba(self.model, self.data, q, v, tau)
+
+    def difference_unchecked(self, q0, q1) -> np.ndarray:
+        return pin.difference(self.model, q0, q1)
+
     def neutral(self) -> np.ndarray:
         return pin.neutral(self.model)
 

@@ -1,0 +1,32 @@
+"""Computed torque (inverse dynamics with PD feedback), the textbook baseline:
+
+    tau = M(q) (a_d + kd (v_d - v) + kp (q_d (-) q)) + n(q, v)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Controller
+from .gains import per_joint
+from .limits import torque_limits
+
+__all__ = ["ComputedTorque"]
+
+
+class ComputedTorque(Controller):
+    """Computed torque. ``kp`` [1/s^2] and ``kd`` [1/s], > 0, a number or one per joint;
+    the defaults place both closed-loop poles of each joint at -10 rad/s."""
+
+    def __init__(self, dynamics, kp=100.0, kd=20.0, torque_limit=None):
+        super().__init__(dynamics)
+        self.kp = per_joint("kp", kp, dynamics.nv)
+        self.kd = per_joint("kd", kd, dynamics.nv)
+        self.torque_limit = torque_limits(dynamics, torque_limit)
+
+    def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
+        e = self.dynamics.difference_unchecked(q, q_d)
+        tau = self.dynamics.inverse_dynamics_unchecked(q, v, a_d + self.kd * (v_d - v) + self.kp * e)
+        if self.torque_limit is not None:
+            tau = np.clip(tau, -self.torque_limit, self.torque_limit)
+        return tau

@@ -1,0 +1,28 @@
+"""Torque limits shared by the controllers: ``None``, ``"urdf"`` or per-joint values."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .gains import GainError, per_joint
+
+__all__ = ["torque_limits"]
+
+
+def torque_limits(dynamics, torque_limit) -> np.ndarray | None:
+    """Per-joint torque bounds [N·m], or ``None`` for no saturation.
+
+    ``"urdf"`` takes the model's effort limits; a joint whose URDF gives none (0 or inf)
+    is an error that names it.
+    """
+    if torque_limit is None:
+        return None
+    if isinstance(torque_limit, str):
+        if torque_limit != "urdf":
+            raise GainError(f"torque_limit must be None, 'urdf' or {dynamics.nv} numbers, got {torque_limit!r}")
+        limits = np.asarray(dynamics.effort_limit, dtype=float)
+        missing = [name for name, x in zip(dynamics.joint_names, limits) if not (0 < x < np.inf)]
+        if missing:
+            raise GainError(f"torque_limit='urdf' needs an effort limit > 0 on every joint; none for {', '.join(missing)}")
+        return limits.copy()
+    return per_joint("torque_limit", torque_limit, dynamics.nv)

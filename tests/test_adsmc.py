@@ -1,0 +1,211 @@
+"""The paper's controller (adsmc.controllers.adsmc)."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import adsmc
+
+MODELS = ["paper", "fixture_robot", "ur5"]
+
+
+@pytest.fixture
+def paper():
+    return adsmc.PaperTwoDof()
+
+
+@pytest.fixture(params=MODELS)
+def model(request):
+    return request.getfixturevalue(request.param)
+
+
+def sat(x):
+    return np.minimum(1.0, np.maximum(-1.0, x))
+
+
+def eq18_fresh(model, q, v, q_d, v_d, a_d, delta=15, h=2, K=0.5, c=40, Delta=0.01, beta0=0.01, gamma0=0.01):
+    """Eq. (18) expanded by hand, with beta = beta0 and gamma_hat = gamma0."""
+    M, n = model.mass_matrix(q), model.nonlinear_effects(q, v)
+    e = model.difference(q_d, q)
+    de = v - v_d
+    alpha = e + de - beta0
+    D_hat = (delta + gamma0) * alpha
+    s = de + e + h * sat(e / Delta)
+    sigma = s - alpha
+    return -M @ (-np.linalg.solve(M, n) - a_d + v - v_d + D_hat + c * sigma + K * sat(sigma / Delta))
+
+
+def random_reference(model, rng, spread):
+    q_d = model.random_configuration(rng) if hasattr(model, "random_configuration") else rng.uniform(-1.5, 1.5, 2)
+    q = model.integrate(q_d, rng.uniform(-spread, spread, model.nv))
+    return q, rng.uniform(-1, 1, model.nv), q_d, rng.uniform(-1, 1, model.nv), rng.uniform(-3, 3, model.nv)
+
+
+@pytest.mark.parametrize("spread", [0.002, 0.5], ids=["inside boundary layer", "outside"])
+def test_fresh_controller_is_eq18_with_beta0_and_gamma0(model, rng, spread):
+    for _ in range(100):
+        q, v, q_d, v_d, a_d = random_reference(model, rng, spread)
+        v = v_d + rng.uniform(-spread, spread, model.nv)
+        tau = adsmc.ADSMC(model).compute(0.0, q, v, q_d, v_d, a_d)
+        expected = eq18_fresh(model, q, v, q_d, v_d, a_d)
+        np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+
+
+def test_both_regimes_of_sat_are_exercised(rng):
+    inside = np.abs(adsmc.ADSMC(adsmc.PaperTwoDof())._switch(np.full(2, 0.004)))
+    outside = np.abs(adsmc.ADSMC(adsmc.PaperTwoDof())._switch(np.full(2, 0.5)))
+    np.testing.assert_allclose(inside, 0.4)
+    np.testing.assert_array_equal(outside, 1.0)
+
+
+def test_sign_switching_is_the_literal_law(paper, rng):
+    q, v, q_d, v_d, a_d = random_reference(paper, rng, 0.3)
+    tau = adsmc.ADSMC(paper, switching="sign").compute(0.0, q, v, q_d, v_d, a_d)
+    expected = eq18_fresh(paper, q, v, q_d, v_d, a_d, Delta=1e-300)  # sat(x / 0) = sgn(x)
+    np.testing.assert_allclose(tau, expected, rtol=1e-12)
+
+
+def test_per_joint_gains_broadcast(ur5, rng):
+    q, v, q_d, v_d, a_d = random_reference(ur5, rng, 0.3)
+    scalar = adsmc.ADSMC(ur5, c=30.0, h=1.5).compute(0.0, q, v, q_d, v_d, a_d)
+    vector = adsmc.ADSMC(ur5, c=[30.0] * 6, h=np.full(6, 1.5)).compute(0.0, q, v, q_d, v_d, a_d)
+    np.testing.assert_array_equal(scalar, vector)
+    mixed = adsmc.ADSMC(ur5, c=[30.0, 30.0, 30.0, 30.0, 30.0, 10.0])
+    assert not np.allclose(mixed.compute(0.0, q, v, q_d, v_d, a_d), scalar)
+
+
+def held_observer_ode(controller_args, y, u, alpha0, beta0, gamma0, dt):
+    """(8), (11) integrated numerically under the zero-order hold, for the exact update."""
+    delta, epsilon = controller_args
+
+    def rhs(_, x):
+        beta, gamma = x[:-1], x[-1]
+        alpha = y - beta
+        return np.concatenate([u + (delta + gamma) * alpha, [epsilon * alpha @ alpha]])
+
+    solution = solve_ivp(rhs, (0, dt), np.concatenate([beta0, [gamma0]]), rtol=1e-12, atol=1e-14)
+    return solution.y[:-1, -1], solution.y[-1, -1]
+
+
+def observer_update_error(paper, state, dt):
+    controller = adsmc.ADSMC(paper)
+    controller.compute(0.0, *state)
+    y, u, alpha0 = controller._held
+    beta, gamma = held_observer_ode((15.0, 10.0), y, u, alpha0, controller.beta0, controller.gamma0, dt)
+    controller.compute(dt, *state)
+    return np.abs(controller.beta - beta).max(), abs(controller.gamma_hat - gamma)
+
+
+def test_observer_update_matches_the_held_ode_to_second_order(paper, rng):
+    """Exact for the linear part of (8); the gamma_hat coupling is second order."""
+    state = random_reference(paper, rng, 0.3)
+    beta_error, gamma_error = observer_update_error(paper, state, 1e-3)
+    assert beta_error <= 1e-6 and gamma_error <= 1e-6  # from a start far off the surface (|u| ~ 90)
+    coarse, fine = observer_update_error(paper, state, 0.02)[0], observer_update_error(paper, state, 0.01)[0]
+    assert coarse / fine >= 6  # local error O(dt^3)
+
+
+def test_first_call_and_reset_integrate_nothing(paper, rng):
+    controller = adsmc.ADSMC(paper, beta0=[0.02, -0.01], gamma0=0.5)
+    q, v, q_d, v_d, a_d = random_reference(paper, rng, 0.3)
+    first = controller.compute(5.0, q, v, q_d, v_d, a_d)
+    np.testing.assert_array_equal(controller.beta, [0.02, -0.01])
+    controller.compute(5.1, q, v, q_d, v_d, a_d)
+    assert controller.gamma_hat > 0.5
+    controller.reset()
+    np.testing.assert_array_equal(controller.compute(7.0, q, v, q_d, v_d, a_d), first)
+    assert controller.gamma_hat == 0.5
+
+
+def test_state_views_are_read_only(paper, rng):
+    controller = adsmc.ADSMC(paper)
+    controller.compute(0.0, *random_reference(paper, rng, 0.3))
+    for view in (controller.alpha, controller.d_hat, controller.s, controller.sigma, controller.beta):
+        with pytest.raises(ValueError):
+            view[0] = 1.0
+    np.testing.assert_allclose(controller.d_hat, (15 + 0.01) * controller.alpha)
+    np.testing.assert_allclose(controller.sigma, controller.s - controller.alpha)
+
+
+def test_saturated_torque_is_applied_and_seen_by_the_observer(fixture_robot, rng):
+    q, v, q_d, v_d, a_d = random_reference(fixture_robot, rng, 0.5)
+    free = adsmc.ADSMC(fixture_robot).compute(0.0, q, v, q_d, v_d, a_d)
+    limit = 0.5 * np.abs(free)
+    controller = adsmc.ADSMC(fixture_robot, torque_limit=limit)
+    tau = controller.compute(0.0, q, v, q_d, v_d, a_d)
+    np.testing.assert_allclose(np.abs(tau), limit)
+    _, u, _ = controller._held
+    np.testing.assert_allclose(u, fixture_robot.forward_dynamics(q, v, tau) + v - v_d - a_d, rtol=1e-12)
+
+
+def test_urdf_torque_limits(fixture_robot):
+    np.testing.assert_array_equal(adsmc.ADSMC(fixture_robot, torque_limit="urdf").torque_limit, [1.0, 1.0])
+    with pytest.raises(adsmc.GainError) as caught:
+        adsmc.ADSMC(adsmc.PaperTwoDof(), torque_limit="urdf")
+    assert str(caught.value) == "torque_limit='urdf' needs an effort limit > 0 on every joint; none for base_yaw, elbow"
+
+
+def test_gamma_max_bounds_the_estimate_under_noise(paper):
+    rng = np.random.default_rng(3)
+    bounded, faithful = adsmc.ADSMC(paper, gamma_max=2.0), adsmc.ADSMC(paper)
+    q_d = np.zeros(2)
+    for k in range(3000):
+        q = q_d + rng.normal(0, 0.01, 2)
+        v = rng.normal(0, 0.5, 2)
+        for controller in (bounded, faithful):
+            controller.compute(k * 1e-3, q, v, q_d, np.zeros(2), np.zeros(2))
+    assert bounded.gamma_hat == 2.0
+    assert faithful.gamma_hat > 5.0  # (11) only grows: the drift gamma_max prevents
+
+
+def test_time_must_not_go_back(paper, rng):
+    controller = adsmc.ADSMC(paper)
+    state = random_reference(paper, rng, 0.1)
+    controller.compute(1.0, *state)
+    with pytest.raises(adsmc.AdsmcError) as caught:
+        controller.compute(0.5, *state)
+    assert str(caught.value) == "t must not decrease between calls: got t = 0.5, previous call at t = 1.0"
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"delta": -1}, "delta must be > 0, got -1.0"),
+        ({"delta": 0}, "delta must be > 0, got 0.0"),
+        ({"c": [40, np.nan]}, "c must be finite, got [40.0, nan]"),
+        ({"K": [0.5, 0.5, 0.5]}, "K must be a number or 2 numbers (one per joint), got 3 values"),
+        ({"h": [1, -2]}, "h must be > 0 for every joint, got [1.0, -2.0]"),
+        ({"boundary": -0.01}, "boundary must be > 0, got -0.01"),
+        ({"epsilon": [1, 2]}, "epsilon must be a number (the adaptive law (11) estimates one bound), got 2 values"),
+        ({"epsilon": float("nan")}, "epsilon must be finite, got nan"),
+        ({"gamma0": -0.1}, "gamma0 must be >= 0, got -0.1"),
+        ({"beta0": [0.1, np.inf]}, "beta0 must be finite, got [0.1, inf]"),
+        ({"switching": "tanh"}, "switching must be 'sat' or 'sign', got 'tanh'"),
+        ({"gamma_max": 0.001}, "gamma_max must be >= gamma0 = 0.01, got 0.001"),
+        ({"torque_limit": [1.0, 0.0]}, "torque_limit must be > 0 for every joint, got [1.0, 0.0]"),
+        ({"torque_limit": "max"}, "torque_limit must be None, 'urdf' or 2 numbers, got 'max'"),
+    ],
+)
+def test_bad_gains_are_refused_naming_the_gain(paper, kwargs, message):
+    with pytest.raises(adsmc.GainError) as caught:
+        adsmc.ADSMC(paper, **kwargs)
+    assert str(caught.value) == message
+    assert isinstance(caught.value, ValueError)
+
+
+@pytest.mark.parametrize(
+    "index, bad, message",
+    [
+        (1, [0.0, np.nan], "q must be finite, got [0.0, nan] (non-finite at index [1])"),
+        (2, [0.0], "v must have shape (2,), got shape (1,)"),
+        (3, [np.inf, 0.0], "q_d must be finite, got [inf, 0.0] (non-finite at index [0])"),
+        (5, [0.0, 0.0, 0.0], "a_d must have shape (2,), got shape (3,)"),
+        (0, np.nan, "t must be finite, got [nan] (non-finite at index [0])"),
+    ],
+)
+def test_bad_measurements_are_refused_never_a_nan_torque(paper, index, bad, message):
+    arguments = [0.0, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)]
+    arguments[index] = bad
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.ADSMC(paper).compute(*arguments)
+    assert str(caught.value) == message
