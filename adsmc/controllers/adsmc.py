@@ -36,13 +36,10 @@ import numpy as np
 
 from ..errors import AdsmcError
 from .base import Controller
-from .gains import GainError, per_joint, scalar
+from .gains import GainError, per_joint, scalar, switch, switching_mode
 from .limits import torque_limits
 
 __all__ = ["ADSMC"]
-
-_SWITCHING = ("sat", "sign")
-
 
 def _readonly(array: np.ndarray) -> np.ndarray:
     view = array.view()
@@ -93,9 +90,7 @@ class ADSMC(Controller):
         self.boundary = per_joint("boundary", boundary, n)
         self.beta0 = per_joint("beta0", beta0, n, sign="any")
         self.gamma0 = scalar("gamma0", gamma0, sign="nonnegative", why=" (one bound is estimated)")
-        if switching not in _SWITCHING:
-            raise GainError(f"switching must be 'sat' or 'sign', got {switching!r}")
-        self.switching = switching
+        self.switching = switching_mode(switching)
         self.torque_limit = torque_limits(dynamics, torque_limit)
         self.gamma_max = None if gamma_max is None else scalar("gamma_max", gamma_max)
         if self.gamma_max is not None and self.gamma_max < self.gamma0:
@@ -144,9 +139,7 @@ class ADSMC(Controller):
 
     # -- the law ----------------------------------------------------------------------
     def _switch(self, x: np.ndarray) -> np.ndarray:
-        if self.switching == "sat":
-            return np.clip(x / self.boundary, -1.0, 1.0)
-        return np.sign(x)
+        return switch(x, self.switching, self.boundary)
 
     def _advance(self, dt: float) -> None:
         """Update of (8), (11) over ``dt`` under the zero-order hold (module doc)."""

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["GainError", "per_joint", "scalar"]
+__all__ = ["GainError", "per_joint", "scalar", "switch", "switching_mode"]
 
 
 class GainError(InputError):
@@ -52,3 +52,20 @@ def scalar(name: str, value, sign: str = "positive", why: str = "") -> float:
     number = float(value)
     _check_sign(name, np.array(number), sign, number)
     return number
+
+
+SWITCHING = ("sat", "sign")
+
+
+def switching_mode(value) -> str:
+    """``"sat"`` (saturation, Remark 1 / eq. (19)) or ``"sign"`` (the signum function)."""
+    if value not in SWITCHING:
+        raise GainError(f"switching must be 'sat' or 'sign', got {value!r}")
+    return value
+
+
+def switch(x: np.ndarray, mode: str, boundary: np.ndarray) -> np.ndarray:
+    """sat(x / boundary) of eq. (19), or sgn(x)."""
+    if mode == "sat":
+        return np.clip(x / boundary, -1.0, 1.0)
+    return np.sign(x)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Controller
-from .gains import GainError, per_joint
+from .gains import per_joint, switch, switching_mode
 from .limits import torque_limits
 
 __all__ = ["ClassicSMC"]
@@ -51,9 +51,7 @@ class ClassicSMC(Controller):
         self.phi = per_joint("phi", phi, n)
         self.f_mid = per_joint("f_mid", f_mid, n, sign="any")
         self.f_half = per_joint("f_half", f_half, n, sign="nonnegative")
-        if switching not in ("sat", "sign"):
-            raise GainError(f"switching must be 'sat' or 'sign', got {switching!r}")
-        self.switching = switching
+        self.switching = switching_mode(switching)
         self.boundary = per_joint("boundary", boundary, n)
         self.torque_limit = torque_limits(dynamics, torque_limit)
 
@@ -61,8 +59,8 @@ class ClassicSMC(Controller):
         e = self.dynamics.difference_unchecked(q, q_d)
         de = v_d - v
         s = self.c * e + de
-        switch = np.sign(s) if self.switching == "sign" else np.clip(s / self.boundary, -1.0, 1.0)
-        a_cmd = self.c * de + a_d + self.phi * switch + self.kappa * s - self.f_mid + self.f_half * switch
+        sgn = switch(s, self.switching, self.boundary)
+        a_cmd = self.c * de + a_d + self.phi * sgn + self.kappa * s - self.f_mid + self.f_half * sgn
         tau = self.dynamics.inverse_dynamics_unchecked(q, v, a_cmd)
         if self.torque_limit is not None:
             tau = np.clip(tau, -self.torque_limit, self.torque_limit)
