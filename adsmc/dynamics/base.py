@@ -66,33 +66,33 @@ class Dynamics(ABC):
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """tau = M(q) a + n(q, v) [N·m]."""
-        return self.mass_matrix(q) @ self._v(a, "a") + self.nonlinear_effects(q, v)
+        return self.inverse_dynamics_unchecked(self._q(q), self._v(v), self._v(a, "a"))
 
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         """a = M(q)^-1 (tau - n(q, v)) [rad/s^2]."""
-        return np.linalg.solve(self.mass_matrix(q), self._v(tau, "tau") - self.nonlinear_effects(q, v))
+        return self.forward_dynamics_unchecked(self._q(q), self._v(v), self._v(tau, "tau"))
 
     # -- hot-loop variants: no argument checks (callers have checked) -----------------
+    @abstractmethod
     def inverse_dynamics_unchecked(self, q, v, a) -> np.ndarray:
         """:meth:`inverse_dynamics` on float64 vectors of the right sizes, unchecked."""
-        return self.inverse_dynamics(q, v, a)
 
+    @abstractmethod
     def forward_dynamics_unchecked(self, q, v, tau) -> np.ndarray:
         """:meth:`forward_dynamics` on float64 vectors of the right sizes, unchecked."""
-        return self.forward_dynamics(q, v, tau)
 
+    @abstractmethod
     def difference_unchecked(self, q0, q1) -> np.ndarray:
         """:meth:`difference` on float64 vectors of the right sizes, unchecked."""
-        return self.difference(q0, q1)
 
     # -- configuration space ---------------------------------------------------------
     @abstractmethod
     def neutral(self) -> np.ndarray:
         """The neutral configuration (all joint angles zero), shape (nq,)."""
 
-    @abstractmethod
     def difference(self, q0, q1) -> np.ndarray:
         """Tangent vector that moves q0 to q1 in unit time, q1 (-) q0, shape (nv,)."""
+        return self.difference_unchecked(self._q(q0, "q0"), self._q(q1, "q1"))
 
     @abstractmethod
     def integrate(self, q, v) -> np.ndarray:

@@ -149,12 +149,6 @@ class PaperTwoDof(Dynamics):
         f = self._coriolis_coefficient(q[1])
         return 0.5 * f * np.array([[v[1], v[0]], [-v[0], 0.0]])
 
-    def inverse_dynamics(self, q, v, a) -> np.ndarray:
-        return self.inverse_dynamics_unchecked(self._q(q), self._v(v), self._v(a, "a"))
-
-    def forward_dynamics(self, q, v, tau) -> np.ndarray:
-        return self.forward_dynamics_unchecked(self._q(q), self._v(v), self._v(tau, "tau"))
-
     def inverse_dynamics_unchecked(self, q, v, a) -> np.ndarray:
         n = self._nonlinear(q[1], v)
         return np.array([self._checked_m11(q[1]) * a[0] + n[0], self.a[5] * a[1] + n[1]])
@@ -168,9 +162,6 @@ class PaperTwoDof(Dynamics):
 
     def neutral(self) -> np.ndarray:
         return np.zeros(2)
-
-    def difference(self, q0, q1) -> np.ndarray:
-        return self._q(q1, "q1") - self._q(q0, "q0")
 
     def integrate(self, q, v) -> np.ndarray:
         return self._q(q) + self._v(v)

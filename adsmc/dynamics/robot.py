@@ -68,12 +68,6 @@ class RobotDynamics(Dynamics):
     def coriolis_matrix(self, q, v) -> np.ndarray:
         return pin.computeCoriolisMatrix(self.model, self.data, self._q(q), self._v(v))
 
-    def inverse_dynamics(self, q, v, a) -> np.ndarray:
-        return pin.rnea(self.model, self.data, self._q(q), self._v(v), self._v(a, "a"))
-
-    def forward_dynamics(self, q, v, tau) -> np.ndarray:
-        return pin.aba(self.model, self.data, self._q(q), self._v(v), self._v(tau, "tau"))
-
     def inverse_dynamics_unchecked(self, q, v, a) -> np.ndarray:
         return pin.rnea(self.model, self.data, q, v, a)
 
@@ -99,9 +93,6 @@ class RobotDynamics(Dynamics):
                 low[span] = np.maximum(self.lower_position_limit[limits], -np.pi)
                 high[span] = np.minimum(self.upper_position_limit[limits], np.pi)
         return pin.integrate(self.model, self.neutral(), rng.uniform(low, high))
-
-    def difference(self, q0, q1) -> np.ndarray:
-        return pin.difference(self.model, self._q(q0, "q0"), self._q(q1, "q1"))
 
     def integrate(self, q, v) -> np.ndarray:
         return pin.integrate(self.model, self._q(q), self._v(v))
