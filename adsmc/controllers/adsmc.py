@@ -173,12 +173,11 @@ class ADSMC(Controller):
         sigma = s - alpha
         a_cmd = a_d - v + v_d - d_hat - self.c * sigma - self.K * self._switch(sigma)
         tau = robot.inverse_dynamics_unchecked(q, v, a_cmd)
-        a_model = a_cmd
-        if self.torque_limit is not None:
-            applied = np.clip(tau, -self.torque_limit, self.torque_limit)
-            if not np.array_equal(applied, tau):
-                tau = applied
-                a_model = robot.forward_dynamics_unchecked(q, v, tau)
+        applied = self._saturate(tau)
+        # ABA only while saturation is active; otherwise M^-1 (tau - n) is a_cmd itself
+        saturated = applied is not tau and not np.array_equal(applied, tau)
+        a_model = robot.forward_dynamics_unchecked(q, v, applied) if saturated else a_cmd
+        tau = applied
         if not math.isfinite(sum(tau.tolist())):
             raise AdsmcError(f"ADSMC computed a non-finite torque {tau.tolist()} at t = {t} for q = {q.tolist()}")
         self._held = (e + de, a_model + v - v_d - a_d, alpha)

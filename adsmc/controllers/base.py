@@ -24,10 +24,19 @@ class Controller(ABC):
     [N·m] of length nv; subclasses implement :meth:`_control`.
     """
 
+    #: per-joint torque bounds [N·m] (see :func:`adsmc.controllers.limits.torque_limits`), or None
+    torque_limit: np.ndarray | None = None
+
     def __init__(self, dynamics: Dynamics):
         if not isinstance(dynamics, Dynamics):
             raise TypeError(f"dynamics must be an adsmc Dynamics object, got {type(dynamics).__name__}")
         self.dynamics = dynamics
+
+    def _saturate(self, tau: np.ndarray) -> np.ndarray:
+        """``tau`` clipped to ``torque_limit`` (unchanged where there is none)."""
+        if self.torque_limit is None:
+            return tau
+        return np.clip(tau, -self.torque_limit, self.torque_limit)
 
     def compute(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
         """Torque at time ``t`` [s] for measured (q, v) and reference (q_d, v_d, a_d)."""

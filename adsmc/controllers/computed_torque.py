@@ -27,6 +27,4 @@ class ComputedTorque(Controller):
     def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
         e = self.dynamics.difference_unchecked(q, q_d)
         tau = self.dynamics.inverse_dynamics_unchecked(q, v, a_d + self.kd * (v_d - v) + self.kp * e)
-        if self.torque_limit is not None:
-            tau = np.clip(tau, -self.torque_limit, self.torque_limit)
-        return tau
+        return self._saturate(tau)

@@ -62,6 +62,4 @@ class ClassicSMC(Controller):
         sgn = switch(s, self.switching, self.boundary)
         a_cmd = self.c * de + a_d + self.phi * sgn + self.kappa * s - self.f_mid + self.f_half * sgn
         tau = self.dynamics.inverse_dynamics_unchecked(q, v, a_cmd)
-        if self.torque_limit is not None:
-            tau = np.clip(tau, -self.torque_limit, self.torque_limit)
-        return tau
+        return self._saturate(tau)
