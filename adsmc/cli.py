@@ -40,8 +40,7 @@ def _joint_info(robot, index: int) -> dict:
     }
 
 
-def _describe(name_or_path: str) -> dict:
-    robot = load_robot(name_or_path)
+def _describe(robot) -> dict:
     q = robot.home
     return {
         "name": robot.name,
@@ -74,26 +73,26 @@ def _print_description(info: dict) -> None:
     print(f"  at home q = [{home}]: eig M = [{eig}], G = [{gravity}] N·m")
 
 
-def _paper_fixture_table() -> str:
+def _paper_fixture_table(robot) -> str:
     from .dynamics.paper import table1
     from .fixture import deviation_table, eq28_parameters
 
     nominal, half_width = table1()
-    a_hat = eq28_parameters(load_robot("paper_2dof").model)
+    a_hat = eq28_parameters(robot.model)
     return "  eq. (28) parameters of the fixture against Table 1:\n" + "\n".join(
         "  " + row for row in deviation_table(a_hat, nominal, half_width).splitlines()
     )
 
 
 def _robots(args) -> int:
-    names = args.robots or list(bundled_robots())
     infos = []
-    for name in names:
-        info = _describe(name)
+    for name in args.robots or bundled_robots():
+        robot = load_robot(name)
+        info = _describe(robot)
         infos.append(info)
         _print_description(info)
-        if name == "paper_2dof":
-            print(_paper_fixture_table())
+        if robot.name == "paper_2dof":  # however it was named: bundled name, URDF or robot file
+            print(_paper_fixture_table(robot))
         print()
     if args.json:
         write_atomic(args.json, json.dumps({"robots": infos}, indent=2) + "\n")
