@@ -74,34 +74,41 @@ def test_per_joint_gains_broadcast(ur5, rng):
     assert not np.allclose(mixed.compute(0.0, q, v, q_d, v_d, a_d), scalar)
 
 
-def held_observer_ode(controller_args, y, u, alpha0, beta0, gamma0, dt):
-    """(8), (11) integrated numerically under the zero-order hold, for the exact update."""
-    delta, epsilon = controller_args
+def held_observer_ode(y, u, beta0, gamma0, dt, delta=15.0, epsilon=10.0, leakage=0.0):
+    """(8), (11) integrated numerically under the zero-order hold (alpha = y - beta), for
+    the exact update."""
 
     def rhs(_, x):
         beta, gamma = x[:-1], x[-1]
         alpha = y - beta
-        return np.concatenate([u + (delta + gamma) * alpha, [epsilon * alpha @ alpha]])
+        return np.concatenate([u + (delta + gamma) * alpha, [epsilon * alpha @ alpha - leakage * gamma]])
 
     solution = solve_ivp(rhs, (0, dt), np.concatenate([beta0, [gamma0]]), rtol=1e-12, atol=1e-14)
     return solution.y[:-1, -1], solution.y[-1, -1]
 
 
-def observer_update_error(paper, state, dt):
-    controller = adsmc.ADSMC(paper)
-    controller.compute(0.0, *state)
-    y, u, alpha0 = controller._held
-    beta, gamma = held_observer_ode((15.0, 10.0), y, u, alpha0, controller.beta0, controller.gamma0, dt)
+def held_inputs(model, tau, q, v, q_d, v_d, a_d):
+    """y = e + de and u = M^-1 (tau - n) + v - v_d - a_d held after a call that applied tau."""
+    return model.difference(q_d, q) + v - v_d, model.forward_dynamics(q, v, tau) + v - v_d - a_d
+
+
+def observer_update_error(paper, state, dt, **gains):
+    controller = adsmc.ADSMC(paper, **gains)
+    tau = controller.compute(0.0, *state)
+    y, u = held_inputs(paper, tau, *state)
+    ode_gains = {key: gains[key] for key in ("leakage",) if key in gains}
+    beta, gamma = held_observer_ode(y, u, controller.beta0, controller.gamma0, dt, **ode_gains)
     controller.compute(dt, *state)
     return np.abs(controller.beta - beta).max(), abs(controller.gamma_hat - gamma)
 
 
-def test_observer_update_matches_the_held_ode_to_second_order(paper, rng):
+@pytest.mark.parametrize("gains", [{}, {"leakage": 3.0}, {"backend": "numpy"}, {"backend": "numpy", "leakage": 3.0}])
+def test_observer_update_matches_the_held_ode_to_second_order(paper, rng, gains):
     """Exact for the linear part of (8); the gamma_hat coupling is second order."""
     state = random_reference(paper, rng, 0.3)
-    beta_error, gamma_error = observer_update_error(paper, state, 1e-3)
+    beta_error, gamma_error = observer_update_error(paper, state, 1e-3, **gains)
     assert beta_error <= 1e-6 and gamma_error <= 1e-6  # from a start far off the surface (|u| ~ 90)
-    coarse, fine = observer_update_error(paper, state, 0.02)[0], observer_update_error(paper, state, 0.01)[0]
+    coarse, fine = observer_update_error(paper, state, 0.02, **gains)[0], observer_update_error(paper, state, 0.01, **gains)[0]
     assert coarse / fine >= 6  # local error O(dt^3)
 
 
@@ -117,25 +124,35 @@ def test_first_call_and_reset_integrate_nothing(paper, rng):
     assert controller.gamma_hat == 0.5
 
 
-def test_state_views_are_read_only(paper, rng):
+def test_state_is_read_only(paper, rng):
     controller = adsmc.ADSMC(paper)
     controller.compute(0.0, *random_reference(paper, rng, 0.3))
-    for view in (controller.alpha, controller.d_hat, controller.s, controller.sigma, controller.beta):
-        with pytest.raises(ValueError):
-            view[0] = 1.0
+    for name in ("alpha", "d_hat", "s", "sigma", "beta"):
+        before = getattr(controller, name)
+        getattr(controller, name)[0] += 1.0
+        np.testing.assert_array_equal(getattr(controller, name), before)
+        with pytest.raises(AttributeError):
+            setattr(controller, name, before)
     np.testing.assert_allclose(controller.d_hat, (15 + 0.01) * controller.alpha)
     np.testing.assert_allclose(controller.sigma, controller.s - controller.alpha)
 
 
-def test_saturated_torque_is_applied_and_seen_by_the_observer(fixture_robot, rng):
-    q, v, q_d, v_d, a_d = random_reference(fixture_robot, rng, 0.5)
-    free = adsmc.ADSMC(fixture_robot).compute(0.0, q, v, q_d, v_d, a_d)
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_saturated_torque_is_applied_and_seen_by_the_observer(fixture_robot, rng, backend):
+    state = random_reference(fixture_robot, rng, 0.5)
+    free = adsmc.ADSMC(fixture_robot).compute(0.0, *state)
     limit = 0.5 * np.abs(free)
-    controller = adsmc.ADSMC(fixture_robot, torque_limit=limit)
-    tau = controller.compute(0.0, q, v, q_d, v_d, a_d)
+    controller = adsmc.ADSMC(fixture_robot, torque_limit=limit, backend=backend)
+    tau = controller.compute(0.0, *state)
     np.testing.assert_allclose(np.abs(tau), limit)
-    _, u, _ = controller._held
-    np.testing.assert_allclose(u, fixture_robot.forward_dynamics(q, v, tau) + v - v_d - a_d, rtol=1e-12)
+    # the next update integrates (8) with M^-1 (tau_applied - n), not the commanded acceleration
+    y, u = held_inputs(fixture_robot, tau, *state)
+    beta, _ = held_observer_ode(y, u, controller.beta0, controller.gamma0, 1e-3)
+    controller.compute(1e-3, *state)
+    np.testing.assert_allclose(controller.beta, beta, atol=1e-6)
+    _, u_commanded = held_inputs(fixture_robot, free, *state)
+    beta_commanded, _ = held_observer_ode(y, u_commanded, controller.beta0, controller.gamma0, 1e-3)
+    assert np.abs(beta_commanded - beta).max() > 1e-3  # the test can tell the two apart
 
 
 def test_urdf_torque_limits(fixture_robot):

@@ -1,7 +1,6 @@
 """Loading robots (adsmc.robots): bundled names, robot files, URDFs, and every bad case."""
 
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest

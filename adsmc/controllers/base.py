@@ -1,20 +1,37 @@
-"""The controller interface: ``compute(t, q, v, q_d, v_d, a_d) -> tau`` and ``reset()``.
+"""The controller interface.
+
+Sampled form: ``compute(t, q, v, q_d, v_d, a_d) -> tau`` at sample times, and ``reset()``.
+Continuous-time form: a state vector of length ``state_size`` starting at
+``initial_state()``, and ``evaluate(t, x, q, v, q_d, v_d, a_d)`` giving the torque, dx/dt
+and the disturbance estimate at state x, so a simulator can integrate controller and
+plant together.
 
 A controller of one's own is one module: subclass :class:`Controller`, validate gains
 in ``__init__`` with :mod:`adsmc.controllers.gains`, and implement ``_control`` on
-arguments this base class has already checked.
+arguments this base class has already checked. A stateless law needs nothing else; a
+controller with internal state also overrides ``state_size``, ``initial_state`` and
+``_evaluate``.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import NamedTuple
 
 import numpy as np
 
 from ..checks import as_vector
 from ..dynamics.base import Dynamics
 
-__all__ = ["Controller"]
+__all__ = ["Controller", "Evaluation"]
+
+
+class Evaluation(NamedTuple):
+    """The continuous-time form of a controller evaluated at one instant."""
+
+    tau: np.ndarray  #: applied (saturated) torque [N·m]
+    dx: np.ndarray  #: derivative of the controller state (empty if it has none)
+    d_hat: np.ndarray | None  #: lumped-disturbance estimate [rad/s^2], None without an observer
 
 
 class Controller(ABC):
@@ -38,12 +55,10 @@ class Controller(ABC):
             return tau
         return np.clip(tau, -self.torque_limit, self.torque_limit)
 
-    def compute(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
-        """Torque at time ``t`` [s] for measured (q, v) and reference (q_d, v_d, a_d)."""
+    def _checked(self, t, q, v, q_d, v_d, a_d) -> tuple:
         robot = self.dynamics
-        t = float(as_vector("t", [t], 1)[0])
-        return self._control(
-            t,
+        return (
+            float(as_vector("t", [t], 1)[0]),
             as_vector("q", q, robot.nq),
             as_vector("v", v, robot.nv),
             as_vector("q_d", q_d, robot.nq),
@@ -51,9 +66,34 @@ class Controller(ABC):
             as_vector("a_d", a_d, robot.nv),
         )
 
+    def compute(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
+        """Torque at time ``t`` [s] for measured (q, v) and reference (q_d, v_d, a_d);
+        a stateful controller first advances its state to ``t``."""
+        return self._control(*self._checked(t, q, v, q_d, v_d, a_d))
+
     @abstractmethod
     def _control(self, t: float, q, v, q_d, v_d, a_d) -> np.ndarray:
         """The control law on checked arguments."""
 
     def reset(self) -> None:
         """Forget all internal state (stateless controllers have none)."""
+
+    # -- continuous-time form ---------------------------------------------------------
+    @property
+    def state_size(self) -> int:
+        """Length of the continuous-time controller state."""
+        return 0
+
+    def initial_state(self) -> np.ndarray:
+        """The controller state at t = 0 (after ``reset``)."""
+        return np.zeros(0)
+
+    def evaluate(self, t, x, q, v, q_d, v_d, a_d) -> Evaluation:
+        """Torque, state derivative and disturbance estimate at controller state ``x``
+        (length ``state_size``), without changing the sampled form's state."""
+        t, q, v, q_d, v_d, a_d = self._checked(t, q, v, q_d, v_d, a_d)
+        return self._evaluate(t, as_vector("x", x, self.state_size), q, v, q_d, v_d, a_d)
+
+    def _evaluate(self, t, x, q, v, q_d, v_d, a_d) -> Evaluation:
+        """Stateless laws: the sampled law itself, no state, no estimate."""
+        return Evaluation(self._control(t, q, v, q_d, v_d, a_d), np.zeros(0), None)

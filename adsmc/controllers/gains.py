@@ -3,8 +3,6 @@ with a message that names the gain, what was expected and what was given."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..errors import InputError

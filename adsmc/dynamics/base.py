@@ -94,6 +94,18 @@ class Dynamics(ABC):
         """Tangent vector that moves q0 to q1 in unit time, q1 (-) q0, shape (nv,)."""
         return self.difference_unchecked(self._q(q0, "q0"), self._q(q1, "q1"))
 
+    def tangent_layout(self) -> np.ndarray | None:
+        """How each tangent coordinate comes from q, for compiled hot loops.
+
+        An int array of shape (nv, 2) whose row i is (index into q, kind): kind 0 for a
+        coordinate whose difference is q1[index] - q0[index], kind 1 for a continuous joint
+        stored as (cos, sin) at q[index], q[index + 1]. None for any other structure. This
+        default covers models with nq == nv.
+        """
+        if self.nq != self.nv:
+            return None
+        return np.stack([np.arange(self.nv), np.zeros(self.nv, dtype=int)], axis=1)
+
     @abstractmethod
     def integrate(self, q, v) -> np.ndarray:
         """Configuration reached from q moving with velocity v for unit time, q (+) v."""

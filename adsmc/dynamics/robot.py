@@ -80,6 +80,17 @@ class RobotDynamics(Dynamics):
     def neutral(self) -> np.ndarray:
         return pin.neutral(self.model)
 
+    def tangent_layout(self) -> np.ndarray | None:
+        rows = []
+        for joint in self.model.joints[1:]:
+            if joint.shortname().startswith("JointModelRUB"):  # continuous: (cos, sin) -> angle
+                rows.append((joint.idx_q, 1))
+            elif joint.nq == joint.nv == 1:  # revolute or prismatic
+                rows.append((joint.idx_q, 0))
+            else:
+                return None
+        return np.array(rows, dtype=int).reshape(self.nv, 2)
+
     def random_configuration(self, rng=None) -> np.ndarray:
         """A configuration drawn uniformly within the position limits (clipped to ±pi for
         revolute joints, whose limits are often ±2pi); continuous joints get a uniform
