@@ -42,11 +42,12 @@ def random_reference(model, rng, spread):
 
 
 @pytest.mark.parametrize("spread", [0.002, 0.5], ids=["inside boundary layer", "outside"])
-def test_fresh_controller_is_eq18_with_beta0_and_gamma0(model, rng, spread):
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_fresh_controller_is_eq18_with_beta0_and_gamma0(model, rng, spread, backend):
     for _ in range(100):
         q, v, q_d, v_d, a_d = random_reference(model, rng, spread)
         v = v_d + rng.uniform(-spread, spread, model.nv)
-        tau = adsmc.ADSMC(model).compute(0.0, q, v, q_d, v_d, a_d)
+        tau = adsmc.ADSMC(model, backend=backend).compute(0.0, q, v, q_d, v_d, a_d)
         expected = eq18_fresh(model, q, v, q_d, v_d, a_d)
         np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
 
@@ -162,17 +163,22 @@ def test_urdf_torque_limits(fixture_robot):
     assert str(caught.value) == "torque_limit='urdf' needs an effort limit > 0 on every joint; none for base_yaw, elbow"
 
 
-def test_gamma_max_bounds_the_estimate_under_noise(paper):
+def test_gamma_max_and_leakage_bound_the_estimate_under_noise(paper):
     rng = np.random.default_rng(3)
-    bounded, faithful = adsmc.ADSMC(paper, gamma_max=2.0), adsmc.ADSMC(paper)
+    bounded, leaky, faithful = adsmc.ADSMC(paper, gamma_max=2.0), adsmc.ADSMC(paper, leakage=5.0), adsmc.ADSMC(paper)
     q_d = np.zeros(2)
+    leaky_history = []
     for k in range(3000):
         q = q_d + rng.normal(0, 0.01, 2)
         v = rng.normal(0, 0.5, 2)
-        for controller in (bounded, faithful):
+        for controller in (bounded, leaky, faithful):
             controller.compute(k * 1e-3, q, v, q_d, np.zeros(2), np.zeros(2))
+        leaky_history.append(leaky.gamma_hat)
     assert bounded.gamma_hat == 2.0
-    assert faithful.gamma_hat > 5.0  # (11) only grows: the drift gamma_max prevents
+    assert faithful.gamma_hat > 5.0  # (11) only grows: the drift gamma_max and leakage prevent
+    # leakage: gamma_hat settles (its last second no higher than its second one), far below the drift
+    assert max(leaky_history[2000:]) <= 1.2 * max(leaky_history[1000:2000])
+    assert leaky.gamma_hat < 0.5 * faithful.gamma_hat
 
 
 def test_time_must_not_go_back(paper, rng):
@@ -201,6 +207,8 @@ def test_time_must_not_go_back(paper, rng):
         ({"gamma_max": 0.001}, "gamma_max must be >= gamma0 = 0.01, got 0.001"),
         ({"torque_limit": [1.0, 0.0]}, "torque_limit must be > 0 for every joint, got [1.0, 0.0]"),
         ({"torque_limit": "max"}, "torque_limit must be None, 'urdf' or 2 numbers, got 'max'"),
+        ({"leakage": -1.0}, "leakage must be >= 0, got -1.0"),
+        ({"gamma_max": [1.0, 2.0]}, "gamma_max must be a number, got 2 values"),
     ],
 )
 def test_bad_gains_are_refused_naming_the_gain(paper, kwargs, message):
