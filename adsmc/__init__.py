@@ -2,6 +2,7 @@
 Liu, Liu and Sheng (2020) for any fixed-base robot, on Pinocchio's rigid-body dynamics."""
 
 from .controllers import ADSMC, ClassicSMC, ComputedTorque, Controller, GainError
+from .disturbances import Disturbance, Friction, Sensor, paper_disturbance
 from .dynamics import Dynamics, PaperTwoDof, RobotDynamics
 from .errors import (
     AdsmcError,
@@ -14,6 +15,8 @@ from .errors import (
     UnknownRobotError,
 )
 from .robots import bundled_robots, load_robot
+from .simulate import Result, SimulationError, simulate
+from .trajectories import MultiSine, Quintic, Reference, Sinusoid, Spline, TrajectoryError
 
 __version__ = "0.1.0"
 
@@ -23,17 +26,30 @@ __all__ = [
     "ClassicSMC",
     "ComputedTorque",
     "Controller",
+    "Disturbance",
     "Dynamics",
+    "Friction",
     "GainError",
     "InputError",
     "ModelError",
+    "MultiSine",
     "NotPositiveDefiniteError",
     "OutputError",
     "PaperTwoDof",
+    "Quintic",
+    "Reference",
+    "Result",
     "RobotDynamics",
     "RobotFileError",
     "RobotNotFoundError",
+    "Sensor",
+    "SimulationError",
+    "Sinusoid",
+    "Spline",
+    "TrajectoryError",
     "UnknownRobotError",
     "bundled_robots",
     "load_robot",
+    "paper_disturbance",
+    "simulate",
 ]

@@ -1,8 +1,12 @@
 """The ``adsmc`` command.
 
+``adsmc paper [--out DIR] [--json PATH] [--duration S] [--no-figures]`` reproduces the
+paper's study (Table 2) on eq. (28) and on the URDF fixture.
+``adsmc run ROBOT [--controller adsmc|smc|ctc|all] [--duration S] [--json PATH] [--out DIR]``
+runs the robot file's default scenario and prints the comparison.
 ``adsmc robots [ROBOT ...] [--json PATH]`` loads and describes robots: every bundled one
-by default, or the names, URDFs and robot files given. Bad arguments and bad robots
-print one line on stderr and exit with status 2.
+by default, or the names, URDFs and robot files given.
+Bad arguments and bad robots print one line on stderr and exit with status 2.
 """
 
 from __future__ import annotations
@@ -100,9 +104,70 @@ def _robots(args) -> int:
     return 0
 
 
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
+def _paper(args) -> int:
+    from .paper_study import run_paper_study
+
+    run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration)
+    if args.json:
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _run(args) -> int:
+    from pathlib import Path
+
+    from .scenario import CONTROLLERS, run_scenario, scenario_table
+
+    robot = load_robot(args.robot)
+    names = tuple(CONTROLLERS) if args.controller == "all" else (args.controller,)
+    rows, plant = [], ""
+    for name, plant, result in run_scenario(robot, names, duration=args.duration):
+        rows.append((name, result))
+    print(f"{robot.name}: {rows[0][1].t[-1]:g} s; the plant has what the controllers' model does not: {plant}")
+    print(scenario_table(rows))
+    if args.out:
+        from .plots import save_figure
+
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        for name, result in rows:
+            save_figure(result.plot(), Path(args.out) / f"{robot.name}_{name}.png")
+        print(f"Figures: {args.out}/")
+    if args.json:
+        document = {"robot": robot.name, "plant": plant, "runs": [
+            {"controller": name, **{key: [None if not np.isfinite(x) else float(x) for x in value] for key, value in result.metrics().items()}}
+            for name, result in rows
+        ]}
+        write_atomic(args.json, json.dumps(document, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="adsmc", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    paper = commands.add_parser("paper", help="reproduce the paper's study (Table 2) on both paper models")
+    paper.add_argument("--out", default="adsmc-paper", metavar="DIR", help="folder for the figures (default ./adsmc-paper)")
+    paper.add_argument("--json", metavar="PATH", help="also write every printed number as JSON")
+    paper.add_argument("--duration", type=_positive_float, default=10.0, metavar="S", help="run length [s] (default 10)")
+    paper.add_argument("--no-figures", action="store_true", help="skip the figures")
+    paper.set_defaults(run=_paper)
+    run = commands.add_parser("run", help="run a robot's default scenario with each controller")
+    run.add_argument("robot", metavar="ROBOT", help="bundled name, .urdf or robot file")
+    run.add_argument("--controller", choices=("adsmc", "smc", "ctc", "all"), default="all")
+    run.add_argument("--duration", type=_positive_float, metavar="S", help="run length [s] (default: the robot file's)")
+    run.add_argument("--json", metavar="PATH", help="also write the metrics as JSON")
+    run.add_argument("--out", metavar="DIR", help="write one figure per controller into DIR")
+    run.set_defaults(run=_run)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", metavar="ROBOT", help="bundled name, .urdf or robot file")
     robots.add_argument("--json", metavar="PATH", help="also write the descriptions as JSON")

@@ -16,6 +16,12 @@ The schema (documented for users in ``robots/README.md``):
     mesh URIs, relative to the robot file.
 ``[defaults]`` (table, optional)
     ``home`` (list of numbers, length nq): a configuration to start from [rad, m].
+``[scenario]`` (table, optional): the default study of ``adsmc run ROBOT``
+    ``duration`` [s]; ``amplitude`` [rad] and ``frequency`` [Hz] of the sinusoidal
+    reference about ``home`` (a number or one per joint); and what the plant has that the
+    controllers' model does not know: ``payload_mass`` [kg] at ``payload_frame`` (a frame
+    name), ``viscous`` [N·m·s/rad] and ``coulomb`` [N·m] friction (a number or one per
+    joint), ``torque_limit`` (``"urdf"`` or one number per joint [N·m]).
 ``[eq28]`` (table, optional; the paper's 2-DOF robot only)
     ``table1``, ``table1_range`` (8 numbers each): Table 1's a1..a8 and their ± column,
     in SI units (the paper prints them in units of 1e-3); ``a_hat`` (8 numbers): the
@@ -61,6 +67,14 @@ def _numbers(length: int | None = None):
     return check
 
 
+def _number_or_numbers(value) -> bool:
+    return _number(value) or _numbers()(value)
+
+
+def _urdf_or_numbers(value) -> bool:
+    return value == "urdf" or _numbers()(value)
+
+
 def _strings(value) -> bool:
     return isinstance(value, list) and all(_string(x) for x in value)
 
@@ -76,6 +90,16 @@ _SCHEMA = {
     },
     "defaults": {
         "home": (_numbers(), "a list of finite numbers", False),
+    },
+    "scenario": {
+        "duration": (_number, "a finite number [s]", False),
+        "amplitude": (_number_or_numbers, "a number or a list of numbers [rad]", False),
+        "frequency": (_number_or_numbers, "a number or a list of numbers [Hz]", False),
+        "payload_mass": (_number, "a finite number [kg]", False),
+        "payload_frame": (_string, "a string (a frame name)", False),
+        "viscous": (_number_or_numbers, "a number or a list of numbers [N m s/rad]", False),
+        "coulomb": (_number_or_numbers, "a number or a list of numbers [N m]", False),
+        "torque_limit": (_urdf_or_numbers, "\"urdf\" or a list of numbers [N m]", False),
     },
     "eq28": {
         "table1": (_numbers(8), "a list of 8 finite numbers", True),
@@ -98,6 +122,7 @@ class RobotFile:
     example_robot_data: str | None = None
     package_dirs: tuple[Path, ...] = ()
     home: tuple[float, ...] | None = None
+    scenario: dict = field(default_factory=dict)
     eq28: dict = field(default_factory=dict)
 
 
@@ -158,5 +183,6 @@ def read_robot_file(path: str | Path) -> RobotFile:
         example_robot_data=model.get("example_robot_data"),
         package_dirs=tuple((here / p).resolve() for p in model.get("package_dirs", [])),
         home=tuple(float(x) for x in home) if home is not None else None,
+        scenario=dict(table.get("scenario", {})),
         eq28={key: value for key, value in table.get("eq28", {}).items()},
     )

@@ -110,6 +110,7 @@ def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...]) -> RobotDyna
         home=spec.home,
         description=spec.description,
         source=spec.path,
+        scenario=spec.scenario,
     )
 
 
@@ -193,6 +194,7 @@ def _from_urdf(
     home=None,
     description: str = "",
     source: Path | None = None,
+    scenario: dict | None = None,
 ) -> RobotDynamics:
     _check_urdf(urdf)
     try:
@@ -210,6 +212,7 @@ def _from_urdf(
         package_dirs=package_dirs,
         home=home,
         description=description or f"URDF {urdf.name}",
+        scenario=scenario,
     )
     _check_mass_matrix(robot)
     return robot

@@ -7,11 +7,13 @@ nv = 1) and prismatic joints work unchanged.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InputError
 from .base import Dynamics
 
 __all__ = ["RobotDynamics"]
@@ -23,7 +25,8 @@ class RobotDynamics(Dynamics):
     ``model`` and ``data`` are the Pinocchio objects, public for code that calls
     Pinocchio directly in a hot loop. ``urdf_path`` and ``package_dirs`` say where the
     model and its meshes came from (the viewer needs them); ``home`` is the robot
-    file's default configuration, or the neutral one.
+    file's default configuration, or the neutral one; ``scenario`` its default study
+    (the ``[scenario]`` table, see :mod:`adsmc.robot_file`).
     """
 
     def __init__(
@@ -35,6 +38,7 @@ class RobotDynamics(Dynamics):
         package_dirs: tuple[Path, ...] = (),
         home=None,
         description: str = "",
+        scenario: dict | None = None,
     ):
         self.model = model
         self.data = model.createData()
@@ -52,6 +56,7 @@ class RobotDynamics(Dynamics):
         self.damping = np.array(model.damping, dtype=float)
         self.friction = np.array(model.friction, dtype=float)
         self.home = self.neutral() if home is None else self._q(home)
+        self.scenario = dict(scenario or {})
         self._lower_triangle = np.tril_indices(self.nv, -1)
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -90,6 +95,31 @@ class RobotDynamics(Dynamics):
             else:
                 return None
         return np.array(rows, dtype=int).reshape(self.nv, 2)
+
+    def with_payload(self, mass: float, frame: str | None = None, radius: float = 0.02) -> "RobotDynamics":
+        """A copy of this robot carrying a solid sphere of ``mass`` [kg] and ``radius`` [m]
+        centred on ``frame`` (default: the model's last frame, the end effector)."""
+        if not (isinstance(mass, (int, float)) and math.isfinite(mass) and mass > 0):
+            raise InputError(f"payload mass must be a number > 0 [kg], got {mass!r}")
+        if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0):
+            raise InputError(f"payload radius must be a number > 0 [m], got {radius!r}")
+        model = pin.Model(self.model)
+        name = model.frames[len(model.frames) - 1].name if frame is None else frame
+        if not model.existFrame(name):
+            known = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
+            raise InputError(f"payload frame {name!r} is not in {self.name!r} (body frames: {known})")
+        placed = model.frames[model.getFrameId(name)]
+        sphere = pin.Inertia.FromSphere(float(mass), float(radius))
+        model.inertias[placed.parentJoint] = model.inertias[placed.parentJoint] + placed.placement.act(sphere)
+        return RobotDynamics(
+            model,
+            name=f"{self.name} + {mass:g} kg at {name}",
+            urdf_path=self.urdf_path,
+            package_dirs=self.package_dirs,
+            home=self.home,
+            description=self.description,
+            scenario=self.scenario,
+        )
 
     def random_configuration(self, rng=None) -> np.ndarray:
         """A configuration drawn uniformly within the position limits (clipped to ±pi for

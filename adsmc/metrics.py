@@ -1,0 +1,73 @@
+"""Metrics of a recorded run, per joint.
+
+rmse, mse, max_error : of the tracking error e = q (-) q_d [rad], over t >= ``after``.
+settling_time : the first time after which |e| stays inside the band for good [s]
+    (``inf`` if it never settles). The band is ``band`` times the reference's peak |q_d|
+    per joint (4 % by default; q_d measured from the neutral configuration), or per-joint
+    values [rad] when ``band`` is given as ``{"absolute": values}``.
+rms_torque : RMS of the applied torque [N·m].
+chattering : total variation of the torque per second, sum |tau[k+1] - tau[k]| / duration [N·m/s].
+observer_error_rms : RMS of d_true - d_hat [rad/s^2] (NaN without an observer).
+
+The paper's "E_MSE (rad)" has the unit of a root mean square (GUIDE §2.6): compare it with
+``rmse``; ``mse`` [rad^2] is given beside it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["metrics", "settling_time"]
+
+
+def settling_time(t: np.ndarray, error: np.ndarray, band: np.ndarray) -> np.ndarray:
+    """Per column of ``error``: the first t after which |error| <= band for good."""
+    result = np.empty(error.shape[1])
+    for j in range(error.shape[1]):
+        outside = np.flatnonzero(np.abs(error[:, j]) > band[j])
+        if outside.size == 0:
+            result[j] = t[0]
+        elif outside[-1] + 1 < t.size:
+            result[j] = t[outside[-1] + 1]
+        else:
+            result[j] = np.inf
+    return result
+
+
+def _band(result, band) -> np.ndarray:
+    if isinstance(band, dict):
+        if set(band) != {"absolute"}:
+            raise InputError(f"band must be a fraction of the peak reference or {{'absolute': values}}, got {band!r}")
+        values = np.broadcast_to(np.asarray(band["absolute"], dtype=float), (result.e.shape[1],))
+    else:
+        if not (isinstance(band, (int, float)) and 0 < band < 1):
+            raise InputError(f"band must be a fraction in (0, 1) of the reference's peak |q_d|, got {band!r}")
+        peak = np.abs(result.q_d_offset).max(axis=0)
+        values = band * peak
+    if not np.all(np.isfinite(values) & (values > 0)):
+        raise InputError(f"the settling band must be > 0 on every joint, got {values.tolist()}")
+    return values
+
+
+def metrics(result, band=0.04, after: float = 0.0) -> dict:
+    """Dict of per-joint arrays; see the module doc."""
+    keep = result.t >= after
+    if not keep.any():
+        raise InputError(f"after = {after} s leaves no sample of a run of {result.t[-1]:g} s")
+    e, tau, t = result.e[keep], result.tau, result.t
+    duration = t[-1] - t[0]
+    out = {
+        "rmse": np.sqrt(np.mean(e**2, axis=0)),
+        "mse": np.mean(e**2, axis=0),
+        "max_error": np.abs(e).max(axis=0),
+        "settling_time": settling_time(t, result.e, _band(result, band)),
+        "rms_torque": np.sqrt(np.mean(tau**2, axis=0)),
+        "chattering": np.abs(np.diff(tau, axis=0)).sum(axis=0) / duration if duration > 0 else np.zeros(tau.shape[1]),
+    }
+    if result.d_hat is None or result.d_true is None:
+        out["observer_error_rms"] = np.full(tau.shape[1], np.nan)
+    else:
+        out["observer_error_rms"] = np.sqrt(np.mean((result.d_true - result.d_hat)[keep] ** 2, axis=0))
+    return out

@@ -1,0 +1,147 @@
+"""The paper's simulation study (section 4, Table 2), reproduced on both paper models:
+eq. (28) with Table 1 (:class:`adsmc.PaperTwoDof`) and the URDF fixture ``paper_2dof``.
+
+Scenario (GUIDE §1-2): q(0) = (0.05, 0.1) rad, v(0) = 0; the paper's d1 and d2; the
+sensor returns v = x2; ADSMC with the paper's gains and sat; classic SMC (30) with sgn.
+What the paper leaves open, and our choice (printed with the results):
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .controllers import ADSMC, ClassicSMC
+from .disturbances import Sensor, paper_disturbance
+from .dynamics import PaperTwoDof
+from .io import write_atomic
+from .robots import load_robot
+from .simulate import simulate
+from .trajectories import Sinusoid
+
+__all__ = ["CHOICES", "PAPER_TABLE2", "paper_runs", "paper_table", "run_paper_study"]
+
+#: Table 2 of the paper, joint 1 / joint 2: settling time [s] and "E_MSE (rad)", an RMS
+PAPER_TABLE2 = {
+    "smc": {"settling_time": [0.5384, 0.4544], "e_mse": [0.01976, 0.01843]},
+    "adsmc": {"settling_time": [0.01774, 0.03014], "e_mse": [0.002778, 0.004691]},
+}
+Q0, V0 = (0.05, 0.1), (0.0, 0.0)
+DURATION = 10.0
+STEADY_AFTER = 1.0  # [s]: the RMSE is also split into t < 1 s (transient) and t >= 1 s
+
+CHOICES = (
+    "desired trajectory q_d(t) = (sin t, sin t) rad (Figure 2 is not in the text)",
+    f"run length {DURATION:g} s, controller at 1 kHz with zero-order hold, plant by RK4 (solver not given)",
+    "classic SMC: f_mid = 0, f_half = max |d2_i| along the reference (f_p, f_m not given)",
+    "settling time: first time after which |e| stays within 4 % of the peak |q_d| (definition not given)",
+    "E_MSE (rad) compared with our RMSE; the MSE [rad^2] is given beside it",
+    "d2 = (0.01 sin 0.5t / m11(q), 0.01 cos 0.5t / m22(q)) with M of the model being simulated",
+)
+
+MODELS = ("PaperTwoDof", "paper_2dof")
+
+
+def _model(name: str):
+    return PaperTwoDof() if name == "PaperTwoDof" else load_robot("paper_2dof")
+
+
+def _f_half(model, reference, duration: float) -> np.ndarray:
+    """The bound of |d2_i| along the reference: SMC's f_half (GUIDE §2.5)."""
+    d2 = paper_disturbance(model).d2
+    times = np.linspace(0.0, duration, 2001)
+    q_d = reference.sample(times)[0]
+    return np.abs([d2(t, q, None) for t, q in zip(times, q_d)]).max(axis=0)
+
+
+def paper_runs(duration: float = DURATION, models=MODELS):
+    """Yield (model name, controller name, Result) for every model and both controllers."""
+    for name in models:
+        model = _model(name)
+        reference = Sinusoid(np.zeros(2), 1.0, 1 / (2 * math.pi))  # sin t
+        controllers = {"adsmc": ADSMC(model), "smc": ClassicSMC(model, f_half=_f_half(model, reference, duration))}
+        for label, controller in controllers.items():
+            result = simulate(
+                model, controller, reference, duration, q0=Q0, v0=V0,
+                disturbance=paper_disturbance(model), sensor=Sensor(velocity="state"),
+            )
+            yield name, label, result
+
+
+def _row(model: str, controller: str, result) -> dict:
+    whole, steady = result.metrics(), result.metrics(after=STEADY_AFTER)
+    transient = np.sqrt(np.mean(result.e[result.t < STEADY_AFTER] ** 2, axis=0))
+    row = {"model": model, "controller": controller}
+    row.update({key: value.tolist() for key, value in whole.items()})
+    row["rmse_transient"] = transient.tolist()
+    row["rmse_steady"] = steady["rmse"].tolist()
+    return row
+
+
+def _estimate_of_steady_error(controller: str) -> list[float]:
+    """GUIDE §2.7: the steady error amplitude under d1 = (0.1, 0.05) cos 0.5t with v = x2,
+    as an RMS: d1 / c for SMC, d1 / (1 + h / Delta) for ADSMC."""
+    d1 = np.array([0.1, 0.05])
+    gain = 4.0 if controller == "smc" else 1 + 2.0 / 0.01
+    return (d1 / gain / math.sqrt(2)).tolist()
+
+
+def paper_table(rows: list[dict]) -> str:
+    """Table 2 side by side with the paper's values."""
+    def fmt(x):
+        return "never" if x is None or not math.isfinite(x) else f"{x:.4g}"
+
+    lines = [
+        f"{'model':<12} {'ctrl':<6} {'joint':>5} {'settling [s]':>13} {'paper':>8} {'RMSE [rad]':>11} {'paper':>8} "
+        f"{'MSE [rad²]':>11} {'RMSE t<1s':>10} {'RMSE t>=1s':>11} {'estimate':>9}"
+    ]
+    for row in rows:
+        paper = PAPER_TABLE2[row["controller"]]
+        estimate = _estimate_of_steady_error(row["controller"])
+        for j in range(2):
+            lines.append(
+                f"{row['model']:<12} {row['controller']:<6} {j + 1:>5} {fmt(row['settling_time'][j]):>13} "
+                f"{paper['settling_time'][j]:>8.4g} {row['rmse'][j]:>11.4g} {paper['e_mse'][j]:>8.4g} "
+                f"{row['mse'][j]:>11.3g} {row['rmse_transient'][j]:>10.4g} {row['rmse_steady'][j]:>11.4g} {estimate[j]:>9.3g}"
+            )
+    lines.append("estimate: steady RMS error from d1 alone (GUIDE §2.7): d1/(c sqrt 2) for SMC, d1/((1 + h/Delta) sqrt 2) for ADSMC")
+    return "\n".join(lines)
+
+
+def _json_ready(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, list):
+        return [_json_ready(x) for x in value]
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    return value
+
+
+def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures: bool = True, duration: float = DURATION, echo=print) -> dict:
+    """Run the study, print the table and our choices, write the figures into ``out_dir``
+    and, with ``json_path``, every printed number. Returns the JSON document."""
+    out_dir = Path(out_dir)
+    if figures:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for model, controller, result in paper_runs(duration):
+        rows.append(_row(model, controller, result))
+        if figures:
+            from .plots import save_figure
+
+            save_figure(result.plot(zoom=(0.0, 0.5)), out_dir / f"{model}_{controller}.png")
+    echo("The paper's study (Liu, Liu, Sheng 2020, Table 2) on eq. (28) and on the URDF fixture")
+    echo(paper_table(rows))
+    echo("Our choices where the paper is silent:")
+    for choice in CHOICES:
+        echo(f"  - {choice}")
+    if figures:
+        echo(f"Figures: {out_dir}/")
+    document = _json_ready({"runs": rows, "paper": PAPER_TABLE2, "choices": list(CHOICES), "duration": duration})
+    if json_path is not None:
+        write_atomic(json_path, json.dumps(document, indent=2) + "\n")
+    return document

@@ -1,0 +1,188 @@
+"""Reference trajectories ``ref(t) -> (q_d, v_d, a_d)`` with exact derivatives.
+
+Each reference is a tangent-space offset ``dq(t)`` (length nv) from an origin
+configuration (length nq): ``q_d = origin (+) dq(t)``, ``v_d = dq'(t)``, ``a_d = dq''(t)``.
+For robots with nq == nv that is plain addition; for continuous joints pass ``robot=`` so
+the offset is applied with the robot's ``integrate`` (on the circle). Units: rad (m for
+prismatic joints), rad/s, rad/s^2; frequencies in Hz.
+
+``sample(times)`` evaluates many instants at once (one numpy call per quantity);
+``check_limits(robot, times)`` refuses a reference that leaves a joint's position limits.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .checks import as_vector
+from .errors import InputError
+
+__all__ = ["MultiSine", "Quintic", "Reference", "Sinusoid", "Spline", "TrajectoryError"]
+
+
+class TrajectoryError(InputError):
+    """A reference is malformed or leaves the robot's joint limits."""
+
+
+def _vector(name: str, value, size: int | None = None) -> np.ndarray:
+    array = np.atleast_1d(np.asarray(value, dtype=float))
+    if size is not None and array.shape == (1,):
+        array = np.full(size, array[0])
+    return as_vector(name, array, array.size if size is None else size)
+
+
+class Reference(ABC):
+    """A joint-space reference: ``origin`` (+) ``dq(t)``; subclasses give ``_offset``."""
+
+    origin: np.ndarray
+    nv: int
+    robot = None
+
+    def _bind(self, robot) -> None:
+        """Check ``origin`` against ``robot`` (or nq == nv without one)."""
+        self.robot = robot
+        if robot is None:
+            if self.origin.size != self.nv:
+                raise TrajectoryError(
+                    f"a configuration of {self.origin.size} values for {self.nv} joint velocities needs robot= "
+                    "(continuous joints): pass the robot"
+                )
+        else:
+            self.origin = as_vector("configuration", self.origin, robot.nq)
+            if self.nv != robot.nv:
+                raise TrajectoryError(f"the reference moves {self.nv} joints, {robot.name!r} has {robot.nv}")
+
+    @abstractmethod
+    def _offset(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(dq, dq', dq'') at times ``t`` (shape (N,)), each of shape (N, nv)."""
+
+    def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, v_d, a_d) at every time in ``times`` [s]: shapes (N, nq), (N, nv), (N, nv)."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        dq, v, a = self._offset(times)
+        if self.robot is None:
+            q = self.origin + dq
+        else:
+            q = np.array([self.robot.integrate(self.origin, row) for row in dq])
+        return q, v, a
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, v, a = self.sample([t])
+        return q[0], v[0], a[0]
+
+    def check_limits(self, robot, times) -> None:
+        """Refuse the reference if q_d leaves a joint's position limits at any of ``times``
+        (continuous joints have none)."""
+        layout = robot.tangent_layout()
+        q_d = self.sample(times)[0]
+        times = np.atleast_1d(times)
+        for i, name in enumerate(robot.joint_names):
+            if layout is not None and layout[i, 1] == 1:
+                continue
+            index = i if layout is None else layout[i, 0]
+            low, high = robot.lower_position_limit[index], robot.upper_position_limit[index]
+            outside = np.flatnonzero((q_d[:, index] < low) | (q_d[:, index] > high))
+            if outside.size:
+                k = outside[0]
+                raise TrajectoryError(
+                    f"the reference leaves joint {name!r}'s limits [{low:g}, {high:g}] at t = {times[k]:g} s: "
+                    f"q_d = {q_d[k, index]:.6g}"
+                )
+
+
+class Sinusoid(Reference):
+    """``q_d(t) = center (+) amplitude sin(2 pi frequency t + phase)``.
+
+    center : configuration [rad, m] (length nq); amplitude [rad, m], frequency [Hz] and
+    phase [rad] a number or one per joint.
+    """
+
+    def __init__(self, center, amplitude, frequency, phase=0.0, robot=None):
+        self.origin = _vector("center", center)
+        nv = robot.nv if robot is not None else self.origin.size
+        self.amplitude = _vector("amplitude", amplitude, nv)
+        self.frequency = _vector("frequency", frequency, nv)
+        self.phase = _vector("phase", phase, nv)
+        if np.any(self.frequency < 0):
+            raise TrajectoryError(f"frequency must be >= 0 for every joint, got {self.frequency.tolist()}")
+        self.nv = nv
+        self._bind(robot)
+
+    def _offset(self, t):
+        omega = 2 * np.pi * self.frequency
+        angle = np.outer(t, omega) + self.phase
+        return self.amplitude * np.sin(angle), self.amplitude * omega * np.cos(angle), -self.amplitude * omega**2 * np.sin(angle)
+
+
+class MultiSine(Reference):
+    """A sum of sinusoids about ``center``: ``components`` is a list of
+    ``(amplitude, frequency, phase)`` triples, each entry a number or one per joint."""
+
+    def __init__(self, center, components, robot=None):
+        self.origin = _vector("center", center)
+        if not components:
+            raise TrajectoryError("MultiSine needs at least one (amplitude, frequency, phase) component")
+        self.parts = [Sinusoid(np.zeros(robot.nv if robot is not None else self.origin.size), *part) for part in components]
+        self.nv = self.parts[0].nv
+        self._bind(robot)
+
+    def _offset(self, t):
+        offsets = [part._offset(t) for part in self.parts]
+        return tuple(sum(values) for values in zip(*offsets))
+
+
+class Quintic(Reference):
+    """Point to point from ``start`` to ``goal`` (configurations) in ``duration`` [s] with
+    zero velocity and acceleration at both ends (the minimum-jerk quintic); holds ``goal``
+    afterwards and ``start`` before t = 0."""
+
+    def __init__(self, start, goal, duration, robot=None):
+        self.origin = _vector("start", start)
+        goal = _vector("goal", goal, self.origin.size)
+        if not (np.isfinite(duration) and duration > 0):
+            raise TrajectoryError(f"duration must be > 0, got {duration}")
+        self.duration = float(duration)
+        self.distance = goal - self.origin if robot is None else robot.difference(self.origin, goal)
+        self.nv = self.distance.size
+        self._bind(robot)
+
+    def _offset(self, t):
+        T = self.duration
+        x = np.clip(t / T, 0.0, 1.0)[:, None]
+        moving = ((t > 0) & (t < T))[:, None]
+        s = x**3 * (10 - 15 * x + 6 * x**2)
+        ds = np.where(moving, 30 * x**2 * (1 - x) ** 2 / T, 0.0)
+        dds = np.where(moving, 60 * x * (1 - x) * (1 - 2 * x) / T**2, 0.0)
+        return s * self.distance, ds * self.distance, dds * self.distance
+
+
+class Spline(Reference):
+    """A C2 cubic spline (scipy ``CubicSpline``, clamped: zero velocity at both ends)
+    through ``waypoints`` (configurations, one row each) at increasing ``times`` [s];
+    holds the end points outside [times[0], times[-1]]."""
+
+    def __init__(self, times, waypoints, robot=None):
+        times = np.asarray(times, dtype=float)
+        waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
+        if times.ndim != 1 or times.size < 2 or times.size != waypoints.shape[0]:
+            raise TrajectoryError(
+                f"Spline needs at least 2 times and one waypoint per time, got {times.size} times and {waypoints.shape[0]} waypoints"
+            )
+        if not (np.all(np.isfinite(times)) and np.all(np.diff(times) > 0)):
+            raise TrajectoryError(f"Spline times must be finite and strictly increasing, got {times.tolist()}")
+        if not np.all(np.isfinite(waypoints)):
+            raise TrajectoryError("Spline waypoints must be finite")
+        self.origin = waypoints[0].copy()
+        offsets = waypoints - self.origin if robot is None else np.array([robot.difference(self.origin, w) for w in waypoints])
+        self.nv = offsets.shape[1]
+        self.start, self.end = times[0], times[-1]
+        self._spline = CubicSpline(times, offsets, bc_type="clamped")
+        self._bind(robot)
+
+    def _offset(self, t):
+        inside = ((t > self.start) & (t < self.end))[:, None]
+        clamped = np.clip(t, self.start, self.end)
+        return self._spline(clamped), np.where(inside, self._spline(clamped, 1), 0.0), np.where(inside, self._spline(clamped, 2), 0.0)
