@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from .errors import AdsmcError
-from .io import write_atomic
+from .io import check_writable, write_atomic
 from .robots import bundled_robots, load_robot
 
 __all__ = ["main"]
@@ -129,6 +129,8 @@ def _run(args) -> int:
     from .scenario import CONTROLLERS, run_scenario, scenario_table
 
     robot = load_robot(args.robot)
+    if args.json:
+        check_writable(args.json)
     names = tuple(CONTROLLERS) if args.controller == "all" else (args.controller,)
     rows, plant = [], ""
     for name, plant, result in run_scenario(robot, names, duration=args.duration):

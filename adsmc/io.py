@@ -8,7 +8,17 @@ from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["write_atomic"]
+__all__ = ["check_writable", "write_atomic"]
+
+
+def check_writable(path: str | Path) -> None:
+    """Refuse, before any work is done, an output path whose folder does not exist or
+    cannot be written."""
+    folder = Path(path).parent
+    if not folder.is_dir():
+        raise OutputError(f"cannot write {path}: No such file or directory ({folder})")
+    if not os.access(folder, os.W_OK):
+        raise OutputError(f"cannot write {path}: Permission denied ({folder})")
 
 
 def write_atomic(path: str | Path, content: str | bytes) -> Path:

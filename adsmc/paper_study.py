@@ -17,7 +17,7 @@ import numpy as np
 from .controllers import ADSMC, ClassicSMC
 from .disturbances import Sensor, paper_disturbance
 from .dynamics import PaperTwoDof
-from .io import write_atomic
+from .io import check_writable, write_atomic
 from .robots import load_robot
 from .simulate import simulate
 from .trajectories import Sinusoid
@@ -71,9 +71,15 @@ def paper_runs(duration: float = DURATION, models=MODELS):
             yield name, label, result
 
 
+def _split(duration: float) -> float:
+    """Where the RMSE is split into transient and steady parts [s]."""
+    return min(STEADY_AFTER, duration / 2)
+
+
 def _row(model: str, controller: str, result) -> dict:
-    whole, steady = result.metrics(), result.metrics(after=STEADY_AFTER)
-    transient = np.sqrt(np.mean(result.e[result.t < STEADY_AFTER] ** 2, axis=0))
+    split = _split(result.t[-1])
+    whole, steady = result.metrics(), result.metrics(after=split)
+    transient = np.sqrt(np.mean(result.e[result.t < split] ** 2, axis=0))
     row = {"model": model, "controller": controller}
     row.update({key: value.tolist() for key, value in whole.items()})
     row["rmse_transient"] = transient.tolist()
@@ -89,14 +95,14 @@ def _estimate_of_steady_error(controller: str) -> list[float]:
     return (d1 / gain / math.sqrt(2)).tolist()
 
 
-def paper_table(rows: list[dict]) -> str:
+def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
     """Table 2 side by side with the paper's values."""
     def fmt(x):
         return "never" if x is None or not math.isfinite(x) else f"{x:.4g}"
 
     lines = [
         f"{'model':<12} {'ctrl':<6} {'joint':>5} {'settling [s]':>13} {'paper':>8} {'RMSE [rad]':>11} {'paper':>8} "
-        f"{'MSE [rad²]':>11} {'RMSE t<1s':>10} {'RMSE t>=1s':>11} {'estimate':>9}"
+        f"{'MSE [rad²]':>11} {f'RMSE t<{split:g}s':>10} {f'RMSE t>={split:g}s':>11} {'estimate':>9}"
     ]
     for row in rows:
         paper = PAPER_TABLE2[row["controller"]]
@@ -125,6 +131,8 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
     """Run the study, print the table and our choices, write the figures into ``out_dir``
     and, with ``json_path``, every printed number. Returns the JSON document."""
     out_dir = Path(out_dir)
+    if json_path is not None:
+        check_writable(json_path)
     if figures:
         out_dir.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -135,7 +143,7 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
 
             save_figure(result.plot(zoom=(0.0, 0.5)), out_dir / f"{model}_{controller}.png")
     echo("The paper's study (Liu, Liu, Sheng 2020, Table 2) on eq. (28) and on the URDF fixture")
-    echo(paper_table(rows))
+    echo(paper_table(rows, _split(duration)))
     echo("Our choices where the paper is silent:")
     for choice in CHOICES:
         echo(f"  - {choice}")

@@ -37,6 +37,8 @@ __all__ = ["Result", "SimulationError", "simulate"]
 MODES = ("sampled", "continuous")
 #: a velocity beyond this [rad/s] is taken as divergence
 DIVERGED = 1e6
+#: reference samples computed at once in sampled mode
+CHUNK = 4096
 
 
 class SimulationError(AdsmcError, RuntimeError):
@@ -137,11 +139,20 @@ class _Setup:
         d1 = self.d1(t, q, v)
         return v if d1 is None else v + d1
 
+    def integrate(self, q, dq) -> np.ndarray:
+        """q (+) dq on the plant; plain addition where nq == nv."""
+        return q + dq if self.vector_space else self.plant.integrate(q, dq)
+
+    @property
+    def vector_space(self) -> bool:
+        return self.plant.nq == self.plant.nv
+
     def saturate(self, tau: np.ndarray) -> np.ndarray:
         return tau if self.limit is None else np.clip(tau, -self.limit, self.limit)
 
     def check(self, t, q, v) -> None:
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.abs(v).max() < DIVERGED):
+        speed = max(map(abs, v.tolist()))  # nan compares false: caught below with inf
+        if not (math.isfinite(sum(q.tolist())) and math.isfinite(speed) and speed < DIVERGED):
             raise SimulationError(
                 f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
             )
@@ -289,14 +300,15 @@ class _Recorder:
 def _sampled(setup: _Setup):
     plant, controller, sensor = setup.plant, setup.controller, setup.sensor
     steps, dt, h = setup.steps, setup.dt, setup.dt / setup.substeps
-    times = np.arange(steps + 1) * dt
-    Q_d, V_d, A_d = setup.reference.sample(times)
     record = _Recorder(setup)
     rng = np.random.default_rng(sensor.seed)
     delayed = []  # measurements waiting out the sensor's delay
     q, v = setup.q0.copy(), setup.v0.copy()
     for k in range(steps + 1):
-        t = times[k]
+        if k % CHUNK == 0:  # the reference, sampled a chunk at a time so long runs stay small
+            times = np.arange(k, min(k + CHUNK, steps + 1) + 1) * dt
+            Q_d, V_d, A_d = setup.reference.sample(times[:-1])
+        t, c = times[k % CHUNK], k % CHUNK
         q_m, v_m = q, v
         if sensor.velocity == "derivative":
             v_m = setup.velocity(t, q, v)
@@ -304,12 +316,12 @@ def _sampled(setup: _Setup):
         if sensor.delay:
             delayed.append((q_m, v_m))
             q_m, v_m = delayed.pop(0) if len(delayed) > sensor.delay else delayed[0]
-        tau = setup.saturate(controller.compute(t, q_m, v_m, Q_d[k], V_d[k], A_d[k]))
+        tau = setup.saturate(controller.compute(t, q_m, v_m, Q_d[c], V_d[c], A_d[c]))
         a = setup.acceleration(t, q, v, tau)
         if k % record.every == 0:
             i = k // record.every
             record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau
-            record.q_d[i], record.v_d[i], record.e[i] = Q_d[k], V_d[k], plant.difference_unchecked(Q_d[k], q)
+            record.q_d[i], record.v_d[i], record.e[i] = Q_d[c], V_d[c], plant.difference_unchecked(Q_d[c], q)
             if setup.observer:
                 record.d_hat[i], record.gamma_hat[i] = controller.d_hat, controller.gamma_hat
                 record.d_true[i] = setup.d_true(t, q, v, q_m, v_m, tau, a)
@@ -318,21 +330,21 @@ def _sampled(setup: _Setup):
         for j in range(setup.substeps):
             s = t + j * h
             q, v = _rk4(setup, s, q, v, tau, h, a if j == 0 else setup.acceleration(s, q, v, tau))
-        setup.check(times[k + 1], q, v)
+        setup.check(times[c + 1], q, v)
     return record.rows()
 
 
 def _rk4(setup: _Setup, t, q, v, tau, h, a1):
     """One classic RK4 step of the plant over ``h`` with the torque held; a1 = v'(t)."""
-    plant = setup.plant
+    integrate = setup.integrate
     dq1 = setup.velocity(t, q, v)
-    q2, v2 = plant.integrate(q, 0.5 * h * dq1), v + 0.5 * h * a1
+    q2, v2 = integrate(q, 0.5 * h * dq1), v + 0.5 * h * a1
     dq2, a2 = setup.velocity(t + 0.5 * h, q2, v2), setup.acceleration(t + 0.5 * h, q2, v2, tau)
-    q3, v3 = plant.integrate(q, 0.5 * h * dq2), v + 0.5 * h * a2
+    q3, v3 = integrate(q, 0.5 * h * dq2), v + 0.5 * h * a2
     dq3, a3 = setup.velocity(t + 0.5 * h, q3, v3), setup.acceleration(t + 0.5 * h, q3, v3, tau)
-    q4, v4 = plant.integrate(q, h * dq3), v + h * a3
+    q4, v4 = integrate(q, h * dq3), v + h * a3
     dq4, a4 = setup.velocity(t + h, q4, v4), setup.acceleration(t + h, q4, v4, tau)
-    return plant.integrate(q, h / 6 * (dq1 + 2 * dq2 + 2 * dq3 + dq4)), v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    return integrate(q, h / 6 * (dq1 + 2 * dq2 + 2 * dq3 + dq4)), v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
 
 
 def _continuous(setup: _Setup, rtol: float, atol: float):

@@ -57,6 +57,13 @@ def test_robots_accepts_a_urdf_path(tmp_path):
         (["robots", "ur5", "--json", "/nonexistent-dir/out.json"],
          "adsmc: error: cannot write /nonexistent-dir/out.json: No such file or directory (/nonexistent-dir)"),
         ([], "adsmc: error: the following arguments are required: command"),
+        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), "
+         "a path to a .urdf or a path to a robot file (.toml)"),
+        (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: invalid choice: 'pid'"),
+        (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0, got '-1'"),
+        (["paper", "--duration", "abc"], "adsmc: error: argument --duration: expected a number > 0, got 'abc'"),
+        (["paper", "--no-figures", "--duration", "0.01", "--json", "/nonexistent-dir/p.json"],
+         "adsmc: error: cannot write /nonexistent-dir/p.json: No such file or directory (/nonexistent-dir)"),
     ],
 )
 def test_bad_arguments_print_one_line_and_exit_2(args, message):
@@ -64,7 +71,8 @@ def test_bad_arguments_print_one_line_and_exit_2(args, message):
     result = run(*args)
     assert result.returncode == 2
     assert result.stderr.startswith(message) and result.stderr.count("\n") == 1
-    if not message.startswith(("adsmc: error: argument", "adsmc: error: unrecognized", "adsmc: error: the following")):
+    if not message.startswith(("adsmc: error: argument command", "adsmc: error: unrecognized", "adsmc: error: the following",
+                               "adsmc: error: argument --controller")):
         assert result.stderr == message + "\n"
     assert "Traceback" not in result.stdout + result.stderr
 
@@ -72,3 +80,32 @@ def test_bad_arguments_print_one_line_and_exit_2(args, message):
 def test_module_entry_point_matches_the_console_script():
     result = subprocess.run([sys.executable, "-m", "adsmc.cli", "robots", "paper_2dof"], capture_output=True, text=True)
     assert result.returncode == 0 and result.stdout.startswith("paper_2dof: ")
+
+
+def test_paper_prints_table2_beside_the_papers_values_and_writes_every_number(tmp_path):
+    out = tmp_path / "paper.json"
+    result = subprocess.run([sys.executable, "-m", "adsmc.cli", "paper", "--json", str(out)], cwd=tmp_path,
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    document = json.loads(out.read_text())
+    runs = {(run["model"], run["controller"]): run for run in document["runs"]}
+    assert set(runs) == {(m, c) for m in ("PaperTwoDof", "paper_2dof") for c in ("adsmc", "smc")}
+    for (model, controller), run in runs.items():
+        for key in ("rmse", "mse", "settling_time", "rmse_transient", "rmse_steady"):
+            assert len(run[key]) == 2
+        for joint in range(2):  # every number in the JSON is the one printed
+            assert f"{run['rmse'][joint]:.4g}" in result.stdout
+    assert all(runs[m, "adsmc"]["rmse"][j] < runs[m, "smc"]["rmse"][j] for m in ("PaperTwoDof", "paper_2dof") for j in range(2))
+    assert "desired trajectory q_d(t) = (sin t, sin t) rad" in result.stdout
+    figures = sorted(p.name for p in (tmp_path / "adsmc-paper").iterdir())
+    assert figures == ["PaperTwoDof_adsmc.png", "PaperTwoDof_smc.png", "paper_2dof_adsmc.png", "paper_2dof_smc.png"]
+
+
+def test_run_compares_the_controllers_on_a_robot_files_scenario(tmp_path):
+    out = tmp_path / "run.json"
+    result = run("run", "ur5", "--duration", "0.3", "--json", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "2 kg payload at tool0" in result.stdout and "torque limits from the URDF" in result.stdout
+    document = json.loads(out.read_text())
+    assert [r["controller"] for r in document["runs"]] == ["adsmc", "smc", "ctc"]
+    assert all(len(r["rmse"]) == 6 for r in document["runs"])

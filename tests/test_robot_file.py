@@ -39,7 +39,7 @@ def test_paths_are_resolved_relative_to_the_robot_file(tmp_path, monkeypatch):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, eq28)"),
+        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, scenario, eq28)"),
         (VALID.replace("urdf =", "urfd ="),
          "unknown key 'model.urfd' (expected one of: urdf, example_robot_data, package_dirs)"),
         (VALID + "[defaults]\nhoem = [0.0]\n", "unknown key 'defaults.hoem' (expected one of: home)"),

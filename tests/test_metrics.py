@@ -1,0 +1,55 @@
+"""Metrics (adsmc.metrics) and the paper's figures (adsmc.plots) on hand-made results."""
+
+import numpy as np
+import pytest
+
+import adsmc
+from adsmc.plots import save_figure
+
+
+def made_result(e, tau, t, q_d, d_hat=None, d_true=None):
+    n = e.shape[1]
+    return adsmc.Result(
+        t=t, q=q_d + e, v=np.zeros_like(e), tau=tau, q_d=q_d, v_d=np.zeros_like(e), e=e,
+        d_hat=d_hat, d_true=d_true, gamma_hat=None, q_d_offset=q_d,
+        joint_names=tuple(f"j{i}" for i in range(n)), robot="hand", controller="none", mode="sampled", dt=t[1] - t[0],
+    )
+
+
+def test_metrics_by_hand():
+    t = np.linspace(0.0, 2.0, 201)
+    q_d = np.column_stack([np.sin(t), 2 * np.sin(t)])  # peaks 0.909 and 1.819: bands 0.0364, 0.0727
+    e = np.column_stack([0.1 * np.exp(-5 * t), np.where(t < 1.5, 0.2, 0.0)])
+    tau = np.column_stack([np.where(np.arange(t.size) % 2, 1.0, -1.0), np.ones_like(t)])
+    m = made_result(e, tau, t, q_d, d_hat=np.zeros_like(e), d_true=np.ones_like(e)).metrics()
+    np.testing.assert_allclose(m["rmse"], np.sqrt(np.mean(e**2, axis=0)))
+    np.testing.assert_allclose(m["mse"], np.mean(e**2, axis=0))
+    np.testing.assert_allclose(m["max_error"], [0.1, 0.2])
+    band = 0.04 * np.abs(q_d).max(axis=0)
+    first_inside = t[np.flatnonzero(0.1 * np.exp(-5 * t) <= band[0])[0]]
+    np.testing.assert_allclose(m["settling_time"], [first_inside, 1.5])
+    np.testing.assert_allclose(m["chattering"], [2.0 * 200 / 2.0, 0.0])  # |jump| 2 each of 200 steps over 2 s
+    np.testing.assert_allclose(m["rms_torque"], [1.0, 1.0])
+    np.testing.assert_allclose(m["observer_error_rms"], [1.0, 1.0])
+
+
+def test_settling_never_and_absolute_bands():
+    t = np.linspace(0.0, 1.0, 11)
+    e = np.column_stack([np.full(11, 0.5), np.zeros(11)])
+    result = made_result(e, np.zeros_like(e), t, np.ones_like(e))
+    assert result.metrics()["settling_time"].tolist() == [np.inf, 0.0]
+    assert result.metrics(band={"absolute": 0.6})["settling_time"].tolist() == [0.0, 0.0]
+    with pytest.raises(adsmc.InputError) as caught:
+        result.metrics(band=1.5)
+    assert str(caught.value) == "band must be a fraction in (0, 1) of the reference's peak |q_d|, got 1.5"
+
+
+def test_figure_of_a_run_has_the_papers_panels(tmp_path, fixture_robot):
+    result = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.3, 0.5), 1.0, q0=[0.1, 0])
+    figure = result.plot()
+    assert len(figure.axes) == 4 * 2  # q, e, tau, D rows for 2 joints
+    assert [len(axis.child_axes) for axis in figure.axes] == [0, 0, 0, 0, 1, 1, 0, 0]  # the torque insets
+    path = save_figure(figure, tmp_path / "run.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    smc = adsmc.simulate(fixture_robot, adsmc.ClassicSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.3, 0.5), 1.0)
+    assert len(smc.plot().axes) == 3 * 2  # no observer, no D row

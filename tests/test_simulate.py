@@ -1,0 +1,197 @@
+"""Closed-loop simulation (adsmc.simulate): the paper scenario, both modes, sensors,
+actuators, friction, payload, divergence, decimation and bad arguments."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import adsmc
+from adsmc.paper_study import paper_runs
+
+SIN_T = adsmc.Sinusoid([0.0, 0.0], 1.0, 1 / (2 * np.pi))  # the paper scenario's q_d = (sin t, sin t)
+
+
+@pytest.fixture(scope="module")
+def paper_results():
+    return {(model, controller): result for model, controller, result in paper_runs()}
+
+
+@pytest.mark.parametrize("model", ["PaperTwoDof", "paper_2dof"])
+def test_adsmc_beats_classic_smc_on_the_paper_scenario(paper_results, model):
+    adsmc_rmse = paper_results[model, "adsmc"].metrics()["rmse"]
+    smc_rmse = paper_results[model, "smc"].metrics()["rmse"]
+    assert np.all(adsmc_rmse < smc_rmse)
+    # measured 0.12 and 0.34 (the paper's ratios: 0.14 and 0.25)
+    assert np.all(adsmc_rmse / smc_rmse < [0.2, 0.5])
+
+
+# With v = x2, SMC holds s = c e + (v - v_d) = 0 while e' = (v - v_d) + d1: e' = -c e + d1, so
+# e follows d1 = A cos 0.5t through a first-order lag, peak A / sqrt(c^2 + 0.25) (GUIDE §2.7: ~ d1 / c)
+D1_PEAK = np.array([0.1, 0.05]) / np.sqrt(4.0**2 + 0.5**2)
+
+
+def test_classic_smc_keeps_the_steady_error_d1_over_c(paper_results):
+    """GUIDE §2.7: with v = x2, d1 = 0.1 cos 0.5t is invisible to SMC's velocity feedback."""
+    steady = paper_results["PaperTwoDof", "smc"].metrics(after=2.0)["max_error"][0]
+    assert steady == pytest.approx(D1_PEAK[0], rel=0.1)
+
+
+def test_the_observer_tracks_the_true_lumped_disturbance(paper_results):
+    result = paper_results["PaperTwoDof", "adsmc"]
+    late = result.t >= 1.0
+    size = np.sqrt(np.mean(result.d_true[late] ** 2, axis=0))
+    error = result.metrics(after=1.0)["observer_error_rms"]
+    assert np.all(error <= 0.06 * size)  # measured 3 % and 4 %: the lag |D'| / delta
+
+
+def test_sampled_and_continuous_modes_agree_on_the_paper_scenario():
+    paper = adsmc.PaperTwoDof()
+    runs = {
+        mode: adsmc.simulate(paper, adsmc.ADSMC(paper), SIN_T, 3.0, q0=[0.05, 0.1], v0=[0, 0],
+                             disturbance=adsmc.paper_disturbance(paper), mode=mode)
+        for mode in ("sampled", "continuous")
+    }
+    sampled, continuous = runs["sampled"], runs["continuous"]
+    gap = np.abs(sampled.q - continuous.q)
+    assert gap.max() <= 2e-3  # the 1 ms zero-order hold during the initial transient (measured 8e-4)
+    assert gap[sampled.t >= 1.0].max() <= 1e-5  # then the two coincide (measured 7e-7)
+    np.testing.assert_allclose(sampled.metrics()["rmse"], continuous.metrics()["rmse"], rtol=0.02)
+    np.testing.assert_allclose(sampled.d_hat[-1], continuous.d_hat[-1], rtol=5e-3)  # measured 2.6e-3
+
+
+def test_a_velocity_sensor_on_dq_dt_sees_the_mismatched_disturbance():
+    paper = adsmc.PaperTwoDof()
+    d1_only = adsmc.Disturbance(d1=lambda t, q, v: np.array([0.1 * np.cos(0.5 * t), 0.05 * np.cos(0.5 * t)]))
+    peak = {  # over t in [2, 8] s, which holds the peak of |cos 0.5t| at t = 2 pi
+        sensor: adsmc.simulate(paper, adsmc.ClassicSMC(paper), SIN_T, 8.0, disturbance=d1_only,
+                               sensor=adsmc.Sensor(velocity=sensor)).metrics(after=2.0)["max_error"]
+        for sensor in ("state", "derivative")
+    }
+    np.testing.assert_allclose(peak["state"], D1_PEAK, rtol=0.05)
+    assert np.all(peak["derivative"] < 0.1 * peak["state"])
+
+
+def test_actuator_saturation_bounds_the_applied_torque(fixture_robot):
+    result = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.5, 1.0), 1.0,
+                            q0=[0.2, -0.2], torque_limit=[0.05, 0.05])
+    assert np.abs(result.tau).max() == pytest.approx(0.05)
+    free = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.5, 1.0), 1.0, q0=[0.2, -0.2])
+    assert np.abs(free.tau).max() > 0.1  # the limit was active
+
+
+def test_friction_and_payload_are_felt_by_the_plant_only(ur5):
+    reference = adsmc.Sinusoid(ur5.home, 0.2, 0.5, robot=ur5)
+    nominal = adsmc.simulate(ur5, adsmc.ComputedTorque(ur5), reference, 1.0)
+    loaded = adsmc.simulate(ur5, adsmc.ComputedTorque(ur5), reference, 1.0, plant=ur5.with_payload(2.0, "tool0"),
+                            friction=adsmc.Friction.of(ur5, viscous=1.0, coulomb=0.5))
+    assert nominal.metrics()["rmse"].max() < 1e-3
+    assert loaded.metrics()["rmse"].max() > 10 * nominal.metrics()["rmse"].max()
+    robust = adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 1.0, plant=ur5.with_payload(2.0, "tool0"),
+                            friction=adsmc.Friction.of(ur5, viscous=1.0, coulomb=0.5))
+    assert robust.metrics()["rmse"].max() < 0.3 * loaded.metrics()["rmse"].max()  # measured 0.23
+
+
+def test_noise_quantization_and_delay_reach_the_controller(fixture_robot):
+    reference = adsmc.Sinusoid([0, 0], 0.3, 0.5)
+    runs = {
+        name: adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot, gamma_max=5.0), reference, 1.0, sensor=sensor)
+        for name, sensor in {
+            "exact": None,
+            "noise": adsmc.Sensor(position_noise=1e-4, velocity_noise=1e-2, seed=1),
+            "12 bit": adsmc.Sensor(bits_per_turn=12),
+            "delay": adsmc.Sensor(delay=1),
+        }.items()
+    }
+    exact = runs.pop("exact").metrics()["rmse"]
+    for name, result in runs.items():
+        assert np.all(np.isfinite(result.tau)), name
+        assert np.all(result.metrics()["rmse"] > 1.5 * exact), name
+        assert np.nanmax(result.gamma_hat) <= 5.0
+
+
+class Unstable(adsmc.Controller):
+    """Positive position feedback: the loop runs away."""
+
+    def _control(self, t, q, v, q_d, v_d, a_d):
+        return 50.0 * (q - q_d) + self.dynamics.gravity(q)
+
+
+def test_a_diverging_run_stops_with_the_time_and_state(fixture_robot):
+    with pytest.raises(adsmc.SimulationError) as caught:
+        adsmc.simulate(fixture_robot, Unstable(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 100.0, q0=[0.01, 0.01])
+    message = str(caught.value)
+    assert message.startswith("the closed loop diverged at t = ") and ", v = [" in message
+    assert isinstance(caught.value, RuntimeError)
+
+
+def test_decimated_recording_keeps_every_kth_sample(fixture_robot):
+    reference = adsmc.Sinusoid([0, 0], 0.3, 0.5)
+    full = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 1.0)
+    thin = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 1.0, record_every=10)
+    assert thin.t.size == 101
+    np.testing.assert_array_equal(thin.q, full.q[::10])
+    np.testing.assert_array_equal(thin.d_hat, full.d_hat[::10])
+
+
+TEN_MINUTES = """
+import resource, numpy as np, adsmc
+robot = adsmc.load_robot("paper_2dof")
+def run(duration):
+    return adsmc.simulate(robot, adsmc.ADSMC(robot, gamma_max=1.0), adsmc.Sinusoid([0, 0], 0.3, 0.5), duration,
+                          record_every=100, sensor=adsmc.Sensor(position_noise=1e-5, seed=2))
+run(1.0)  # imports and first calls: the libraries' own memory
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+result = run(600.0)
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(result.t.size, bool(np.isfinite(result.q).all()), before * 1024, after * 1024)
+"""
+
+
+@pytest.mark.slow
+def test_ten_minutes_at_1khz_with_decimation_stays_small():
+    """Peak resident memory of a fresh process, before and after 600 s at 1 kHz
+    (measured: 232 MB after the imports, + 2 MB for the run)."""
+    out = subprocess.run([sys.executable, "-c", TEN_MINUTES], capture_output=True, text=True, check=True).stdout.split()
+    samples, finite, before, after = int(out[0]), out[1] == "True", float(out[2]), float(out[3])
+    assert samples == 6001 and finite
+    assert after - before < 200e6, f"the run added {(after - before) / 1e6:.0f} MB"
+
+
+def wrong_shape(t, q, v):
+    return np.zeros(3)
+
+
+def raises(t, q, v):
+    raise ZeroDivisionError("division by zero")
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"duration": 0.0}, "duration must be a number > 0, got 0.0"),
+        ({"duration": -1}, "duration must be a number > 0, got -1"),
+        ({"dt": 0.0}, "dt must be a number > 0, got 0.0"),
+        ({"dt": 2.0}, "dt must be <= duration = 1 s, got 2"),
+        ({"q0": [0.0]}, "q0 must have shape (2,), got shape (1,)"),
+        ({"v0": [0.0, np.nan]}, "v0 must be finite, got [0.0, nan] (non-finite at index [1])"),
+        ({"mode": "euler"}, "mode must be 'sampled' or 'continuous', got 'euler'"),
+        ({"record_every": 0}, "record_every must be an integer >= 1, got 0"),
+        ({"disturbance": adsmc.Disturbance(d2=wrong_shape)}, "disturbance d2(t = 0 s) must have shape (2,), got shape (3,)"),
+        ({"disturbance": adsmc.Disturbance(d1=raises)}, "disturbance d1 raised ZeroDivisionError at t = 0 s: division by zero"),
+        ({"mode": "continuous", "sensor": adsmc.Sensor(delay=1)}, "sensor noise, quantization and delay need mode='sampled'"),
+        ({"friction": "viscous"}, "friction must be None, 'urdf' or an adsmc Friction, got 'viscous'"),
+    ],
+)
+def test_bad_arguments_are_refused(fixture_robot, kwargs, message):
+    arguments = {"duration": 1.0, **kwargs}
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), **arguments)
+    assert str(caught.value) == message
+
+
+def test_plant_and_controller_of_different_sizes_are_refused(fixture_robot, ur5):
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 1.0, plant=ur5)
+    assert str(caught.value) == "plant has nq = 6, nv = 6 but the robot has nq = 2, nv = 2"
