@@ -3,7 +3,7 @@ eq. (28) with Table 1 (:class:`adsmc.PaperTwoDof`) and the URDF fixture ``paper_
 
 Scenario (GUIDE §1-2): q(0) = (0.05, 0.1) rad, v(0) = 0; the paper's d1 and d2; the
 sensor returns v = x2; ADSMC with the paper's gains and sat; classic SMC (30) with sgn.
-What the paper leaves open, and our choice (printed with the results):
+What the paper leaves open and what we chose is :data:`CHOICES`, printed with the results.
 """
 
 from __future__ import annotations

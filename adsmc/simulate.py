@@ -198,8 +198,7 @@ def simulate(
     setup = _setup(dynamics, controller, reference, duration, q0, v0, plant, disturbance, dt, mode, sensor, friction,
                    torque_limit, substeps, record_every)
     controller.reset()
-    run = _sampled if mode == "sampled" else _continuous
-    rows = run(setup, rtol, atol) if mode == "continuous" else run(setup)
+    rows = _sampled(setup) if mode == "sampled" else _continuous(setup, rtol, atol)
     names = ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat")
     columns = dict(zip(names, rows))
     if not setup.observer:
@@ -382,6 +381,6 @@ def _continuous(setup: _Setup, rtol: float, atol: float):
         record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau
         record.q_d[i], record.v_d[i], record.e[i] = q_d, v_d, plant.difference_unchecked(q_d, q)
         if setup.observer:
-            record.d_hat[i], record.gamma_hat[i] = out.d_hat, z[-1]
+            record.d_hat[i], record.gamma_hat[i] = out.d_hat, z[-1]  # an observer's state ends with gamma_hat
             record.d_true[i] = setup.d_true(t, q, v, q, v_m, tau, a)
     return record.rows()
