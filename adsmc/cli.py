@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from .errors import AdsmcError
-from .io import check_writable, write_atomic
+from .io import check_writable, json_ready, write_atomic
 from .robots import bundled_robots, load_robot
 
 __all__ = ["main"]
@@ -145,10 +145,9 @@ def _run(args) -> int:
             save_figure(result.plot(), Path(args.out) / f"{robot.name}_{name}.png")
         print(f"Figures: {args.out}/")
     if args.json:
-        document = {"robot": robot.name, "plant": plant, "runs": [
-            {"controller": name, **{key: [None if not np.isfinite(x) else float(x) for x in value] for key, value in result.metrics().items()}}
-            for name, result in rows
-        ]}
+        document = json_ready(
+            {"robot": robot.name, "plant": plant, "runs": [{"controller": name, **result.metrics()} for name, result in rows]}
+        )
         write_atomic(args.json, json.dumps(document, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0

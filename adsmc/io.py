@@ -1,14 +1,30 @@
-"""Writing output files atomically: a reader never sees a half-written file."""
+"""Output files: written atomically (a reader never sees a half-written file), checked
+before the work that fills them, and JSON-ready values."""
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["check_writable", "write_atomic"]
+__all__ = ["check_writable", "json_ready", "write_atomic"]
+
+
+def json_ready(value):
+    """``value`` (nested lists, tuples, dicts, numpy arrays and numbers) with every
+    non-finite float as None (JSON has no inf or NaN) and arrays as lists."""
+    if hasattr(value, "tolist"):
+        value = value.tolist()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, (list, tuple)):
+        return [json_ready(x) for x in value]
+    if isinstance(value, dict):
+        return {key: json_ready(x) for key, x in value.items()}
+    return value
 
 
 def check_writable(path: str | Path) -> None:

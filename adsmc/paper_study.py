@@ -17,7 +17,7 @@ import numpy as np
 from .controllers import ADSMC, ClassicSMC
 from .disturbances import Sensor, paper_disturbance
 from .dynamics import PaperTwoDof
-from .io import check_writable, write_atomic
+from .io import check_writable, json_ready, write_atomic
 from .robots import load_robot
 from .simulate import simulate
 from .trajectories import Sinusoid
@@ -117,16 +117,6 @@ def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
     return "\n".join(lines)
 
 
-def _json_ready(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, list):
-        return [_json_ready(x) for x in value]
-    if isinstance(value, dict):
-        return {k: _json_ready(v) for k, v in value.items()}
-    return value
-
-
 def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures: bool = True, duration: float = DURATION, echo=print) -> dict:
     """Run the study, print the table and our choices, write the figures into ``out_dir``
     and, with ``json_path``, every printed number. Returns the JSON document."""
@@ -149,7 +139,7 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
         echo(f"  - {choice}")
     if figures:
         echo(f"Figures: {out_dir}/")
-    document = _json_ready({"runs": rows, "paper": PAPER_TABLE2, "choices": list(CHOICES), "duration": duration})
+    document = json_ready({"runs": rows, "paper": PAPER_TABLE2, "choices": list(CHOICES), "duration": duration})
     if json_path is not None:
         write_atomic(json_path, json.dumps(document, indent=2) + "\n")
     return document

@@ -42,15 +42,10 @@ class Reference(ABC):
     robot = None
 
     def _bind(self, robot) -> None:
-        """Check ``origin`` against ``robot`` (or nq == nv without one)."""
+        """Check ``origin`` against ``robot``; without one, origin and offset are plain
+        vectors of the same length (each subclass builds them so)."""
         self.robot = robot
-        if robot is None:
-            if self.origin.size != self.nv:
-                raise TrajectoryError(
-                    f"a configuration of {self.origin.size} values for {self.nv} joint velocities needs robot= "
-                    "(continuous joints): pass the robot"
-                )
-        else:
+        if robot is not None:
             self.origin = as_vector("configuration", self.origin, robot.nq)
             if self.nv != robot.nv:
                 raise TrajectoryError(f"the reference moves {self.nv} joints, {robot.name!r} has {robot.nv}")

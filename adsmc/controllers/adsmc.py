@@ -136,22 +136,23 @@ class ADSMC(Controller):
         if self.gamma_max is not None and self.gamma_max < self.gamma0:
             raise GainError(f"gamma_max must be >= gamma0 = {self.gamma0}, got {self.gamma_max}")
         self.leakage = scalar("leakage", leakage, sign="nonnegative")
-        self.backend = self._choose_backend(backend)
-        self._setup_storage()
+        layout = dynamics.tangent_layout()
+        self.backend = self._choose_backend(backend, layout)
+        self._setup_storage(layout)
         self.reset()
 
-    def _choose_backend(self, backend) -> str:
+    def _choose_backend(self, backend, layout) -> str:
         if backend not in BACKENDS:
             raise InputError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
-        if backend == "numba" and self.dynamics.tangent_layout() is None:
+        if backend == "numba" and layout is None:
             raise InputError(
                 f"backend='numba' needs a model whose joints are revolute, prismatic or continuous; {self.dynamics.name!r} has others"
             )
-        if backend == "numpy" or self.dynamics.tangent_layout() is None:
+        if backend == "numpy" or layout is None:
             return "numpy"
         return "numba"
 
-    def _setup_storage(self) -> None:
+    def _setup_storage(self, layout) -> None:
         """One flat array ``_work`` in the compiled step's layout (see
         :mod:`adsmc.controllers.adsmc_kernel`); the state attributes are views into it."""
         from . import adsmc_kernel as kernel  # numba loads only when an ADSMC is built
@@ -168,7 +169,6 @@ class ADSMC(Controller):
             self._work[self._scalar[name]] = value
         for name in ("delta", "h", "K", "c", "boundary"):
             blocks[name][:] = getattr(self, name)
-        layout = self.dynamics.tangent_layout()
         if layout is not None:
             blocks["q_index"][:], blocks["kind"][:] = layout[:, 0], layout[:, 1]
         self._beta, self._y, self._u = blocks["beta"], blocks["y"], blocks["u"]
