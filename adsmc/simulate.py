@@ -117,6 +117,19 @@ class _Setup:
     record_every: int
     observer: bool
 
+    def __post_init__(self):
+        from . import simulate_kernel  # numba loads only when a simulation runs
+
+        self.kernel = simulate_kernel
+        # the plant's right-hand side (2), specialised once: a step calls each several times
+        self.velocity = self._plain_velocity if self.disturbance.d1 is None else self._disturbed_velocity
+        plain = self.friction is None and self.disturbance.d2 is None
+        self.acceleration = self._plain_acceleration if plain else self._full_acceleration
+        self.advance = simulate_kernel.advance if self.plant.nq == self.plant.nv else self._advance_on_group
+        # with the model as plant, an exact sensor and no friction, M^-1 (tau - n) at the
+        # measured state is the plant's own: the lumped disturbance is d1 + d2, no ABA needed
+        self.model_is_plant = self.model is self.plant and self.friction is None
+
     @property
     def steps(self) -> int:
         return int(round(self.duration / self.dt))
@@ -125,41 +138,54 @@ class _Setup:
         signal = self.disturbance.d1
         return None if signal is None else evaluate_signal("d1", signal, t, q, v, self.plant.nv)
 
-    def acceleration(self, t, q, v, tau) -> np.ndarray:
+    def d2(self, t, q, v) -> np.ndarray | None:
+        signal = self.disturbance.d2
+        return None if signal is None else evaluate_signal("d2", signal, t, q, v, self.plant.nv)
+
+    def _full_acceleration(self, t, q, v, tau) -> np.ndarray:
         """v' of the plant (2) under the applied torque ``tau``."""
         if self.friction is not None:
             tau = tau + self.friction.torque(v)
         a = self.plant.forward_dynamics_unchecked(q, v, tau)
-        if self.disturbance.d2 is not None:
-            a = a + evaluate_signal("d2", self.disturbance.d2, t, q, v, self.plant.nv)
-        return a
+        d2 = self.d2(t, q, v)
+        return a if d2 is None else a + d2
 
-    def velocity(self, t, q, v) -> np.ndarray:
+    def _plain_acceleration(self, t, q, v, tau) -> np.ndarray:
+        """v' of the plant (2) without friction and d2."""
+        return self.plant.forward_dynamics_unchecked(q, v, tau)
+
+    def _disturbed_velocity(self, t, q, v) -> np.ndarray:
         """q' of the plant (2), as a tangent vector."""
-        d1 = self.d1(t, q, v)
-        return v if d1 is None else v + d1
+        return v + self.d1(t, q, v)
 
-    def integrate(self, q, dq) -> np.ndarray:
-        """q (+) dq on the plant; plain addition where nq == nv."""
-        return q + dq if self.vector_space else self.plant.integrate(q, dq)
+    @staticmethod
+    def _plain_velocity(t, q, v) -> np.ndarray:
+        """q' of the plant (2) without d1."""
+        return v
 
-    @property
-    def vector_space(self) -> bool:
-        return self.plant.nq == self.plant.nv
+    def _advance_on_group(self, q, v, dq, a, step, q_out, v_out):
+        """q_out = q (+) step dq, v_out = v + step a, on a plant with continuous or other
+        Lie-group joints."""
+        q_out[:] = self.plant.integrate(q, step * dq)
+        v_out[:] = v + step * a
 
     def saturate(self, tau: np.ndarray) -> np.ndarray:
         return tau if self.limit is None else np.clip(tau, -self.limit, self.limit)
 
     def check(self, t, q, v) -> None:
-        speed = max(map(abs, v.tolist()))  # nan compares false: caught below with inf
-        if not (math.isfinite(sum(q.tolist())) and math.isfinite(speed) and speed < DIVERGED):
+        if not self.kernel.bounded(q, v, DIVERGED):
             raise SimulationError(
                 f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
             )
 
     def d_true(self, t, q, v, q_m, v_m, tau, a) -> np.ndarray:
+        """The lumped disturbance the observer sees, d1 + v' - M^-1 (tau - n) at (q_m, v_m)."""
         d1 = self.d1(t, q, v)
-        lumped = a - self.model.forward_dynamics_unchecked(q_m, v_m, tau)
+        if self.model_is_plant and q_m is q and v_m is v:
+            d2 = self.d2(t, q, v)
+            lumped = np.zeros(self.plant.nv) if d2 is None else d2
+        else:
+            lumped = a - self.model.forward_dynamics_unchecked(q_m, v_m, tau)
         return lumped if d1 is None else lumped + d1
 
 
@@ -203,12 +229,16 @@ def simulate(
     columns = dict(zip(names, rows))
     if not setup.observer:
         columns.update(d_hat=None, d_true=None, gamma_hat=None)
-    neutral = setup.plant.neutral()
+    plant, neutral = setup.plant, setup.plant.neutral()
+    if plant.nq == plant.nv:  # a vector space
+        q_d_offset = columns["q_d"] - neutral
+    else:
+        q_d_offset = np.array([plant.difference_unchecked(neutral, row) for row in columns["q_d"]])
     return Result(
         **columns,
-        q_d_offset=np.array([setup.plant.difference(neutral, row) for row in columns["q_d"]]),
-        joint_names=tuple(setup.plant.joint_names),
-        robot=setup.plant.name,
+        q_d_offset=q_d_offset,
+        joint_names=tuple(plant.joint_names),
+        robot=plant.name,
         controller=type(controller).__name__,
         mode=mode,
         dt=setup.dt,
@@ -297,53 +327,79 @@ class _Recorder:
 
 
 def _sampled(setup: _Setup):
-    plant, controller, sensor = setup.plant, setup.controller, setup.sensor
-    steps, dt, h = setup.steps, setup.dt, setup.dt / setup.substeps
-    record = _Recorder(setup)
+    plant, controller, sensor, reference = setup.plant, setup.controller, setup.sensor, setup.reference
+    steps, dt, substeps, h = setup.steps, setup.dt, setup.substeps, setup.dt / setup.substeps
+    acceleration, check, observer = setup.acceleration, setup.check, setup.observer
+    exact = sensor.ideal and sensor.velocity == "state"  # the controller sees (q, v) itself
+    record, rk4 = _Recorder(setup), _RK4(setup)
+    every = record.every
     rng = np.random.default_rng(sensor.seed)
     delayed = []  # measurements waiting out the sensor's delay
     q, v = setup.q0.copy(), setup.v0.copy()
     for k in range(steps + 1):
-        if k % CHUNK == 0:  # the reference, sampled a chunk at a time so long runs stay small
+        c = k % CHUNK
+        if c == 0:  # the reference, sampled a chunk at a time so long runs stay small
             times = np.arange(k, min(k + CHUNK, steps + 1) + 1) * dt
-            Q_d, V_d, A_d = setup.reference.sample(times[:-1])
-        t, c = times[k % CHUNK], k % CHUNK
-        q_m, v_m = q, v
-        if sensor.velocity == "derivative":
-            v_m = setup.velocity(t, q, v)
-        q_m, v_m = sensor.corrupt(plant, q_m, v_m, rng)
-        if sensor.delay:
-            delayed.append((q_m, v_m))
-            q_m, v_m = delayed.pop(0) if len(delayed) > sensor.delay else delayed[0]
-        tau = setup.saturate(controller.compute(t, q_m, v_m, Q_d[c], V_d[c], A_d[c]))
-        a = setup.acceleration(t, q, v, tau)
-        if k % record.every == 0:
-            i = k // record.every
+            Q_d, V_d, A_d = reference.sample(times[:-1])
+        t, q_d = times[c], Q_d[c]
+        q_m, v_m = (q, v) if exact else _measure(setup, t, q, v, rng, delayed)
+        tau = setup.saturate(controller.compute(t, q_m, v_m, q_d, V_d[c], A_d[c]))
+        a = acceleration(t, q, v, tau)
+        if k % every == 0:
+            i = k // every
             record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau
-            record.q_d[i], record.v_d[i], record.e[i] = Q_d[c], V_d[c], plant.difference_unchecked(Q_d[c], q)
-            if setup.observer:
+            record.q_d[i], record.v_d[i], record.e[i] = q_d, V_d[c], plant.difference_unchecked(q_d, q)
+            if observer:
                 record.d_hat[i], record.gamma_hat[i] = controller.d_hat, controller.gamma_hat
                 record.d_true[i] = setup.d_true(t, q, v, q_m, v_m, tau, a)
         if k == steps:
             break
-        for j in range(setup.substeps):
+        for j in range(substeps):
             s = t + j * h
-            q, v = _rk4(setup, s, q, v, tau, h, a if j == 0 else setup.acceleration(s, q, v, tau))
-        setup.check(times[c + 1], q, v)
+            q, v = rk4(s, q, v, tau, h, a if j == 0 else acceleration(s, q, v, tau))
+        check(times[c + 1], q, v)
     return record.rows()
 
 
-def _rk4(setup: _Setup, t, q, v, tau, h, a1):
-    """One classic RK4 step of the plant over ``h`` with the torque held; a1 = v'(t)."""
-    integrate = setup.integrate
-    dq1 = setup.velocity(t, q, v)
-    q2, v2 = integrate(q, 0.5 * h * dq1), v + 0.5 * h * a1
-    dq2, a2 = setup.velocity(t + 0.5 * h, q2, v2), setup.acceleration(t + 0.5 * h, q2, v2, tau)
-    q3, v3 = integrate(q, 0.5 * h * dq2), v + 0.5 * h * a2
-    dq3, a3 = setup.velocity(t + 0.5 * h, q3, v3), setup.acceleration(t + 0.5 * h, q3, v3, tau)
-    q4, v4 = integrate(q, h * dq3), v + h * a3
-    dq4, a4 = setup.velocity(t + h, q4, v4), setup.acceleration(t + h, q4, v4, tau)
-    return integrate(q, h / 6 * (dq1 + 2 * dq2 + 2 * dq3 + dq4)), v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+def _measure(setup: _Setup, t, q, v, rng, delayed):
+    """What the sensor gives the controller at t: (q, v) differentiated, corrupted, delayed."""
+    sensor = setup.sensor
+    q_m, v_m = q, v
+    if sensor.velocity == "derivative":
+        v_m = setup.velocity(t, q, v)
+    q_m, v_m = sensor.corrupt(setup.plant, q_m, v_m, rng)
+    if sensor.delay:
+        delayed.append((q_m, v_m))
+        q_m, v_m = delayed.pop(0) if len(delayed) > sensor.delay else delayed[0]
+    return q_m, v_m
+
+
+class _RK4:
+    """Classic RK4 steps of the plant with the torque held, on buffers kept across steps
+    (the stage states, the mean slopes); each step returns fresh (q, v)."""
+
+    def __init__(self, setup: _Setup):
+        self.setup, nq, nv = setup, setup.plant.nq, setup.plant.nv
+        self.q_stage = np.empty((3, nq))  # the stage states 2, 3, 4
+        self.v_stage = np.empty((3, nv))
+        self.dq_mean, self.a_mean = np.empty(nv), np.empty(nv)
+
+    def __call__(self, t, q, v, tau, h, a1):
+        """(q, v) at t + h from (q, v) at t; a1 = v'(t)."""
+        setup = self.setup
+        velocity, acceleration, advance, mid = setup.velocity, setup.acceleration, setup.advance, t + 0.5 * h
+        (q2, q3, q4), (v2, v3, v4) = self.q_stage, self.v_stage
+        dq1 = velocity(t, q, v)
+        advance(q, v, dq1, a1, 0.5 * h, q2, v2)
+        dq2, a2 = velocity(mid, q2, v2), acceleration(mid, q2, v2, tau)
+        advance(q, v, dq2, a2, 0.5 * h, q3, v3)
+        dq3, a3 = velocity(mid, q3, v3), acceleration(mid, q3, v3, tau)
+        advance(q, v, dq3, a3, h, q4, v4)
+        dq4, a4 = velocity(t + h, q4, v4), acceleration(t + h, q4, v4, tau)
+        setup.kernel.slopes(dq1, dq2, dq3, dq4, a1, a2, a3, a4, self.dq_mean, self.a_mean)
+        q_next, v_next = np.empty_like(q), np.empty_like(v)
+        advance(q, v, self.dq_mean, self.a_mean, h, q_next, v_next)
+        return q_next, v_next
 
 
 def _continuous(setup: _Setup, rtol: float, atol: float):
@@ -375,7 +431,7 @@ def _continuous(setup: _Setup, rtol: float, atol: float):
         last = solution.t[-1] if solution.t.size else 0.0
         raise SimulationError(f"the closed loop diverged or stalled near t = {last:.6g} s: {solution.message}")
     record = _Recorder(setup)
-    for i, (t, z) in enumerate(zip(solution.t, solution.y.T)):
+    for i, (t, z) in enumerate(zip(solution.t, np.ascontiguousarray(solution.y.T))):
         q, v, v_m, q_d, v_d, out, tau, a = evaluate(t, z)
         setup.check(t, q, v)
         record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau

@@ -58,7 +58,7 @@ class Reference(ABC):
         """(q_d, v_d, a_d) at every time in ``times`` [s]: shapes (N, nq), (N, nv), (N, nv)."""
         times = np.atleast_1d(np.asarray(times, dtype=float))
         dq, v, a = self._offset(times)
-        if self.robot is None:
+        if self.robot is None or self.robot.nq == self.robot.nv:  # a vector space
             q = self.origin + dq
         else:
             q = np.array([self.robot.integrate(self.origin, row) for row in dq])

@@ -195,3 +195,32 @@ def test_plant_and_controller_of_different_sizes_are_refused(fixture_robot, ur5)
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 1.0, plant=ur5)
     assert str(caught.value) == "plant has nq = 6, nv = 6 but the robot has nq = 2, nv = 2"
+
+
+@pytest.mark.parametrize("robot_name", ["fixture_robot", "tree_robot"])
+def test_the_plant_step_is_fourth_order(request, robot_name):
+    """Halving RK4's sub-step divides the plant's error by about 2**4, on a vector-space
+    plant and on one with a continuous joint (the stepping on the circle)."""
+    robot = request.getfixturevalue(robot_name)
+    reference = adsmc.Sinusoid(robot.neutral(), 0.2, 1.0, robot=robot)
+    final = {}
+    for substeps in (1, 2, 4):
+        result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), reference, 0.2, v0=np.ones(robot.nv),
+                                dt=0.02, substeps=substeps)
+        final[substeps] = np.concatenate([result.q[-1], result.v[-1]])
+    ratio = np.linalg.norm(final[1] - final[2]) / np.linalg.norm(final[2] - final[4])
+    assert 10 < ratio < 25
+
+
+def test_the_lumped_disturbance_shortcut_matches_the_model_evaluation():
+    """With the model as plant, d_true = d1 + d2 without an ABA; an equal but separate
+    plant takes the general path d1 + v' - M^-1 (tau - n): the two agree."""
+    model = adsmc.PaperTwoDof()
+    runs = [
+        adsmc.simulate(model, adsmc.ADSMC(model), SIN_T, 1.0, q0=[0.05, 0.1], v0=[0, 0], plant=plant,
+                       disturbance=adsmc.paper_disturbance(model))
+        for plant in (None, adsmc.PaperTwoDof())
+    ]
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    np.testing.assert_allclose(runs[0].d_true, runs[1].d_true, rtol=0, atol=1e-9)
+    assert np.abs(runs[0].d_true).max() > 0.05
