@@ -1,9 +1,11 @@
 """The ``adsmc`` command.
 
-``adsmc paper [--out DIR] [--json PATH] [--duration S] [--no-figures]`` reproduces the
-paper's study (Table 2) on eq. (28) and on the URDF fixture.
-``adsmc run ROBOT [--controller adsmc|smc|ctc|all] [--duration S] [--json PATH] [--out DIR]``
-runs the robot file's default scenario and prints the comparison.
+``adsmc paper [--out DIR] [--json PATH] [--duration S] [--no-figures] [--no-html]``
+reproduces the paper's study (Table 2) on eq. (28) and on the URDF fixture, with figures
+and an offline HTML playback of each run.
+``adsmc run ROBOT [--controller adsmc|smc|ctc|all] [--duration S] [--json PATH] [--out DIR]
+[--html PATH] [--view [--open]]`` runs the robot file's default scenario, prints the
+comparison, writes playback pages and plays a run live in the browser.
 ``adsmc robots [ROBOT ...] [--json PATH]`` loads and describes robots: every bundled one
 by default, or the names, URDFs and robot files given.
 Bad arguments and bad robots print one line on stderr and exit with status 2.
@@ -117,7 +119,7 @@ def _positive_float(text: str) -> float:
 def _paper(args) -> int:
     from .paper_study import run_paper_study
 
-    run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration)
+    run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html)
     if args.json:
         print(f"wrote {args.json}")
     return 0
@@ -129,8 +131,9 @@ def _run(args) -> int:
     from .scenario import CONTROLLERS, run_scenario, scenario_table
 
     robot = load_robot(args.robot)
-    if args.json:
-        check_writable(args.json)
+    for output in (args.json, args.html):
+        if output:
+            check_writable(output)
     names = tuple(CONTROLLERS) if args.controller == "all" else (args.controller,)
     rows, plant = [], ""
     for name, plant, result in run_scenario(robot, names, duration=args.duration):
@@ -144,13 +147,31 @@ def _run(args) -> int:
         for name, result in rows:
             save_figure(result.plot(), Path(args.out) / f"{robot.name}_{name}.png")
         print(f"Figures: {args.out}/")
+    if args.html:
+        _write_pages(robot, rows, Path(args.html))
     if args.json:
         document = json_ready(
             {"robot": robot.name, "plant": plant, "runs": [{"controller": name, **result.metrics()} for name, result in rows]}
         )
         write_atomic(args.json, json.dumps(document, indent=2) + "\n")
         print(f"wrote {args.json}")
+    if args.view:
+        from .viz import show
+
+        name, result = rows[0]
+        print(f"playing the {name} run live")
+        show(robot, result, loop=True, open_browser=args.open)
     return 0
+
+
+def _write_pages(robot, rows, path) -> None:
+    """One offline HTML per run: ``path`` itself for one controller, else
+    ``<stem>_<controller><suffix>`` beside it."""
+    from .viz import export_html
+
+    for name, result in rows:
+        target = path if len(rows) == 1 else path.with_name(f"{path.stem}_{name}{path.suffix}")
+        print(f"wrote {export_html(robot, result, target)}")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -161,6 +182,7 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--json", metavar="PATH", help="also write every printed number as JSON")
     paper.add_argument("--duration", type=_positive_float, default=10.0, metavar="S", help="run length [s] (default 10)")
     paper.add_argument("--no-figures", action="store_true", help="skip the figures")
+    paper.add_argument("--no-html", action="store_true", help="skip the offline HTML playback of each run")
     paper.set_defaults(run=_paper)
     run = commands.add_parser("run", help="run a robot's default scenario with each controller")
     run.add_argument("robot", metavar="ROBOT", help="bundled name, .urdf or robot file")
@@ -168,6 +190,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=_positive_float, metavar="S", help="run length [s] (default: the robot file's)")
     run.add_argument("--json", metavar="PATH", help="also write the metrics as JSON")
     run.add_argument("--out", metavar="DIR", help="write one figure per controller into DIR")
+    run.add_argument("--html", metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added)")
+    run.add_argument("--view", action="store_true", help="then play the first controller's run live in the browser (Ctrl-C stops)")
+    run.add_argument("--open", action="store_true", help="with --view, open the browser")
     run.set_defaults(run=_run)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", metavar="ROBOT", help="bundled name, .urdf or robot file")

@@ -117,28 +117,36 @@ def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
     return "\n".join(lines)
 
 
-def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures: bool = True, duration: float = DURATION, echo=print) -> dict:
-    """Run the study, print the table and our choices, write the figures into ``out_dir``
-    and, with ``json_path``, every printed number. Returns the JSON document."""
+def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures: bool = True, duration: float = DURATION,
+                    html: bool = True, echo=print) -> dict:
+    """Run the study, print the table and our choices, write into ``out_dir`` the figures
+    and one offline HTML playback per run (eq. (28) runs drawn on the fixture's geometry,
+    the same arm) and, with ``json_path``, every printed number. Returns the JSON document."""
     out_dir = Path(out_dir)
     if json_path is not None:
         check_writable(json_path)
-    if figures:
+    if figures or html:
         out_dir.mkdir(parents=True, exist_ok=True)
-    rows = []
+    rows, arm = [], load_robot("paper_2dof") if html else None
     for model, controller, result in paper_runs(duration):
         rows.append(_row(model, controller, result))
         if figures:
             from .plots import save_figure
 
             save_figure(result.plot(zoom=(0.0, 0.5)), out_dir / f"{model}_{controller}.png")
+        if html:
+            from .viz import export_html
+
+            export_html(arm, result, out_dir / f"{model}_{controller}.html",
+                        title=f"{result.controller} on {model}")
     echo("The paper's study (Liu, Liu, Sheng 2020, Table 2) on eq. (28) and on the URDF fixture")
     echo(paper_table(rows, _split(duration)))
     echo("Our choices where the paper is silent:")
     for choice in CHOICES:
         echo(f"  - {choice}")
-    if figures:
-        echo(f"Figures: {out_dir}/")
+    written = [kind for kind, wanted in (("figures", figures), ("HTML playback", html)) if wanted]
+    if written:
+        echo(f"{' and '.join(written).capitalize()}: {out_dir}/")
     document = json_ready({"runs": rows, "paper": PAPER_TABLE2, "choices": list(CHOICES), "duration": duration})
     if json_path is not None:
         write_atomic(json_path, json.dumps(document, indent=2) + "\n")

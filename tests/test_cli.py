@@ -97,8 +97,11 @@ def test_paper_prints_table2_beside_the_papers_values_and_writes_every_number(tm
             assert f"{run['rmse'][joint]:.4g}" in result.stdout
     assert all(runs[m, "adsmc"]["rmse"][j] < runs[m, "smc"]["rmse"][j] for m in ("PaperTwoDof", "paper_2dof") for j in range(2))
     assert "desired trajectory q_d(t) = (sin t, sin t) rad" in result.stdout
-    figures = sorted(p.name for p in (tmp_path / "adsmc-paper").iterdir())
-    assert figures == ["PaperTwoDof_adsmc.png", "PaperTwoDof_smc.png", "paper_2dof_adsmc.png", "paper_2dof_smc.png"]
+    outputs = sorted(p.name for p in (tmp_path / "adsmc-paper").iterdir())
+    runs = ["PaperTwoDof_adsmc", "PaperTwoDof_smc", "paper_2dof_adsmc", "paper_2dof_smc"]
+    assert outputs == sorted(f"{run}.{kind}" for run in runs for kind in ("html", "png"))
+    page = (tmp_path / "adsmc-paper" / "PaperTwoDof_adsmc.html").read_text()
+    assert "<title>ADSMC on PaperTwoDof</title>" in page
 
 
 def test_run_compares_the_controllers_on_a_robot_files_scenario(tmp_path):

@@ -1,0 +1,158 @@
+"""Live playback: a meshcat server on 127.0.0.1 (:mod:`adsmc.viz.server`), the run's
+scene sent to it, and the recorded motion replayed at real-time pace.
+
+The server is a child process that exits when :meth:`Viewer.close` stops it, when this
+process returns from :func:`show`, on Ctrl-C and on SIGTERM, and by itself when this
+process dies any other way (it watches its standard input): no orphan server.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import math
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import webbrowser
+
+import meshcat
+
+from ..errors import AdsmcError, InputError
+from .scene import RobotScene, check_flags, frames_of
+
+__all__ = ["Viewer", "ViewerError", "show"]
+
+#: seconds to wait for the server to start, and then to stop
+START_TIMEOUT, STOP_TIMEOUT = 30.0, 5.0
+
+
+class ViewerError(AdsmcError, RuntimeError):
+    """The meshcat server could not be started."""
+
+
+class Viewer:
+    """A meshcat server on 127.0.0.1 and a client connected to it; a context manager
+    that stops the server on exit.
+
+    ``url`` is the page to open; ``visualizer`` the ``meshcat.Visualizer`` client;
+    ``process`` the server process.
+    """
+
+    def __init__(self):
+        self._log = tempfile.TemporaryFile()
+        self.process = subprocess.Popen(
+            [sys.executable, "-u", "-m", "adsmc.viz.server"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log,
+            start_new_session=True,  # Ctrl-C in a terminal reaches this process, which stops the server
+        )
+        atexit.register(self.close)
+        try:
+            zmq_url, self.url = self._read_urls()
+            with contextlib.redirect_stdout(None):  # meshcat prints the URL; show() says it itself
+                self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+        except BaseException:
+            self.close()
+            raise
+
+    def _read_urls(self) -> tuple[str, str]:
+        lines: list[str] = []
+
+        def read_two_lines():
+            lines.extend(self.process.stdout.readline().decode().strip() for _ in range(2))
+
+        reader = threading.Thread(target=read_two_lines, daemon=True)
+        reader.start()
+        reader.join(START_TIMEOUT)
+        urls = dict(line.split("=", 1) for line in lines if "=" in line)
+        if "zmq_url" not in urls or "web_url" not in urls:
+            self._log.seek(0)
+            detail = self._log.read().decode(errors="replace").strip().splitlines()
+            raise ViewerError(f"the meshcat server did not start within {START_TIMEOUT:g} s: {detail[-1] if detail else 'no output'}")
+        return urls["zmq_url"], urls["web_url"]
+
+    def wait_for_browser(self) -> None:
+        """Block until a browser has connected to :attr:`url`."""
+        self.visualizer.wait()
+
+    def close(self) -> None:
+        """Stop the server (SIGTERM, then SIGKILL after :data:`STOP_TIMEOUT`); idempotent."""
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(STOP_TIMEOUT)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout):
+            stream.close()
+        self._log.close()
+        atexit.unregister(self.close)
+
+    def __enter__(self) -> "Viewer":
+        return self
+
+    def __exit__(self, *_) -> None:
+        self.close()
+
+
+def play(scene: RobotScene, frames, speed: float = 1.0, loop: bool = False) -> None:
+    """Replay ``frames`` in ``scene`` at ``speed`` times real time, once or (``loop``) until interrupted."""
+    while True:
+        start = time.perf_counter()
+        for t, q, q_d in zip(frames.t, frames.q, frames.q_d):
+            delay = start + t / speed - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            scene.pose(q, q_d)
+        if not loop:
+            return
+
+
+@contextlib.contextmanager
+def _sigterm_as_exit():
+    """Turn SIGTERM into SystemExit while inside, so that cleanup runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def leave(signum, _frame):
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, leave)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = True, end_effector_path: bool = True,
+         frame: str | None = None, fps: float = 30.0, open_browser: bool = False, wait: bool = True) -> None:
+    """Play the run ``result`` of ``robot`` live in the browser.
+
+    Starts a meshcat server on 127.0.0.1, prints its URL (``open_browser`` also opens
+    it), sends the robot's visual geometry (white background, a camera framing the
+    motion; the reference as a translucent ghost and the end-effector paths unless
+    turned off), waits for a browser to connect (``wait``), then replays the motion at
+    ``speed`` times real time, ``fps`` frames per second, once or (``loop``) until
+    Ctrl-C. The server stops on return, Ctrl-C and SIGTERM.
+    """
+    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and speed > 0):
+        raise InputError(f"speed must be a number > 0, got {speed!r}")
+    check_flags(loop=loop, ghost=ghost, end_effector_path=end_effector_path, open_browser=open_browser, wait=wait)
+    frames = frames_of(robot, result, fps)
+    with _sigterm_as_exit(), Viewer() as viewer:
+        scene = RobotScene(viewer.visualizer, robot, ghost=ghost, frame=frame)
+        scene.stage(frames, path=end_effector_path)
+        print(f"adsmc viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
+        if open_browser:
+            webbrowser.open(viewer.url, new=2)
+        try:
+            if wait:
+                viewer.wait_for_browser()
+            play(scene, frames, speed, loop)
+        except KeyboardInterrupt:
+            pass  # Ctrl-C ends the playback; the server stops on leaving the block

@@ -1,0 +1,181 @@
+"""The Meshcat scene of a recorded run, as meshcat commands: the robot's visual geometry,
+a white background and a camera that frames the motion, optionally the reference as a
+translucent ghost robot and the end-effector path as a line, and the motion itself.
+
+One scene serves both outputs: :mod:`adsmc.viz.live` sends the commands to a meshcat
+server, :mod:`adsmc.viz.html` writes them into an offline page. Geometry comes from the
+robot's URDF through Pinocchio (``buildGeomFromUrdf``, visual geometry only); meshes are
+sent as triangle arrays (vertices float32, faces uint32), far smaller than their COLLADA
+files.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+from pinocchio.visualize import MeshcatVisualizer
+from pinocchio.visualize.meshcat_visualizer import loadMesh
+
+from ..dynamics.robot import RobotDynamics
+from ..errors import InputError
+
+__all__ = ["Frames", "RobotScene", "Recorder", "check_flags", "frames_of"]
+
+#: colour of a mesh whose URDF gives none (RGBA): brushed aluminium, visible on white
+MESH_COLOR = (0.62, 0.64, 0.68, 1.0)
+#: colour of the ghost robot drawn at the reference configuration (RGBA)
+GHOST_COLOR = (0.2, 0.5, 1.0, 0.3)
+PATH_COLOR = 0xD62728  # the end effector's path
+REFERENCE_PATH_COLOR = 0x3366CC  # the same point on the reference
+ROBOT, GHOST = "robot", "reference"
+
+
+class Recorder:
+    """A meshcat window that keeps each command (lowered to a dict) instead of sending it."""
+
+    def __init__(self):
+        self.commands: list[dict] = []
+
+    def send(self, command) -> None:
+        self.commands.append(command.lower())
+
+
+class _Geometry(MeshcatVisualizer):
+    """Pinocchio's meshcat visualizer, sending meshes as triangle arrays and giving
+    uncoloured meshes :data:`MESH_COLOR`."""
+
+    def loadMeshFromFile(self, geometry_object):
+        return loadMesh(geometry_object.geometry)
+
+    def loadViewerGeometryObject(self, geometry_object, geometry_type, color=None):
+        if color is None and not geometry_object.overrideMaterial:
+            color = np.array(MESH_COLOR)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a geometry that cannot be shown is an error here
+            super().loadViewerGeometryObject(geometry_object, geometry_type, color)
+
+
+def check_flags(**flags) -> None:
+    """Refuse a display option that is not True or False."""
+    for name, value in flags.items():
+        if not isinstance(value, bool):
+            raise InputError(f"{name} must be True or False, got {value!r}")
+
+
+class Frames:
+    """The samples of a run shown on screen: times [s] from 0 at ``fps`` frames per second
+    (decimated from the recorded rate), and q, q_d at those times."""
+
+    def __init__(self, t: np.ndarray, q: np.ndarray, q_d: np.ndarray, fps: float):
+        self.t, self.q, self.q_d, self.fps = t, q, q_d, fps
+
+
+def frames_of(robot: RobotDynamics, result, fps: float = 30.0) -> Frames:
+    """The run ``result`` of ``robot``, one sample per display frame (the nearest recorded one)."""
+    if not isinstance(robot, RobotDynamics):
+        raise InputError(f"robot must be an adsmc RobotDynamics (adsmc.load_robot), got {type(robot).__name__}")
+    if robot.urdf_path is None:
+        raise InputError(f"robot {robot.name!r} has no URDF, so no geometry to show")
+    for name in ("t", "q", "q_d"):
+        if not isinstance(getattr(result, name, None), np.ndarray):
+            raise InputError(f"result must be an adsmc Result (adsmc.simulate), got {type(result).__name__}")
+    if result.q.shape[1] != robot.nq:
+        raise InputError(f"the result has {result.q.shape[1]} coordinates per sample, robot {robot.name!r} has nq = {robot.nq}")
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not (math.isfinite(fps) and 0 < fps <= 240):
+        raise InputError(f"fps must be a number in (0, 240], got {fps!r}")
+    t = result.t - result.t[0]
+    shown = np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)
+    index = np.rint(np.interp(shown, t, np.arange(t.size))).astype(int)  # the nearest recorded sample
+    return Frames(shown, result.q[index], result.q_d[index], float(fps))
+
+
+class RobotScene:
+    """The scene of ``robot`` drawn into ``viewer`` (a ``meshcat.Visualizer``): the robot
+    under ``robot/``, the ghost under ``reference/``, paths under ``paths/``.
+
+    frame : the frame whose path is drawn (default: the model's last frame, e.g. UR5's tool0).
+    """
+
+    def __init__(self, viewer: meshcat.Visualizer, robot: RobotDynamics, ghost: bool = True, frame: str | None = None):
+        self.viewer, self.robot = viewer, robot
+        if frame is None:
+            frame = robot.model.frames[len(robot.model.frames) - 1].name
+        if not robot.model.existFrame(frame):
+            raise InputError(f"robot {robot.name!r} has no frame {frame!r}")
+        self.frame_id = robot.model.getFrameId(frame)
+        packages = [str(p) for p in robot.package_dirs]
+        self.visual_model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL, package_dirs=packages)
+        self.bodies = {ROBOT: self._load(ROBOT, None)}
+        if ghost:
+            self.bodies[GHOST] = self._load(GHOST, np.array(GHOST_COLOR))
+
+    def _load(self, root: str, color) -> _Geometry:
+        body = _Geometry(self.robot.model, None, self.visual_model)
+        body.initViewer(viewer=self.viewer)
+        body.loadViewerModel(rootNodeName=root, visual_color=color)
+        return body
+
+    @property
+    def vertices(self) -> int:
+        """Vertices of one copy of the robot's visual meshes (primitives count none)."""
+        return sum(g.geometry.num_vertices for g in self.visual_model.geometryObjects if hasattr(g.geometry, "num_vertices"))
+
+    def stage(self, frames: Frames, path: bool = True) -> None:
+        """White background, a camera framing every pose of ``frames``, the first pose,
+        and the end-effector paths (run and reference) when ``path``."""
+        viewer = self.viewer
+        for side in ("top_color", "bottom_color"):
+            viewer["/Background"].set_property(side, [1.0, 1.0, 1.0])
+        run, reference = self.positions(frames.q), self.positions(frames.q_d)
+        # meshcat's orbit controls look at the world origin, the robot's base: the camera
+        # sits from the front-right and above, 1.5 reaches away (the farthest any joint
+        # gets, 75 degree field of view); its node is y-up, (x, z, -y) of the z-up world
+        reach = max(float(np.linalg.norm(self.joint_positions(frames.q), axis=1).max()), 0.1)
+        eye = np.array([1.0, -0.8, 0.6]) / np.linalg.norm([1.0, -0.8, 0.6]) * 1.5 * reach
+        viewer["/Cameras/default/rotated/<object>"].set_property("position", [eye[0], eye[2], -eye[1]])
+        self.pose(frames.q[0], frames.q_d[0])
+        if path:
+            for name, points, color in (("end_effector", run, PATH_COLOR), ("reference", reference, REFERENCE_PATH_COLOR)):
+                if name == "reference" and GHOST not in self.bodies:
+                    continue
+                line = mg.Line(mg.PointsGeometry(points.T.astype(np.float32)), mg.LineBasicMaterial(color=color, linewidth=2))
+                viewer["paths"][name].set_object(line)
+
+    def positions(self, q: np.ndarray) -> np.ndarray:
+        """World positions [m] of the path frame at each row of ``q``."""
+        model, data = self.robot.model, self.robot.data
+        points = np.empty((len(q), 3))
+        for i, row in enumerate(q):
+            pin.forwardKinematics(model, data, row)
+            points[i] = pin.updateFramePlacement(model, data, self.frame_id).translation
+        return points
+
+    def joint_positions(self, q: np.ndarray) -> np.ndarray:
+        """World positions [m] of every joint and the path frame, over the rows of ``q``."""
+        model, data = self.robot.model, self.robot.data
+        points = [self.positions(q)]
+        for row in q:
+            pin.forwardKinematics(model, data, row)
+            points.append(np.array([placement.translation for placement in data.oMi]))
+        return np.concatenate(points)
+
+    def pose(self, q, q_d=None, viewer=None) -> None:
+        """Place the robot at q (and the ghost at q_d) in ``viewer`` (default the scene's;
+        an animation frame records the placement instead)."""
+        for name, body in self.bodies.items():
+            body.viewer = self.viewer if viewer is None else viewer
+            body.display(q if name == ROBOT else q_d)
+            body.viewer = self.viewer
+
+    def animation(self, frames: Frames) -> meshcat.animation.Animation:
+        """The run as a meshcat animation, one key per frame."""
+        animation = meshcat.animation.Animation(default_framerate=frames.fps)
+        for i, (q, q_d) in enumerate(zip(frames.q, frames.q_d)):
+            with animation.at_frame(self.viewer, i) as frame:
+                self.pose(q, q_d, viewer=frame)
+        return animation

@@ -1,0 +1,248 @@
+"""Meshcat playback (adsmc.viz) in a real headless Chromium: the exported page draws the
+robot, moves it, renders the same twice and fetches nothing; the live server listens on
+127.0.0.1 only, a connected browser receives the robot, and no server outlives its owner."""
+
+import io
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import adsmc
+import adsmc.viz
+from adsmc.viz.scene import RobotScene, frames_of
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs Debian's chromium)")
+
+# GUIDE §5: software WebGL in headless Chromium, no background network
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+VIEWPORT = {"width": 800, "height": 600}
+#: a pixel differs when one of its channels differs by more than this (of 255)
+PIXEL_TOLERANCE = 30
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
+
+
+@pytest.fixture(scope="module")
+def runs(ur5, fixture_robot, tmp_path_factory):
+    """One exported page per robot: a 4 s sinusoid of 0.5 rad at 0.25 Hz (q_d(1 s) is the peak)."""
+    folder = tmp_path_factory.mktemp("html")
+    pages = {}
+    for robot in (ur5, fixture_robot):
+        reference = adsmc.Sinusoid(robot.home, 0.5, 0.25, robot=robot)
+        result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), reference, 4.0)
+        pages[robot.name] = adsmc.viz.export_html(robot, result, folder / f"{robot.name}.html")
+    return pages
+
+
+def differing(a: np.ndarray, b: np.ndarray) -> float:
+    """Fraction of pixels that differ between two RGB images."""
+    return float((np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > PIXEL_TOLERANCE).mean())
+
+
+def screenshot(page) -> np.ndarray:
+    return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
+
+
+def open_page(browser, path: Path, t: float, requests=None):
+    page = browser.new_page(viewport=VIEWPORT)
+    if requests is not None:
+        page.on("request", lambda request: requests.append(request.url))
+    page.goto(f"{path.resolve().as_uri()}#t={t}")
+    page.wait_for_function("window.adsmcReady === true", timeout=120_000)
+    return page
+
+
+def render(browser, path: Path, t: float) -> np.ndarray:
+    page = open_page(browser, path, t)
+    image = screenshot(page)
+    page.close()
+    return image
+
+
+@pytest.mark.parametrize("name", ["ur5", "paper_2dof"])
+def test_the_exported_page_draws_the_robot_and_moves_it(browser, runs, name):
+    page = open_page(browser, runs[name], 1.0)
+    at_peak = screenshot(page)
+    page.evaluate("""() => {
+        for (const name of ["robot", "reference", "paths"]) viewer.scene_tree.find(["meshcat", name]).object.visible = false;
+        viewer.set_dirty();
+    }""")
+    page.wait_for_timeout(500)
+    blank = screenshot(page)  # the same page and camera without robot, ghost and paths
+    page.close()
+    at_start = render(browser, runs[name], 0.0)
+    # measured: UR5 robot against blank 3.5 %, the fixture 11 %; poses at 0 s and 1 s differ in 2.1 % and 6.6 %
+    assert differing(at_peak, blank) > 0.01
+    assert differing(at_start, at_peak) > 0.005
+
+
+def test_the_same_file_renders_the_same_image(browser, runs):
+    first, second = (render(browser, runs["ur5"], 1.0) for _ in range(2))
+    assert differing(first, second) < 0.001
+
+
+def test_the_page_fetches_nothing_and_references_no_web_resource(browser, runs):
+    requests = []
+    open_page(browser, runs["ur5"], 0.0, requests).close()
+    assert requests and all(url.startswith(("file:", "data:", "blob:")) for url in requests)
+    text = runs["ur5"].read_text()
+    # the only http string is the XHTML namespace name inside three.js, which is never fetched
+    assert set(re.findall(r"https?://[^\s\"'`)]*", text)) == {"http://www.w3.org/1999/xhtml"}
+    assert not re.search(r"<(script|link|img|iframe)[^>]*\s(src|href)=", text)
+
+
+def test_exported_sizes_stay_small(runs):
+    sizes = {name: path.stat().st_size / 1e6 for name, path in runs.items()}
+    # measured: UR5 3.1 MB (its meshes, twice with the ghost, gzip-compressed), the fixture 0.93 MB (mostly viewer code)
+    assert sizes["ur5"] < 4.0 and sizes["paper_2dof"] < 1.2
+
+
+def listening_addresses(pid: int) -> set[str]:
+    """Local addresses of the TCP sockets process ``pid`` listens on (from /proc)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        match = re.fullmatch(r"socket:\[(\d+)\]", os.readlink(fd))
+        if match:
+            inodes.add(match.group(1))
+    addresses = set()
+    for table in ("tcp", "tcp6"):
+        for line in Path(f"/proc/{pid}/net/{table}").read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == "0A" and fields[9] in inodes:  # 0A: LISTEN
+                host, port = fields[1].split(":")
+                addresses.add(f"{'.'.join(str(int(host[i:i + 2], 16)) for i in (6, 4, 2, 0)) if len(host) == 8 else host}:{int(port, 16)}")
+    return addresses
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
+def test_the_live_server_listens_on_loopback_and_the_browser_receives_the_robot(browser, ur5):
+    reference = adsmc.Sinusoid(ur5.home, 0.5, 0.25, robot=ur5)
+    frames = frames_of(ur5, adsmc.simulate(ur5, adsmc.ComputedTorque(ur5), reference, 1.0))
+    with adsmc.viz.Viewer() as viewer:
+        pid = viewer.process.pid
+        addresses = listening_addresses(pid)
+        assert len(addresses) == 2 and all(a.startswith("127.0.0.1:") for a in addresses)  # the web and ZMQ ports
+        scene = RobotScene(viewer.visualizer, ur5, ghost=False)
+        scene.stage(frames)
+        page = browser.new_page(viewport=VIEWPORT)
+        page.goto(viewer.url)
+        count_vertices = """() => {
+            let count = 0;
+            viewer.scene_tree.find(["meshcat", "robot"]).object.traverse(node => {
+                if (node.isMesh) count += node.geometry.attributes.position.count;
+            });
+            return count;
+        }"""
+        page.wait_for_function(f"({count_vertices})() === {scene.vertices}", timeout=60_000)
+        wrist = """() => viewer.scene_tree.find(["meshcat", "robot", "visuals", "wrist_3_link_0"]).object.position.toArray()"""
+        before = page.evaluate(wrist)
+        scene.pose(frames.q[-1])  # a live update reaches the page
+        page.wait_for_function(f"({wrist})()[0] !== {before[0]!r}", timeout=10_000)
+        page.close()
+    assert not alive(pid)
+
+
+SHOW_SCRIPT = """
+import adsmc, adsmc.viz
+robot = adsmc.load_robot("paper_2dof")
+result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid(robot.home, 0.5, 0.25, robot=robot), 1.0)
+adsmc.viz.show(robot, result, loop=True, wait=False)
+"""
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL])
+def test_no_server_outlives_the_process_that_started_it(signum):
+    owner = subprocess.Popen([sys.executable, "-c", SHOW_SCRIPT], stdout=subprocess.PIPE, text=True)
+    try:
+        line = owner.stdout.readline()
+        assert line.startswith("adsmc viewer: http://127.0.0.1:")
+        children = Path(f"/proc/{owner.pid}/task/{owner.pid}/children").read_text().split()
+        assert len(children) == 1
+        server = int(children[0])
+        assert alive(server)
+        owner.send_signal(signum)
+        owner.wait(30)
+        if signum == signal.SIGINT:
+            assert owner.returncode == 0  # Ctrl-C ends the playback; show returns normally
+        deadline = time.monotonic() + 10
+        while alive(server) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not alive(server)
+    finally:
+        owner.kill()
+        owner.wait()
+
+
+def test_a_robot_without_geometry_or_of_another_size_is_refused(ur5, fixture_robot, tmp_path):
+    paper = adsmc.PaperTwoDof()
+    result = adsmc.simulate(paper, adsmc.ComputedTorque(paper), adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.1)
+    with pytest.raises(adsmc.InputError, match="must be an adsmc RobotDynamics .* got PaperTwoDof"):
+        adsmc.viz.export_html(paper, result, tmp_path / "x.html")
+    with pytest.raises(adsmc.InputError, match="the result has 2 coordinates per sample, robot 'ur5' has nq = 6"):
+        adsmc.viz.export_html(ur5, result, tmp_path / "x.html")
+    with pytest.raises(adsmc.InputError, match="fps must be a number in"):
+        adsmc.viz.export_html(fixture_robot, result, tmp_path / "x.html", fps=0)
+    with pytest.raises(adsmc.OutputError, match="No such file or directory"):
+        adsmc.viz.export_html(fixture_robot, result, tmp_path / "missing" / "x.html")
+    assert not list(tmp_path.iterdir())
+
+
+def test_run_writes_one_page_per_controller(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "adsmc.cli", "run", "paper_2dof", "--duration", "0.5", "--controller", "all",
+                             "--html", str(tmp_path / "arm.html")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm_adsmc.html", "arm_ctc.html", "arm_smc.html"]
+    assert "<title>ClassicSMC on paper_2dof</title>" in (tmp_path / "arm_smc.html").read_text()
+
+
+def test_run_view_serves_the_robot_live_until_sigterm(browser):
+    command = [sys.executable, "-m", "adsmc.cli", "run", "paper_2dof", "--duration", "1", "--controller", "adsmc", "--view"]
+    owner = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+    try:
+        lines = iter(owner.stdout.readline, "")
+        url = next(line for line in lines if line.startswith("adsmc viewer: ")).split()[2]
+        server = int(Path(f"/proc/{owner.pid}/task/{owner.pid}/children").read_text().split()[0])
+        page = browser.new_page(viewport=VIEWPORT)
+        page.goto(url)
+        # the fixture is all primitives: one mesh per visual, robot and ghost
+        page.wait_for_function("""() => {
+            let meshes = 0;
+            viewer.scene_tree.find(["meshcat", "robot"]).object.traverse(node => { if (node.isMesh) meshes += 1; });
+            return meshes === 7;
+        }""", timeout=60_000)
+        page.close()
+        owner.send_signal(signal.SIGTERM)
+        assert owner.wait(30) == 128 + signal.SIGTERM
+        deadline = time.monotonic() + 10
+        while alive(server) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not alive(server)
+    finally:
+        owner.kill()
+        owner.wait()
