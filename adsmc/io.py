@@ -37,6 +37,12 @@ def check_writable(path: str | Path) -> None:
         raise OutputError(f"cannot write {path}: Permission denied ({folder})")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_atomic(path: str | Path, content: str | bytes) -> Path:
     """Write ``content`` to ``path`` through a temporary file in the same folder and a
     rename, so an interrupted write leaves either the old file or the new one."""
@@ -51,6 +57,7 @@ def write_atomic(path: str | Path, content: str | bytes) -> Path:
             stream.write(data)
             stream.flush()
             os.fsync(stream.fileno())
+        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; a new file gets the usual mode
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)

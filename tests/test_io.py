@@ -1,6 +1,7 @@
 """Atomic output (adsmc.io)."""
 
 import os
+import stat
 
 import pytest
 
@@ -36,3 +37,12 @@ def test_unwritable_folder_is_a_clear_error(tmp_path):
         write_atomic(target, "x")
     assert str(caught.value) == f"cannot write {target}: No such file or directory ({target.parent})"
     assert isinstance(caught.value, OSError)
+
+
+def test_a_written_file_gets_the_mode_the_umask_gives(tmp_path):
+    previous = os.umask(0o027)
+    try:
+        path = write_atomic(tmp_path / "out.json", "{}")
+    finally:
+        os.umask(previous)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o640  # not mkstemp's 0600

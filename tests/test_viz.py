@@ -90,7 +90,7 @@ def test_the_exported_page_draws_the_robot_and_moves_it(browser, runs, name):
     blank = screenshot(page)  # the same page and camera without robot, ghost and paths
     page.close()
     at_start = render(browser, runs[name], 0.0)
-    # measured: UR5 robot against blank 3.5 %, the fixture 11 %; poses at 0 s and 1 s differ in 2.1 % and 6.6 %
+    # measured: UR5 robot against blank 2.2 %, the fixture 11 %; poses at 0 s and 1 s differ in 3.7 % and 8.1 %
     assert differing(at_peak, blank) > 0.01
     assert differing(at_start, at_peak) > 0.005
 
