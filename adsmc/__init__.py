@@ -7,15 +7,18 @@ from .dynamics import Dynamics, PaperTwoDof, RobotDynamics
 from .errors import (
     AdsmcError,
     InputError,
+    MissingDependencyError,
     ModelError,
     NotPositiveDefiniteError,
     OutputError,
     RobotFileError,
     RobotNotFoundError,
+    StudyError,
     UnknownRobotError,
 )
 from .robots import bundled_robots, load_robot
 from .simulate import Result, SimulationError, simulate
+from .sweep import Study, SweepResult, sweep
 from .trajectories import MultiSine, Quintic, Reference, Sinusoid, Spline, TrajectoryError
 
 __version__ = "0.1.0"
@@ -31,6 +34,7 @@ __all__ = [
     "Friction",
     "GainError",
     "InputError",
+    "MissingDependencyError",
     "ModelError",
     "MultiSine",
     "NotPositiveDefiniteError",
@@ -46,10 +50,14 @@ __all__ = [
     "SimulationError",
     "Sinusoid",
     "Spline",
+    "Study",
+    "StudyError",
+    "SweepResult",
     "TrajectoryError",
     "UnknownRobotError",
     "bundled_robots",
     "load_robot",
     "paper_disturbance",
     "simulate",
+    "sweep",
 ]

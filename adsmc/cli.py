@@ -6,6 +6,8 @@ and an offline HTML playback of each run.
 ``adsmc run ROBOT [--controller adsmc|smc|ctc|all] [--duration S] [--json PATH] [--out DIR]
 [--html PATH] [--view [--open]]`` runs the robot file's default scenario, prints the
 comparison, writes playback pages and plays a run live in the browser.
+``adsmc sweep ROBOT --samples N --out PATH [--seed S] [--dask local|ADDRESS] [--workers K]
+[--controllers adsmc,smc,ctc] [--study FILE] [--duration S]`` runs a Monte Carlo study.
 ``adsmc robots [ROBOT ...] [--json PATH]`` loads and describes robots: every bundled one
 by default, or the names, URDFs and robot files given.
 Bad arguments and bad robots print one line on stderr and exit with status 2.
@@ -16,10 +18,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from .errors import AdsmcError
+from .errors import AdsmcError, StudyError
+from .interrupts import sigterm_as_exit
 from .io import check_writable, json_ready, write_atomic
 from .robots import bundled_robots, load_robot
 
@@ -126,8 +130,6 @@ def _paper(args) -> int:
 
 
 def _run(args) -> int:
-    from pathlib import Path
-
     from .scenario import CONTROLLERS, run_scenario, scenario_table
 
     robot = load_robot(args.robot)
@@ -174,6 +176,46 @@ def _write_pages(robot, rows, path) -> None:
         print(f"wrote {export_html(robot, result, target)}")
 
 
+def _sweep(args) -> int:
+    from .sweep import Study, dask_executor, sweep, summary_table
+
+    options = {"controllers": tuple(args.controllers.split(","))}
+    if args.duration is not None:
+        options["duration"] = args.duration
+    study = Study.from_file(args.study) if args.study else Study.default(args.robot, **options)
+    if args.study and study.robot != args.robot:
+        raise StudyError(f"the study file is for robot {study.robot!r}, the command names {args.robot!r}")
+    if args.dask:
+        with dask_executor(args.dask, args.workers) as executor:
+            result = sweep(study, args.samples, args.seed, out=args.out, executor=executor)
+    else:
+        result = sweep(study, args.samples, args.seed, out=args.out, workers=args.workers)
+    print(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, seed {args.seed}")
+    print(summary_table(result))
+    print(f"wrote {args.out} and {Path(args.out).with_suffix('.png')}")
+    return 0
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="adsmc", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -194,6 +236,17 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--view", action="store_true", help="then play the first controller's run live in the browser (Ctrl-C stops)")
     run.add_argument("--open", action="store_true", help="with --view, open the browser")
     run.set_defaults(run=_run)
+    sweep = commands.add_parser("sweep", help="a Monte Carlo study over a robot's uncertainty, on processes or Dask")
+    sweep.add_argument("robot", metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf or robot file")
+    sweep.add_argument("--samples", type=_count, required=True, metavar="N")
+    sweep.add_argument("--seed", type=_seed, default=0, metavar="S", help="the same seed gives the same table (default 0)")
+    sweep.add_argument("--out", required=True, metavar="PATH", help="the CSV table; rerunning with it resumes")
+    sweep.add_argument("--dask", metavar="local|ADDRESS", help="run on a Dask LocalCluster or an existing scheduler")
+    sweep.add_argument("--workers", type=_count, metavar="K", help="worker processes (default: every core)")
+    sweep.add_argument("--controllers", default="adsmc,smc", metavar="LIST", help="comma-separated among adsmc, smc, ctc")
+    sweep.add_argument("--study", metavar="FILE", help="a study file (TOML) instead of the robot's default study")
+    sweep.add_argument("--duration", type=_positive_float, metavar="S", help="run length [s] (default 10)")
+    sweep.set_defaults(run=_sweep)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", metavar="ROBOT", help="bundled name, .urdf or robot file")
     robots.add_argument("--json", metavar="PATH", help="also write the descriptions as JSON")
@@ -204,10 +257,14 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return args.run(args)
+        with sigterm_as_exit():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop
+            return args.run(args)
     except (AdsmcError, OSError) as error:
         print(f"adsmc: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("adsmc: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -38,17 +38,25 @@ class Disturbance:
                 raise InputError(f"disturbance {name} must be a callable (t, q, v) -> array or None, got {type(value).__name__}")
 
 
-def paper_disturbance(plant) -> Disturbance:
-    """The paper's disturbances (section 4):
-    d1 = (0.1 cos 0.5t, 0.05 cos 0.5t) [rad/s],
-    d2 = (0.01 sin(0.5t) / m11(q), 0.01 cos(0.5t) / m22(q)) [rad/s^2], M from ``plant``."""
+def paper_disturbance(plant, d1_scale: float = 1.0, d2_scale: float = 1.0, frequency: float = 0.5) -> Disturbance:
+    """The paper's disturbances (section 4), for a 2-DOF ``plant``:
+    d1 = (0.1 cos wt, 0.05 cos wt) [rad/s],
+    d2 = (0.01 sin(wt) / m11(q), 0.01 cos(wt) / m22(q)) [rad/s^2], M from ``plant``,
+    with w = 0.5 rad/s; ``d1_scale``, ``d2_scale`` multiply them and ``frequency`` [rad/s]
+    replaces w (the parameters of a robustness study)."""
+    for name, value in (("d1_scale", d1_scale), ("d2_scale", d2_scale), ("frequency", frequency)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            raise InputError(f"paper_disturbance {name} must be a number >= 0, got {value!r}")
+    if plant.nv != 2:
+        raise InputError(f"the paper's disturbances are for a 2-DOF robot; {plant.name!r} has nv = {plant.nv}")
+    a1, a2, w = 0.1 * d1_scale, 0.01 * d2_scale, frequency
 
     def d1(t, q, v):
-        return np.array([0.1 * math.cos(0.5 * t), 0.05 * math.cos(0.5 * t)])
+        return np.array([a1 * math.cos(w * t), 0.5 * a1 * math.cos(w * t)])
 
     def d2(t, q, v):
         M = plant.mass_matrix(q)
-        return np.array([0.01 * math.sin(0.5 * t) / M[0, 0], 0.01 * math.cos(0.5 * t) / M[1, 1]])
+        return np.array([a2 * math.sin(w * t) / M[0, 0], a2 * math.cos(w * t) / M[1, 1]])
 
     return Disturbance(d1, d2)
 

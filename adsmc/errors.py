@@ -10,11 +10,13 @@ from __future__ import annotations
 __all__ = [
     "AdsmcError",
     "InputError",
+    "MissingDependencyError",
     "ModelError",
     "NotPositiveDefiniteError",
     "OutputError",
     "RobotFileError",
     "RobotNotFoundError",
+    "StudyError",
     "UnknownRobotError",
 ]
 
@@ -25,6 +27,10 @@ class AdsmcError(Exception):
 
 class InputError(AdsmcError, ValueError):
     """A value passed to adsmc has the wrong shape, type or is not finite."""
+
+
+class MissingDependencyError(AdsmcError, ImportError):
+    """An optional dependency is needed and not installed; the message says how to install it."""
 
 
 class ModelError(AdsmcError, ValueError):
@@ -45,6 +51,10 @@ class RobotFileError(AdsmcError, ValueError):
 
 class RobotNotFoundError(AdsmcError, FileNotFoundError):
     """A URDF or robot file that was named by path does not exist."""
+
+
+class StudyError(AdsmcError, ValueError):
+    """A study definition is malformed, or an output file holds another study."""
 
 
 class UnknownRobotError(AdsmcError, LookupError):

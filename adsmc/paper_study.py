@@ -22,7 +22,7 @@ from .robots import load_robot
 from .simulate import simulate
 from .trajectories import Sinusoid
 
-__all__ = ["CHOICES", "PAPER_TABLE2", "paper_runs", "paper_table", "run_paper_study"]
+__all__ = ["CHOICES", "MODELS", "PAPER_TABLE2", "paper_model", "paper_reference", "paper_runs", "paper_table", "run_paper_study", "smc_f_half"]
 
 #: Table 2 of the paper, joint 1 / joint 2: settling time [s] and "E_MSE (rad)", an RMS
 PAPER_TABLE2 = {
@@ -45,11 +45,17 @@ CHOICES = (
 MODELS = ("PaperTwoDof", "paper_2dof")
 
 
-def _model(name: str):
+def paper_model(name: str):
+    """``"PaperTwoDof"`` (eq. (28), Table 1) or ``"paper_2dof"`` (the URDF fixture)."""
     return PaperTwoDof() if name == "PaperTwoDof" else load_robot("paper_2dof")
 
 
-def _f_half(model, reference, duration: float) -> np.ndarray:
+def paper_reference() -> Sinusoid:
+    """q_d(t) = (sin t, sin t) [rad]: our choice (Figure 2 is not in the text)."""
+    return Sinusoid(np.zeros(2), 1.0, 1 / (2 * math.pi))
+
+
+def smc_f_half(model, reference, duration: float) -> np.ndarray:
     """The bound of |d2_i| along the reference: SMC's f_half (GUIDE §2.5)."""
     d2 = paper_disturbance(model).d2
     times = np.linspace(0.0, duration, 2001)
@@ -60,9 +66,9 @@ def _f_half(model, reference, duration: float) -> np.ndarray:
 def paper_runs(duration: float = DURATION, models=MODELS):
     """Yield (model name, controller name, Result) for every model and both controllers."""
     for name in models:
-        model = _model(name)
-        reference = Sinusoid(np.zeros(2), 1.0, 1 / (2 * math.pi))  # sin t
-        controllers = {"adsmc": ADSMC(model), "smc": ClassicSMC(model, f_half=_f_half(model, reference, duration))}
+        model = paper_model(name)
+        reference = paper_reference()
+        controllers = {"adsmc": ADSMC(model), "smc": ClassicSMC(model, f_half=smc_f_half(model, reference, duration))}
         for label, controller in controllers.items():
             result = simulate(
                 model, controller, reference, duration, q0=Q0, v0=V0,

@@ -1,10 +1,12 @@
-"""The paper's figures for any run (matplotlib, Agg): Figure 3 (tracking and tracking
-error) and Figure 4 (control torque with a zoomed inset of the start, and the lumped
-disturbance against its estimate), one column per joint."""
+"""Figures (matplotlib, Agg): the paper's Figures 3 (tracking and tracking error) and 4
+(control torque with a zoomed inset of the start, and the lumped disturbance against its
+estimate) for any run, one column per joint; and the RMSE distribution of a study."""
 
 from __future__ import annotations
 
 import io
+
+import numpy as np
 
 import matplotlib
 
@@ -13,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402  (after choosing the headless back
 
 from .io import write_atomic  # noqa: E402
 
-__all__ = ["plot_result", "save_figure"]
+__all__ = ["plot_result", "plot_sweep", "save_figure"]
 
 
 def plot_result(result, zoom=None):
@@ -50,6 +52,30 @@ def plot_result(result, zoom=None):
     for axis in axes[-1]:
         axis.set_xlabel("t [s]", fontsize=9)
     figure.suptitle(f"{result.controller} on {result.robot} ({result.mode})", fontsize=10)
+    figure.tight_layout()
+    return figure
+
+
+def plot_sweep(result):
+    """The RMSE distribution of a study (:func:`adsmc.sweep`): one panel per joint, a box
+    per controller (log scale; whiskers 5-95 %), failed runs left out. Returns the Figure."""
+    from .sweep import _joint_names
+
+    joints = _joint_names(result.study.robot)
+    figure, axes = plt.subplots(1, len(joints), figsize=(max(3.0 * len(joints), 4.0), 3.2), squeeze=False)
+    for axis, joint in zip(axes[0], joints):
+        data = [result.column(f"rmse_{joint}", c) for c in result.study.controllers]
+        data = [values[np.isfinite(values)] for values in data]
+        axis.boxplot(data, whis=(5, 95), showfliers=False)
+        axis.set_xticks(range(1, len(data) + 1), result.study.controllers)
+        axis.set_yscale("log")
+        axis.set_title(joint, fontsize=9)
+        axis.grid(alpha=0.3, which="both")
+        axis.tick_params(labelsize=7)
+    axes[0, 0].set_ylabel("RMSE [rad]", fontsize=9)
+    samples = len({row["sample"] for row in result.rows})
+    figure.suptitle(f"{result.study.robot}: {samples} samples of {', '.join(result.study.parameters) or 'the base scenario'}",
+                    fontsize=10)
     figure.tight_layout()
     return figure
 

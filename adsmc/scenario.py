@@ -11,16 +11,16 @@ from .disturbances import Friction
 from .simulate import simulate
 from .trajectories import Sinusoid
 
-__all__ = ["CONTROLLERS", "run_scenario", "scenario_table"]
+__all__ = ["CONTROLLERS", "run_scenario", "scenario_setup", "scenario_table"]
 
 #: the controllers by their CLI names, each with its default (paper) gains
 CONTROLLERS = {"adsmc": ADSMC, "smc": ClassicSMC, "ctc": ComputedTorque}
 
 
-def run_scenario(robot, controllers=tuple(CONTROLLERS), duration=None, dt=1e-3):
-    """Yield (controller name, plant description, Result) for each controller."""
+def scenario_setup(robot):
+    """The robot file's default study: (reference, plant, friction, torque_limit, duration,
+    description of what the plant has that the model has not)."""
     scenario = getattr(robot, "scenario", {})
-    duration = scenario.get("duration", 10.0) if duration is None else duration
     reference = Sinusoid(robot.home, scenario.get("amplitude", 0.3), scenario.get("frequency", 0.25), robot=robot)
     plant, notes = robot, []
     if "payload_mass" in scenario:
@@ -33,10 +33,17 @@ def run_scenario(robot, controllers=tuple(CONTROLLERS), duration=None, dt=1e-3):
     torque_limit = scenario.get("torque_limit")
     if torque_limit is not None:
         notes.append("torque limits " + ("from the URDF" if torque_limit == "urdf" else str(torque_limit)))
+    return reference, plant, friction, torque_limit, scenario.get("duration", 10.0), "; ".join(notes) or "nominal plant"
+
+
+def run_scenario(robot, controllers=tuple(CONTROLLERS), duration=None, dt=1e-3):
+    """Yield (controller name, plant description, Result) for each controller."""
+    reference, plant, friction, torque_limit, default_duration, notes = scenario_setup(robot)
+    duration = default_duration if duration is None else duration
     for name in controllers:
         controller = CONTROLLERS[name](robot)
         result = simulate(robot, controller, reference, duration, plant=plant, friction=friction, torque_limit=torque_limit, dt=dt)
-        yield name, "; ".join(notes) or "nominal plant", result
+        yield name, notes, result
 
 
 def scenario_table(rows) -> str:

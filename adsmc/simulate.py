@@ -22,7 +22,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .checks import as_vector
 from .controllers.base import Controller
@@ -404,6 +403,7 @@ class _RK4:
 
 def _continuous(setup: _Setup, rtol: float, atol: float):
     """Controller and plant together; state z = (dq, v, x) with q = q0 (+) dq."""
+    from scipy.integrate import solve_ivp  # imported here: scipy.integrate takes 0.4 s to load
     plant, controller = setup.plant, setup.controller
     nv = plant.nv
     reference = setup.reference

@@ -15,7 +15,6 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .checks import as_vector
 from .errors import InputError
@@ -174,6 +173,7 @@ class Spline(Reference):
         offsets = waypoints - self.origin if robot is None else np.array([robot.difference(self.origin, w) for w in waypoints])
         self.nv = offsets.shape[1]
         self.start, self.end = times[0], times[-1]
+        from scipy.interpolate import CubicSpline  # here: scipy.interpolate takes 0.3 s to load
         self._spline = CubicSpline(times, offsets, bc_type="clamped")
         self._bind(robot)
 

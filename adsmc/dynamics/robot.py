@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..checks import as_vector
 from ..errors import InputError
 from .base import Dynamics
 
@@ -111,9 +112,31 @@ class RobotDynamics(Dynamics):
         placed = model.frames[model.getFrameId(name)]
         sphere = pin.Inertia.FromSphere(float(mass), float(radius))
         model.inertias[placed.parentJoint] = model.inertias[placed.parentJoint] + placed.placement.act(sphere)
+        return self._copy(model, f"{self.name} + {mass:g} kg at {name}")
+
+    def with_inertials(self, mass_factors, inertia_factors) -> "RobotDynamics":
+        """A copy of this robot whose body i (the body moved by joint i, in joint order)
+        has its mass scaled by ``mass_factors[i]`` and its rotational inertia about its
+        centre of mass by ``inertia_factors[i]`` (each > 0; the centre of mass stays).
+        Scaling by positive numbers keeps every body physically consistent: mass > 0, the
+        inertia positive definite and within the triangle inequalities."""
+        factors = [as_vector(name, value, self.nv) for name, value in
+                   (("mass_factors", mass_factors), ("inertia_factors", inertia_factors))]
+        for name, values in zip(("mass_factors", "inertia_factors"), factors):
+            if not np.all(values > 0):
+                raise InputError(f"{name} must all be > 0, got {values.tolist()}")
+        if len(self.model.joints) - 1 != self.nv:
+            raise InputError(f"with_inertials needs one degree of freedom per joint; {self.name!r} has others")
+        model = pin.Model(self.model)
+        for i, (mass, inertia) in enumerate(zip(*factors), start=1):
+            body = model.inertias[i]
+            model.inertias[i] = pin.Inertia(body.mass * mass, body.lever, body.inertia * inertia)
+        return self._copy(model, f"{self.name} with scaled inertials")
+
+    def _copy(self, model: pin.Model, name: str) -> "RobotDynamics":
         return RobotDynamics(
             model,
-            name=f"{self.name} + {mass:g} kg at {name}",
+            name=name,
             urdf_path=self.urdf_path,
             package_dirs=self.package_dirs,
             home=self.home,

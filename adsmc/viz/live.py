@@ -11,7 +11,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import math
-import signal
 import subprocess
 import sys
 import tempfile
@@ -22,6 +21,7 @@ import webbrowser
 import meshcat
 
 from ..errors import AdsmcError, InputError
+from ..interrupts import sigterm_as_exit
 from .scene import RobotScene, check_flags, frames_of
 
 __all__ = ["Viewer", "ViewerError", "show"]
@@ -112,23 +112,6 @@ def play(scene: RobotScene, frames, speed: float = 1.0, loop: bool = False) -> N
             return
 
 
-@contextlib.contextmanager
-def _sigterm_as_exit():
-    """Turn SIGTERM into SystemExit while inside, so that cleanup runs (main thread only)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def leave(signum, _frame):
-        raise SystemExit(128 + signum)
-
-    previous = signal.signal(signal.SIGTERM, leave)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = True, end_effector_path: bool = True,
          frame: str | None = None, fps: float = 30.0, open_browser: bool = False, wait: bool = True) -> None:
     """Play the run ``result`` of ``robot`` live in the browser.
@@ -144,7 +127,7 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
         raise InputError(f"speed must be a number > 0, got {speed!r}")
     check_flags(loop=loop, ghost=ghost, end_effector_path=end_effector_path, open_browser=open_browser, wait=wait)
     frames = frames_of(robot, result, fps)
-    with _sigterm_as_exit(), Viewer() as viewer:
+    with sigterm_as_exit(), Viewer() as viewer:
         scene = RobotScene(viewer.visualizer, robot, ghost=ghost, frame=frame)
         scene.stage(frames, path=end_effector_path)
         print(f"adsmc viewer: {viewer.url} (Ctrl-C to stop)", flush=True)

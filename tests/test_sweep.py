@@ -1,0 +1,148 @@
+"""Monte Carlo studies (adsmc.sweep): the same table on any executor, failures recorded,
+interrupted studies resumed, sampled parameters physically valid, bad studies refused."""
+
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import adsmc
+from adsmc.sweep import Study, _base, _draw, _plant, dask_executor, sweep
+from adsmc.dynamics.paper import table1
+
+SMALL = Study.default("PaperTwoDof", duration=0.5)
+
+
+@pytest.fixture(scope="module")
+def on_processes():
+    return sweep(SMALL, 4, seed=3, workers=2, progress=False)
+
+
+def test_processes_and_a_dask_cluster_give_the_same_table(on_processes):
+    with dask_executor("local", workers=2) as executor:
+        on_dask = sweep(SMALL, 4, seed=3, executor=executor, progress=False)
+    one_worker = sweep(SMALL, 4, seed=3, workers=1, progress=False)
+    assert on_dask.csv() == on_processes.csv() == one_worker.csv()
+    assert len(on_processes.rows) == 8 and not on_processes.failures()
+    assert sweep(SMALL, 4, seed=4, workers=2, progress=False).csv() != on_processes.csv()  # the seed matters
+
+
+def test_adsmc_keeps_its_advantage_over_table1s_range(on_processes):
+    for joint in ("base_yaw", "elbow"):
+        assert np.all(on_processes.column(f"rmse_{joint}", "adsmc") < on_processes.column(f"rmse_{joint}", "smc"))
+
+
+def test_a_failing_sample_is_recorded_with_its_error():
+    study = Study("PaperTwoDof", {"adsmc.delta": [-2.0, -1.0]}, duration=0.2)
+    result = sweep(study, 2, workers=1, progress=False)
+    adsmc_rows = [row for row in result.rows if row["controller"] == "adsmc"]
+    smc_rows = [row for row in result.rows if row["controller"] == "smc"]
+    assert all(row["error"].startswith("GainError: delta must be > 0") for row in adsmc_rows)
+    assert all(np.isnan(row["rmse_elbow"]) for row in adsmc_rows)
+    assert all(row["error"] == "" and row["rmse_elbow"] > 0 for row in smc_rows)
+    assert all(row["adsmc.delta"] < -1.0 for row in adsmc_rows)
+
+
+INTERRUPTED = """
+import sys
+from adsmc.sweep import Study, sweep
+sweep(Study.default("PaperTwoDof", duration=1.0), 40, seed=5, out=sys.argv[1], workers=1, checkpoint=0.0)
+"""
+
+
+def test_an_interrupted_study_resumes_to_the_uninterrupted_table(tmp_path):
+    partial = tmp_path / "partial.csv"
+    owner = subprocess.Popen([sys.executable, "-c", INTERRUPTED, str(partial)], stderr=subprocess.PIPE, text=True)
+    for line in owner.stderr:  # "sweep: 4/40 samples, ..." (a line every 10 % off a terminal)
+        if line.startswith("sweep: ") and int(line.split()[1].split("/")[0]) >= 4:
+            break
+    owner.send_signal(signal.SIGTERM)
+    owner.wait(60)
+    assert owner.returncode == 128 + signal.SIGTERM
+    finished = {line.split(",")[0] for line in partial.read_text().splitlines()[2:]}
+    assert 4 <= len(finished) < 40  # the samples done when the signal came, written on the way out
+    study = Study.default("PaperTwoDof", duration=1.0)
+    resumed = sweep(study, 40, seed=5, out=partial, workers=2, progress=False)
+    whole = sweep(study, 40, seed=5, out=tmp_path / "whole.csv", workers=2, progress=False)
+    assert partial.read_text() == (tmp_path / "whole.csv").read_text() == resumed.csv() == whole.csv()
+    assert (tmp_path / "whole.png").stat().st_size > 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["partial.csv", "partial.png", "whole.csv", "whole.png"]
+
+
+def test_resuming_another_study_is_refused(tmp_path):
+    out = tmp_path / "s.csv"
+    sweep(Study.default("PaperTwoDof", duration=0.2), 1, out=out, workers=1, progress=False, plot=False)
+    with pytest.raises(adsmc.StudyError, match="holds another study or seed; choose another output"):
+        sweep(Study.default("PaperTwoDof", duration=0.2), 1, seed=1, out=out, workers=1, progress=False)
+
+
+def test_table1_draws_stay_in_range_and_positive_definite():
+    nominal, half_width = table1()
+    base = _base("PaperTwoDof")
+    q2 = np.linspace(-1.2, 1.2, 241)  # sin t's range and the draw's 0.2 rad margin
+    for index in range(200):
+        values = _draw(SMALL, np.random.default_rng([0, index]), base)
+        a = np.array([values[f"a{i}"] for i in range(1, 9)])
+        assert np.all(np.abs(a - nominal) <= half_width)
+        plant = _plant(SMALL, base, values)
+        assert all(np.all(np.linalg.eigvalsh(plant.mass_matrix([0.0, x])) > 0) for x in q2)
+
+
+@pytest.mark.parametrize("robot", ["paper_2dof", "ur5"])
+def test_urdf_draws_keep_every_body_physically_consistent(robot):
+    study = Study(robot, {"mass": 0.3, "inertia": 0.3})
+    base = _base(robot)
+    nominal = base["plant"].model.inertias
+    for index in range(20):
+        values = _draw(study, np.random.default_rng([0, index]), base)
+        plant = _plant(study, base, values)
+        for i, body in enumerate(plant.model.inertias[1:], start=1):
+            assert 0.7 - 1e-12 <= body.mass / nominal[i].mass <= 1.3 + 1e-12
+            np.testing.assert_allclose(body.lever, nominal[i].lever)
+            moments = np.linalg.eigvalsh(body.inertia)
+            assert moments.min() > 0 and moments[0] + moments[1] >= moments[2] * (1 - 1e-9)  # triangle inequality
+        assert np.all(np.linalg.eigvalsh(plant.mass_matrix(plant.home)) > 0)
+
+
+@pytest.mark.parametrize(
+    "robot, parameters, message",
+    [
+        ("PaperTwoDof", {"table": 1.0}, "unknown study parameter 'table'"),
+        ("PaperTwoDof", {"table1": 2.0}, "table1 must be a number in [0, 1], got 2.0"),
+        ("PaperTwoDof", {"mass": 0.1}, "mass applies to URDF robots, not PaperTwoDof"),
+        ("ur5", {"table1": 1.0}, "table1 applies to PaperTwoDof only"),
+        ("ur5", {"d1_scale": [0, 2]}, "d1_scale applies to the paper's 2-DOF scenario"),
+        ("PaperTwoDof", {"d1_scale": [2, 1]}, "d1_scale must be a range [low, high] of two finite numbers, got [2, 1]"),
+        ("PaperTwoDof", {"velocity_noise": [-1, 1]}, "velocity_noise must be >= 0, got [-1, 1]"),
+        ("PaperTwoDof", {"ctc.kp": [1, 2]}, "ctc.kp is for ctc, which the study does not run"),
+    ],
+)
+def test_bad_studies_are_refused(robot, parameters, message):
+    with pytest.raises(adsmc.StudyError, match=message.replace("[", r"\[").replace("]", r"\]").replace(".", r"\.")):
+        Study(robot, parameters)
+
+
+def test_a_study_file_is_data_and_checked(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text('robot = "PaperTwoDof"\nduration = 0.2\n[parameters]\ntable1 = 0.5\nd2_scale = [0.5, 2.0]\n')
+    study = Study.from_file(path)
+    assert study.parameters == {"table1": 0.5, "d2_scale": [0.5, 2.0]} and study.duration == 0.2
+    path.write_text('robot = "PaperTwoDof"\nsamples = 3\n')
+    with pytest.raises(adsmc.StudyError, match="unknown key 'samples'"):
+        Study.from_file(path)
+
+
+def test_the_command_prints_the_summary_and_refuses_bad_values(tmp_path):
+    out = tmp_path / "s.csv"
+    command = [sys.executable, "-m", "adsmc.cli", "sweep", "PaperTwoDof", "--samples", "2", "--duration", "0.3",
+               "--workers", "1", "--out", str(out)]
+    result = subprocess.run(command, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "ADSMC below SMC on base_yaw: 100.0 % of 2 samples" in result.stdout
+    assert out.read_text().startswith("# adsmc sweep ")
+    for bad, message in ((["--samples", "0"], "argument --samples: expected an integer >= 1, got '0'"),
+                         (["--controllers", "adsmc,pid"], "study controllers must be distinct names among adsmc, smc, ctc")):
+        result = subprocess.run(command + bad, capture_output=True, text=True)
+        assert result.returncode == 2 and len(result.stderr.splitlines()) == 1 and message in result.stderr
