@@ -115,6 +115,7 @@ class _Setup:
     substeps: int
     record_every: int
     observer: bool
+    plant_change: tuple | None = None
 
     def __post_init__(self):
         from . import simulate_kernel  # numba loads only when a simulation runs
@@ -125,9 +126,14 @@ class _Setup:
         plain = self.friction is None and self.disturbance.d2 is None
         self.acceleration = self._plain_acceleration if plain else self._full_acceleration
         self.advance = simulate_kernel.advance if self.plant.nq == self.plant.nv else self._advance_on_group
+        self.use_plant(self.plant)
+
+    def use_plant(self, plant: Dynamics) -> None:
+        """Make ``plant`` the plant from now on (a payload change during the run)."""
+        self.plant = plant
         # with the model as plant, an exact sensor and no friction, M^-1 (tau - n) at the
         # measured state is the plant's own: the lumped disturbance is d1 + d2, no ABA needed
-        self.model_is_plant = self.model is self.plant and self.friction is None
+        self.model_is_plant = self.model is plant and self.friction is None
 
     @property
     def steps(self) -> int:
@@ -206,6 +212,7 @@ def simulate(
     record_every=1,
     rtol=1e-8,
     atol=1e-10,
+    plant_change=None,
 ) -> Result:
     """Run ``controller`` on ``plant`` (default ``dynamics``) tracking ``reference`` for
     ``duration`` [s].
@@ -219,16 +226,19 @@ def simulate(
     substeps : RK4 steps of the plant per control period (sampled mode).
     record_every : keep one sample in this many (long runs stay small).
     rtol, atol : solver tolerances (continuous mode).
+    plant_change : None or (t [s], plant): the plant becomes ``plant`` at t, e.g. a payload
+        picked up halfway (sampled mode).
     """
     setup = _setup(dynamics, controller, reference, duration, q0, v0, plant, disturbance, dt, mode, sensor, friction,
-                   torque_limit, substeps, record_every)
+                   torque_limit, substeps, record_every, plant_change)
     controller.reset()
+    plant = setup.plant  # the plant at t = 0 names the run
     rows = _sampled(setup) if mode == "sampled" else _continuous(setup, rtol, atol)
     names = ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat")
     columns = dict(zip(names, rows))
     if not setup.observer:
         columns.update(d_hat=None, d_true=None, gamma_hat=None)
-    plant, neutral = setup.plant, setup.plant.neutral()
+    neutral = plant.neutral()
     if plant.nq == plant.nv:  # a vector space
         q_d_offset = columns["q_d"] - neutral
     else:
@@ -246,7 +256,7 @@ def simulate(
 
 
 def _setup(dynamics, controller, reference, duration, q0, v0, plant, disturbance, dt, mode, sensor, friction,
-           torque_limit, substeps, record_every) -> _Setup:
+           torque_limit, substeps, record_every, plant_change) -> _Setup:
     if not isinstance(dynamics, Dynamics):
         raise InputError(f"dynamics must be an adsmc Dynamics object, got {type(dynamics).__name__}")
     plant = dynamics if plant is None else plant
@@ -286,6 +296,16 @@ def _setup(dynamics, controller, reference, duration, q0, v0, plant, disturbance
         friction = Friction.from_urdf(plant)
     if friction is not None and not isinstance(friction, Friction):
         raise InputError(f"friction must be None, 'urdf' or an adsmc Friction, got {friction!r}")
+    if plant_change is not None:
+        if not (isinstance(plant_change, tuple) and len(plant_change) == 2 and isinstance(plant_change[1], Dynamics)):
+            raise InputError(f"plant_change must be None or a (time [s], Dynamics) pair, got {plant_change!r}")
+        when, later = plant_change
+        if not (isinstance(when, (int, float)) and 0 < when < duration):
+            raise InputError(f"plant_change time must be in (0, duration = {duration:g}) s, got {when!r}")
+        if (later.nq, later.nv) != (plant.nq, plant.nv):
+            raise InputError(f"the changed plant has nq = {later.nq}, nv = {later.nv} but the robot has nq = {plant.nq}, nv = {plant.nv}")
+        if mode != "sampled":
+            raise InputError("plant_change needs mode='sampled'")
     reference.check_limits(plant, np.linspace(0.0, duration, 1 + int(min(2000, round(duration / dt)))))
     q_ref, v_ref, _ = reference(0.0)
     q0 = q_ref if q0 is None else as_vector("q0", q0, plant.nq)
@@ -306,6 +326,7 @@ def _setup(dynamics, controller, reference, duration, q0, v0, plant, disturbance
         substeps=_count("substeps", substeps),
         record_every=_count("record_every", record_every),
         observer=hasattr(controller, "d_hat"),
+        plant_change=plant_change,
     )
 
 
@@ -335,12 +356,16 @@ def _sampled(setup: _Setup):
     rng = np.random.default_rng(sensor.seed)
     delayed = []  # measurements waiting out the sensor's delay
     q, v = setup.q0.copy(), setup.v0.copy()
+    change = setup.plant_change
     for k in range(steps + 1):
         c = k % CHUNK
         if c == 0:  # the reference, sampled a chunk at a time so long runs stay small
             times = np.arange(k, min(k + CHUNK, steps + 1) + 1) * dt
             Q_d, V_d, A_d = reference.sample(times[:-1])
         t, q_d = times[c], Q_d[c]
+        if change is not None and t >= change[0]:
+            setup.use_plant(change[1])
+            change = None
         q_m, v_m = (q, v) if exact else _measure(setup, t, q, v, rng, delayed)
         tau = setup.saturate(controller.compute(t, q_m, v_m, q_d, V_d[c], A_d[c]))
         a = acceleration(t, q, v, tau)

@@ -382,7 +382,8 @@ class _Progress:
 
 def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executor | None = None, workers: int | None = None,
           progress: bool = True, checkpoint: float = 5.0, plot: bool = True) -> SweepResult:
-    """Run ``samples`` samples of ``study`` and return the table.
+    """Run samples 0 .. ``samples`` - 1 of ``study`` and return the table (with any
+    further samples ``out`` already held).
 
     out : CSV path. Written atomically every ``checkpoint`` seconds, at the end and when
         interrupted; a rerun with the same study, seed and ``out`` skips the samples it
@@ -405,7 +406,7 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
         out = Path(out)
         check_writable(out)
         if out.exists():
-            by_sample = {i: rows for i, rows in _read_finished(out, study, seed).items() if i < samples}
+            by_sample = _read_finished(out, study, seed)  # all of them: rewriting the file loses none
     pending = [i for i in range(samples) if i not in by_sample]
     report = _Progress(len(pending), progress)
 

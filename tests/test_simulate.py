@@ -224,3 +224,16 @@ def test_the_lumped_disturbance_shortcut_matches_the_model_evaluation():
     np.testing.assert_array_equal(runs[0].q, runs[1].q)
     np.testing.assert_allclose(runs[0].d_true, runs[1].d_true, rtol=0, atol=1e-9)
     assert np.abs(runs[0].d_true).max() > 0.05
+
+
+def test_a_plant_change_takes_effect_at_its_time(ur5):
+    """Picking up 2 kg halfway: the run is the nominal one until then, then differs."""
+    reference = adsmc.Sinusoid(ur5.home, 0.3, 0.5, robot=ur5)
+    runs = [adsmc.simulate(ur5, adsmc.ComputedTorque(ur5), reference, 1.0, plant_change=change)
+            for change in (None, (0.5, ur5.with_payload(2.0, "tool0")))]
+    before = runs[0].t < 0.5
+    np.testing.assert_array_equal(runs[0].q[before], runs[1].q[before])
+    assert np.abs(runs[0].q[~before] - runs[1].q[~before]).max() > 1e-4
+    assert runs[1].robot == "ur5"
+    with pytest.raises(adsmc.InputError, match=r"plant_change time must be in \(0, duration = 1\) s, got 2"):
+        adsmc.simulate(ur5, adsmc.ComputedTorque(ur5), reference, 1.0, plant_change=(2, ur5))

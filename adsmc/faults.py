@@ -1,0 +1,97 @@
+"""The fault matrix: what real robots do to a controller, one fault at a time, on a
+robot's nominal plant tracking q_d = home (+) 0.3 sin(2 pi 0.25 t) rad on every joint
+with ADSMC (the paper's gains) for 10 s at 1 kHz, from rest on the reference.
+
+``python -m adsmc.faults [ROBOT ...]`` prints the matrix (default: paper_2dof and ur5);
+the README's table comes from it, the tests (``tests/test_faults.py``) check each row.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from .controllers import ADSMC
+from .disturbances import Sensor
+from .errors import InputError
+from .simulate import simulate
+from .trajectories import Sinusoid
+
+__all__ = ["FAULTS", "GAMMA_MAX", "fault_run", "task_torque"]
+
+FAULTS = {
+    "nominal": "no fault",
+    "saturation": "actuators limited to half the peak torque the task needs",
+    "noise": "white sensor noise, sigma = 1e-4 rad and 1e-3 rad/s",
+    "quantization": "12-bit encoders (2 pi / 4096 rad)",
+    "delay": "one-sample measurement delay",
+    "model_error": "every mass and inertia of the controller's model off by +30 % or -30 %",
+    "payload_change": "a payload of 10 % of the moving mass picked up at the last frame at half time",
+    "ten_minutes": "10 minutes at 1 kHz (every 100th sample recorded)",
+}
+DURATION = 10.0  # [s]
+GAMMA_MAX = 2.0  # [1/s]: the bound on gamma_hat when one is set
+AMPLITUDE, FREQUENCY = 0.3, 0.25  # [rad], [Hz]
+
+
+def reference_of(robot) -> Sinusoid:
+    return Sinusoid(robot.home, AMPLITUDE, FREQUENCY, robot=robot)
+
+
+def task_torque(robot, duration: float = DURATION) -> np.ndarray:
+    """The peak |tau| per joint [N·m] that following the reference exactly needs: inverse
+    dynamics along q_d, v_d, a_d."""
+    q_d, v_d, a_d = reference_of(robot).sample(np.linspace(0.0, duration, 2001))
+    return np.abs([robot.inverse_dynamics(*row) for row in zip(q_d, v_d, a_d)]).max(axis=0)
+
+
+def fault_run(robot, fault: str, gamma_max: float | None = GAMMA_MAX, seed: int = 0):
+    """The run of ``robot`` under ``fault`` (a key of :data:`FAULTS`), ADSMC with
+    ``gamma_max`` (None: the paper's unbounded law). Returns the Result."""
+    if fault not in FAULTS:
+        raise InputError(f"fault must be one of {', '.join(FAULTS)}, got {fault!r}")
+    model, options, duration = robot, {}, DURATION
+    if fault == "saturation":
+        options["torque_limit"] = 0.5 * task_torque(robot)
+    elif fault == "noise":
+        options["sensor"] = Sensor(position_noise=1e-4, velocity_noise=1e-3, seed=seed)
+    elif fault == "quantization":
+        options["sensor"] = Sensor(bits_per_turn=12)
+    elif fault == "delay":
+        options["sensor"] = Sensor(delay=1)
+    elif fault == "model_error":
+        signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=(2, robot.nv))
+        model = robot.with_inertials(1 + 0.3 * signs[0], 1 + 0.3 * signs[1])
+    elif fault == "payload_change":
+        moving = sum(body.mass for body in robot.model.inertias[1:])
+        options["plant_change"] = (DURATION / 2, robot.with_payload(0.1 * moving))
+    elif fault == "ten_minutes":
+        duration, options["record_every"] = 600.0, 100
+    controller = ADSMC(model, gamma_max=gamma_max)
+    return simulate(model, controller, reference_of(robot), duration, plant=robot, **options)
+
+
+def _summary(result) -> tuple[float, float, float]:
+    """(worst-joint RMSE after 1 s [rad], worst |e| after 1 s [rad], final gamma_hat [1/s])."""
+    late = result.metrics(after=1.0)
+    return float(late["rmse"].max()), float(late["max_error"].max()), float(result.gamma_hat[-1])
+
+
+def main(argv=None) -> int:
+    from .robots import load_robot
+
+    names = (sys.argv[1:] if argv is None else argv) or ["paper_2dof", "ur5"]
+    print(f"gamma_max = {GAMMA_MAX:g} 1/s, and (unbounded) the paper's law; errors after 1 s [rad], gamma_hat at the end [1/s]")
+    print(f"{'robot':<11} {'fault':<15} {'RMSE':>9} {'max |e|':>9} {'gamma':>7}   {'RMSE':>9} {'max |e|':>9} {'gamma':>9} (unbounded)")
+    for name in names:
+        robot = load_robot(name)
+        for fault in FAULTS:
+            bounded, unbounded = (_summary(fault_run(robot, fault, gamma_max=g)) for g in (GAMMA_MAX, None))
+            print(f"{name:<11} {fault:<15} {bounded[0]:>9.3g} {bounded[1]:>9.3g} {bounded[2]:>7.3g}   "
+                  f"{unbounded[0]:>9.3g} {unbounded[1]:>9.3g} {unbounded[2]:>9.3g}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

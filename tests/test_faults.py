@@ -1,0 +1,52 @@
+"""The fault matrix (adsmc.faults) on the fixture and on UR5: under each fault the closed
+loop stays finite and raises nothing, gamma_hat stays within gamma_max when it is set,
+and the tracking error stays within the bound each fault allows (measured values in the
+README's fault table)."""
+
+import numpy as np
+import pytest
+
+from adsmc.faults import FAULTS, GAMMA_MAX, fault_run, task_torque
+
+#: worst |e| after 1 s [rad] each fault may leave, with gamma_max set (README: measured)
+ERROR_BOUND = {
+    "nominal": 1e-5,  # measured: fixture 1.9e-7, UR5 3.1e-6
+    "noise": 5e-4,  # 1.1e-4, 1.2e-4
+    "quantization": 3e-3,  # 7.1e-4, 1.0e-3
+    "delay": 2e-3,  # 4.7e-4, 4.8e-4
+    "model_error": 5e-3,  # 9.3e-4, 1.3e-3
+    "payload_change": 1e-2,  # 2.4e-3, 3.5e-3
+    "ten_minutes": 1e-5,  # 1.9e-7, 3.1e-6
+}
+
+
+def faults():
+    for robot in ("fixture_robot", "ur5"):
+        for fault in FAULTS:
+            marks = [pytest.mark.slow] if fault == "ten_minutes" else []
+            yield pytest.param(robot, fault, marks=marks, id=f"{robot}-{fault}")
+
+
+@pytest.mark.parametrize("robot_name, fault", list(faults()))
+def test_the_controller_survives_the_fault(request, robot_name, fault):
+    robot = request.getfixturevalue(robot_name)
+    result = fault_run(robot, fault)
+    for name in ("q", "v", "tau", "d_hat", "gamma_hat"):
+        assert np.all(np.isfinite(getattr(result, name))), name
+    assert result.gamma_hat.max() <= GAMMA_MAX * (1 + 1e-12)
+    late = result.metrics(after=1.0)["max_error"]
+    if fault == "saturation":  # half the needed torque cannot track; the applied torque is the limit
+        assert np.all(np.abs(result.tau) <= 0.5 * task_torque(robot) * (1 + 1e-12))
+        assert late.max() > 0.1
+    else:
+        assert late.max() < ERROR_BOUND[fault]
+
+
+@pytest.mark.parametrize("robot_name", ["fixture_robot", "ur5"])
+def test_without_gamma_max_the_estimate_drifts_where_the_fault_is_persistent(request, robot_name):
+    """Under saturation the paper's law (11) lets gamma_hat grow without bound (measured:
+    1.6e3 and 1.2e4 1/s after 10 s); gamma_max = 2 holds it."""
+    robot = request.getfixturevalue(robot_name)
+    unbounded = fault_run(robot, "saturation", gamma_max=None)
+    assert unbounded.gamma_hat[-1] > 100 * GAMMA_MAX
+    assert np.all(np.diff(unbounded.gamma_hat) >= 0)  # (11) never decreases
