@@ -1,9 +1,16 @@
 """Atomic output (adsmc.io)."""
 
+import json
 import os
+import signal
 import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
+from PIL import Image
 
 import adsmc
 from adsmc.io import write_atomic
@@ -46,3 +53,38 @@ def test_a_written_file_gets_the_mode_the_umask_gives(tmp_path):
     finally:
         os.umask(previous)
     assert stat.S_IMODE(path.stat().st_mode) == 0o640  # not mkstemp's 0600
+
+
+def complete(path: Path) -> bool:
+    """Whether an output file is whole: a PNG that decodes, an HTML page that ends, JSON that parses."""
+    if path.suffix == ".png":
+        with Image.open(path) as image:
+            image.load()
+        return True
+    if path.suffix == ".html":
+        return path.read_text().endswith("</html>\n")
+    if path.suffix == ".json":
+        json.loads(path.read_text())
+        return True
+    raise AssertionError(f"unexpected output {path.name}")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL])
+def test_an_interrupted_adsmc_paper_leaves_only_whole_files(tmp_path, signum):
+    """Interrupted at several moments, ``adsmc paper`` leaves every output it wrote whole;
+    SIGTERM also removes its temporary file (SIGKILL cannot: a hidden .tmp may stay)."""
+    seen = 0
+    for delay in (2.0, 2.6, 3.2, 3.8):
+        out = tmp_path / f"after-{delay}"
+        out.mkdir()
+        command = [sys.executable, "-m", "adsmc.cli", "paper", "--duration", "2", "--out", str(out), "--json", str(out / "p.json")]
+        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(delay)
+        process.send_signal(signum)
+        process.wait(60)
+        outputs = [p for p in out.iterdir() if not p.name.startswith(".")]
+        assert all(complete(p) for p in outputs)
+        if signum == signal.SIGTERM:
+            assert not [p for p in out.iterdir() if p.name.startswith(".")]
+        seen += len(outputs)
+    assert seen > 0  # some interruptions came after the first file was written
