@@ -82,7 +82,7 @@ class Reference(ABC):
             if outside.size:
                 k = outside[0]
                 raise TrajectoryError(
-                    f"the reference leaves joint {name!r}'s limits [{low:g}, {high:g}] at t = {times[k]:g} s: "
+                    f"the reference leaves the limits [{low:g}, {high:g}] of joint {name!r} at t = {times[k]:g} s: "
                     f"q_d = {q_d[k, index]:.6g}"
                 )
 

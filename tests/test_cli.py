@@ -5,7 +5,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
 
 ADSMC = Path(sys.executable).with_name("adsmc")  # the console script of this environment
 
@@ -45,36 +44,6 @@ def test_robots_accepts_a_urdf_path(tmp_path):
     assert [(j["name"], j["lower"], j["upper"]) for j in joints] == [
         ("yaw", None, None), ("shoulder", -2.0, 2.0), ("slide", -0.1, 0.2), ("wrist", None, None)
     ]
-
-
-@pytest.mark.parametrize(
-    "args, message",
-    [
-        (["robots", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), "
-         "a path to a .urdf or a path to a robot file (.toml)"),
-        (["frobnicate"], "adsmc: error: argument command: invalid choice: 'frobnicate'"),
-        (["robots", "--jsn"], "adsmc: error: unrecognized arguments: --jsn"),
-        (["robots", "ur5", "--json", "/nonexistent-dir/out.json"],
-         "adsmc: error: cannot write /nonexistent-dir/out.json: No such file or directory (/nonexistent-dir)"),
-        ([], "adsmc: error: the following arguments are required: command"),
-        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), "
-         "a path to a .urdf or a path to a robot file (.toml)"),
-        (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: invalid choice: 'pid'"),
-        (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0, got '-1'"),
-        (["paper", "--duration", "abc"], "adsmc: error: argument --duration: expected a number > 0, got 'abc'"),
-        (["paper", "--no-figures", "--duration", "0.01", "--json", "/nonexistent-dir/p.json"],
-         "adsmc: error: cannot write /nonexistent-dir/p.json: No such file or directory (/nonexistent-dir)"),
-    ],
-)
-def test_bad_arguments_print_one_line_and_exit_2(args, message):
-    """Our own messages are asserted whole; argparse's up to its version-dependent tail."""
-    result = run(*args)
-    assert result.returncode == 2
-    assert result.stderr.startswith(message) and result.stderr.count("\n") == 1
-    if not message.startswith(("adsmc: error: argument command", "adsmc: error: unrecognized", "adsmc: error: the following",
-                               "adsmc: error: argument --controller")):
-        assert result.stderr == message + "\n"
-    assert "Traceback" not in result.stdout + result.stderr
 
 
 def test_module_entry_point_matches_the_console_script():

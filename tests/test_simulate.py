@@ -159,44 +159,6 @@ def test_ten_minutes_at_1khz_with_decimation_stays_small():
     assert after - before < 200e6, f"the run added {(after - before) / 1e6:.0f} MB"
 
 
-def wrong_shape(t, q, v):
-    return np.zeros(3)
-
-
-def raises(t, q, v):
-    raise ZeroDivisionError("division by zero")
-
-
-@pytest.mark.parametrize(
-    "kwargs, message",
-    [
-        ({"duration": 0.0}, "duration must be a number > 0, got 0.0"),
-        ({"duration": -1}, "duration must be a number > 0, got -1"),
-        ({"dt": 0.0}, "dt must be a number > 0, got 0.0"),
-        ({"dt": 2.0}, "dt must be <= duration = 1 s, got 2"),
-        ({"q0": [0.0]}, "q0 must have shape (2,), got shape (1,)"),
-        ({"v0": [0.0, np.nan]}, "v0 must be finite, got [0.0, nan] (non-finite at index [1])"),
-        ({"mode": "euler"}, "mode must be 'sampled' or 'continuous', got 'euler'"),
-        ({"record_every": 0}, "record_every must be an integer >= 1, got 0"),
-        ({"disturbance": adsmc.Disturbance(d2=wrong_shape)}, "disturbance d2(t = 0 s) must have shape (2,), got shape (3,)"),
-        ({"disturbance": adsmc.Disturbance(d1=raises)}, "disturbance d1 raised ZeroDivisionError at t = 0 s: division by zero"),
-        ({"mode": "continuous", "sensor": adsmc.Sensor(delay=1)}, "sensor noise, quantization and delay need mode='sampled'"),
-        ({"friction": "viscous"}, "friction must be None, 'urdf' or an adsmc Friction, got 'viscous'"),
-    ],
-)
-def test_bad_arguments_are_refused(fixture_robot, kwargs, message):
-    arguments = {"duration": 1.0, **kwargs}
-    with pytest.raises(adsmc.InputError) as caught:
-        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), **arguments)
-    assert str(caught.value) == message
-
-
-def test_plant_and_controller_of_different_sizes_are_refused(fixture_robot, ur5):
-    with pytest.raises(adsmc.InputError) as caught:
-        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 1.0, plant=ur5)
-    assert str(caught.value) == "plant has nq = 6, nv = 6 but the robot has nq = 2, nv = 2"
-
-
 @pytest.mark.parametrize("robot_name", ["fixture_robot", "tree_robot"])
 def test_the_plant_step_is_fourth_order(request, robot_name):
     """Halving RK4's sub-step divides the plant's error by about 2**4, on a vector-space

@@ -62,20 +62,3 @@ def test_computed_torque_is_inverse_dynamics_with_pd(ur5, rng):
     v, v_d, a_d = rng.uniform(-1, 1, (3, 6))
     expected = ur5.inverse_dynamics(q, v, a_d + 20 * (v_d - v) + np.array([100, 90, 80, 70, 60, 50]) * ur5.difference(q, q_d))
     np.testing.assert_allclose(controller.compute(0.0, q, v, q_d, v_d, a_d), expected, rtol=1e-12)
-
-
-@pytest.mark.parametrize(
-    "make, message",
-    [
-        (lambda r: adsmc.ClassicSMC(r, kappa=0), "kappa must be > 0, got 0.0"),
-        (lambda r: adsmc.ClassicSMC(r, f_half=-0.1), "f_half must be >= 0, got -0.1"),
-        (lambda r: adsmc.ClassicSMC(r, c=[4, 4, 4]), "c must be a number or 2 numbers (one per joint), got 3 values"),
-        (lambda r: adsmc.ClassicSMC(r, phi=float("nan")), "phi must be finite, got nan"),
-        (lambda r: adsmc.ComputedTorque(r, kp=-1), "kp must be > 0, got -1.0"),
-        (lambda r: adsmc.ComputedTorque(r, kd=[1, np.inf]), "kd must be finite, got [1.0, inf]"),
-    ],
-)
-def test_bad_gains_are_refused(fixture_robot, make, message):
-    with pytest.raises(adsmc.GainError) as caught:
-        make(fixture_robot)
-    assert str(caught.value) == message

@@ -55,22 +55,5 @@ def test_a_reference_beyond_the_joint_limits_is_refused(fixture_robot):
     reference = adsmc.Sinusoid([0.0, 0.0], [1.0, 2.5], 0.5)  # the elbow's limits are +-2.0
     with pytest.raises(adsmc.TrajectoryError) as caught:
         reference.check_limits(fixture_robot, np.linspace(0, 2, 201))
-    assert str(caught.value) == "the reference leaves joint 'elbow''s limits [-2, 2] at t = 0.3 s: q_d = 2.02254"  # 2.5 sin(pi t) > 2 from t = 0.2952
+    assert str(caught.value) == "the reference leaves the limits [-2, 2] of joint 'elbow' at t = 0.3 s: q_d = 2.02254"  # 2.5 sin(pi t) > 2 from t = 0.2952
     assert isinstance(caught.value, ValueError)
-
-
-@pytest.mark.parametrize(
-    "make, message",
-    [
-        (lambda: adsmc.Sinusoid([0, 0], [1, 2, 3], 1.0), "amplitude must have shape (2,), got shape (3,)"),
-        (lambda: adsmc.Sinusoid([0, np.nan], 1.0, 1.0), "center must be finite, got [0.0, nan] (non-finite at index [1])"),
-        (lambda: adsmc.Sinusoid([0, 0], 1.0, -1.0), "frequency must be >= 0 for every joint, got [-1.0, -1.0]"),
-        (lambda: adsmc.Quintic([0, 0], [1, 1], 0.0), "duration must be > 0, got 0.0"),
-        (lambda: adsmc.Spline([0.0, 0.0], [[0, 0], [1, 1]]), "Spline times must be finite and strictly increasing, got [0.0, 0.0]"),
-        (lambda: adsmc.MultiSine([0, 0], []), "MultiSine needs at least one (amplitude, frequency, phase) component"),
-    ],
-)
-def test_bad_references_are_refused(make, message):
-    with pytest.raises(adsmc.InputError) as caught:
-        make()
-    assert str(caught.value) == message

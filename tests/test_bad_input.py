@@ -1,0 +1,430 @@
+"""The inventory of bad inputs: every public entry point refuses what it cannot use with
+an exception of the project's base class (adsmc.AdsmcError) that also subclasses the
+matching builtin, and a message that says what was expected and what was given; the
+command line prints one line and exits 2, never a traceback.
+
+Sections: robots (URDFs, robot files, names), controllers (gains, measurements, time),
+references, simulate, the viewer, and the command line. Study definitions: test_sweep.py.
+"""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import adsmc
+from adsmc.robot_file import read_robot_file
+
+from conftest import TREE_URDF
+from test_adsmc import random_reference
+
+INERTIAL = '<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>'
+LIMIT = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
+VALID = 'name = "r"\ndescription = "a robot"\n[model]\nurdf = "r.urdf"\n'
+ADSMC = Path(sys.executable).with_name("adsmc")  # the console script of this environment
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def write_robot_file(tmp_path, text):
+    return write(tmp_path, "r.toml", text)
+
+
+def run(*args, cwd=None):
+    return subprocess.run([str(ADSMC), *args], capture_output=True, text=True, cwd=cwd, timeout=120)
+
+
+@pytest.fixture
+def paper():
+    return adsmc.PaperTwoDof()
+
+
+# -- robots ------------------------------------------------------------------------------
+
+
+def bad_urdf_cases(tmp_path):
+    robot = '<robot name="r"><link name="a"/>{}</robot>'
+    joint = '<joint name="{n}" type="{t}"><parent link="{p}"/><child link="{c}"/><axis xyz="0 0 1"/>' + LIMIT + "</joint>"
+    return {
+        "missing": (tmp_path / "missing.urdf", adsmc.RobotNotFoundError, "URDF file not found: {path}"),
+        "empty": (write(tmp_path, "empty.urdf", "  \n"), adsmc.ModelError,
+                  "{path}: empty file (expected a URDF <robot> document)"),
+        "garbled": (write(tmp_path, "garbled.urdf", '<robot name="x"><link name="a"></robot>'), adsmc.ModelError,
+                    "{path}: malformed XML: mismatched tag: line 1, column 33"),
+        "not a robot": (write(tmp_path, "model.urdf", "<model/>"), adsmc.ModelError,
+                        "{path}: root element is <model>, expected <robot>"),
+        "floating": (
+            write(tmp_path, "floating.urdf", robot.format(f'<link name="b">{INERTIAL}</link>'
+                  + joint.format(n="free", t="floating", p="a", c="b"))),
+            adsmc.ModelError,
+            "{path}: joint 'free' is of type 'floating'; adsmc needs a fixed-base robot "
+            "(joints of type revolute, continuous, prismatic or fixed)",
+        ),
+        "planar": (
+            write(tmp_path, "planar.urdf", robot.format(f'<link name="b">{INERTIAL}</link>'
+                  + joint.format(n="slab", t="planar", p="a", c="b"))),
+            adsmc.ModelError,
+            "{path}: joint 'slab' is of type 'planar'; adsmc needs a fixed-base robot "
+            "(joints of type revolute, continuous, prismatic or fixed)",
+        ),
+        "no movable joint": (
+            write(tmp_path, "fixed.urdf", robot.format('<link name="b"/><joint name="weld" type="fixed">'
+                  '<parent link="a"/><child link="b"/></joint>')),
+            adsmc.ModelError,
+            "{path}: no movable joint (expected at least one of type revolute, continuous, prismatic; found: fixed)",
+        ),
+        "no joints": (write(tmp_path, "lonely.urdf", robot.format("")), adsmc.ModelError,
+                      "{path}: no movable joint (expected at least one of type revolute, continuous, "
+                      "prismatic; found: no joints)"),
+        "massless link": (
+            write(tmp_path, "massless.urdf", robot.format(f'<link name="b">{INERTIAL}</link><link name="c"/>'
+                  + joint.format(n="j1", t="revolute", p="a", c="b") + joint.format(n="j2", t="revolute", p="b", c="c"))),
+            adsmc.ModelError,
+            "{path}: the mass matrix is singular at the neutral configuration: joint(s) j2 move no mass "
+            "or inertia (give every link a positive mass and inertia)",
+        ),
+        "non-numeric inertia": (
+            write(tmp_path, "text.urdf", robot.format('<link name="b">' + INERTIAL.replace('ixx="0.1"', 'ixx="abc"')
+                  + "</link>" + joint.format(n="j1", t="revolute", p="a", c="b"))),
+            adsmc.ModelError,
+            "{path}: link 'b': <inertia ixx=\"abc\"> must be 1 finite number",
+        ),
+        "bad axis": (
+            write(tmp_path, "axis.urdf", robot.format(f'<link name="b">{INERTIAL}</link>'
+                  + joint.format(n="j1", t="revolute", p="a", c="b").replace('xyz="0 0 1"', 'xyz="0 1"'))),
+            adsmc.ModelError,
+            "{path}: joint 'j1': <axis xyz=\"0 1\"> must be 3 finite numbers",
+        ),
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    ["missing", "empty", "garbled", "not a robot", "floating", "planar", "no movable joint", "no joints",
+     "massless link", "non-numeric inertia", "bad axis"],
+)
+def test_bad_urdf_is_refused_naming_the_file_and_the_fault(tmp_path, case):
+    path, error, message = bad_urdf_cases(tmp_path)[case]
+    with pytest.raises(error) as caught:
+        adsmc.load_robot(path)
+    assert str(caught.value) == message.format(path=path.resolve())
+    assert isinstance(caught.value, adsmc.AdsmcError)
+    assert isinstance(caught.value, FileNotFoundError if error is adsmc.RobotNotFoundError else ValueError)
+
+
+def test_unknown_robot_name_is_refused():
+    with pytest.raises(adsmc.UnknownRobotError) as caught:
+        adsmc.load_robot("ur55")
+    assert str(caught.value) == (
+        "unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), a path to a .urdf "
+        "or a path to a robot file (.toml)"
+    )
+    assert isinstance(caught.value, LookupError)
+
+
+def test_existing_file_of_another_kind_is_refused(tmp_path):
+    path = write(tmp_path, "robot.sdf", "<sdf/>")
+    with pytest.raises(adsmc.UnknownRobotError) as caught:
+        adsmc.load_robot(path)
+    assert str(caught.value) == f"cannot load {path.resolve()}: expected a .urdf or a robot file (.toml)"
+
+
+def test_home_of_the_wrong_length_is_refused(tmp_path):
+    shutil.copy(TREE_URDF, tmp_path / "tree.urdf")
+    path = write(tmp_path, "tree.toml", 'name = "t"\ndescription = "d"\n[model]\nurdf = "tree.urdf"\n'
+                 "[defaults]\nhome = [0.0]\n")
+    with pytest.raises(adsmc.RobotFileError) as caught:
+        adsmc.load_robot(path)
+    assert str(caught.value) == f"{path.resolve()}: key 'defaults.home' must have 6 numbers (nq of tree.urdf), got 1"
+
+
+def test_example_robot_data_file_that_does_not_exist(tmp_path):
+    path = write(tmp_path, "ghost.toml", 'name = "g"\ndescription = "d"\n[model]\nexample_robot_data = "nope/robot.urdf"\n')
+    with pytest.raises(adsmc.RobotNotFoundError) as caught:
+        adsmc.load_robot(path)
+    assert str(caught.value) == f"{path.resolve()}: example-robot-data has no file 'nope/robot.urdf'"
+
+
+def test_a_link_without_inertia_about_its_axis_is_refused(tmp_path):
+    """A point mass on the joint axis: positive mass, zero inertia, a singular M."""
+    point = '<inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>'
+    path = write(tmp_path, "point.urdf", f'<robot name="r"><link name="a"/><link name="b">{point}</link>'
+                 f'<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>{LIMIT}</joint></robot>')
+    with pytest.raises(adsmc.ModelError) as caught:
+        adsmc.load_robot(path)
+    assert str(caught.value) == (f"{path.resolve()}: the mass matrix is singular at the neutral configuration: joint(s) j1 "
+                                 "move no mass or inertia (give every link a positive mass and inertia)")
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, scenario, eq28)"),
+        (VALID.replace("urdf =", "urfd ="),
+         "unknown key 'model.urfd' (expected one of: urdf, example_robot_data, package_dirs)"),
+        (VALID + "[defaults]\nhoem = [0.0]\n", "unknown key 'defaults.hoem' (expected one of: home)"),
+        (VALID.replace('name = "r"', "name = 5"), "key 'name' must be a string, got int 5"),
+        (VALID + "[defaults]\nhome = [0.0, \"up\"]\n", "key 'defaults.home' must be a list of finite numbers, got list [0.0, 'up']"),
+        (VALID + "[defaults]\nhome = [nan]\n", "key 'defaults.home' must be a list of finite numbers, got list [nan]"),
+        (VALID + "[defaults]\nhome = [true]\n", "key 'defaults.home' must be a list of finite numbers, got list [True]"),
+        (VALID.replace('urdf = "r.urdf"', "urdf = [1]"), "key 'model.urdf' must be a string (a path relative to the robot file), got list [1]"),
+        ("defaults = 1\n" + VALID, "key 'defaults' must be a table, got int 1"),
+        (VALID.replace('description = "a robot"\n', ""), "missing required key 'description'"),
+        ('name = "r"\ndescription = "d"\n', "missing required key 'model'"),
+        (VALID + "[eq28]\ntable1 = [1, 2]\n", "key 'eq28.table1' must be a list of 8 finite numbers, got list [1, 2]"),
+        (VALID + "[eq28]\ntable1 = [1, 2, 3, 4, 5, 6, 7, 8]\n", "missing required key 'eq28.table1_range'"),
+        (VALID + 'example_robot_data = "x.urdf"\n',
+         "table 'model' must have exactly one of 'urdf', 'example_robot_data', got ['urdf', 'example_robot_data']"),
+        ('name = "r"\ndescription = "d"\n[model]\n', "table 'model' must have exactly one of 'urdf', 'example_robot_data', got neither"),
+    ],
+)
+def test_schema_errors_name_the_key(tmp_path, text, message):
+    path = write_robot_file(tmp_path, text)
+    with pytest.raises(adsmc.RobotFileError) as caught:
+        read_robot_file(path)
+    assert str(caught.value) == f"{path}: {message}"
+    assert isinstance(caught.value, ValueError)
+
+
+def test_invalid_toml_is_refused(tmp_path):
+    path = write_robot_file(tmp_path, 'name = "r\n')
+    with pytest.raises(adsmc.RobotFileError) as caught:
+        read_robot_file(path)
+    assert str(caught.value).startswith(f"{path}: not valid TOML: ")
+
+
+def test_missing_robot_file(tmp_path):
+    with pytest.raises(adsmc.RobotNotFoundError) as caught:
+        adsmc.load_robot(tmp_path / "none.toml")
+    assert str(caught.value) == f"robot file not found: {tmp_path / 'none.toml'}"
+    assert isinstance(caught.value, FileNotFoundError)
+
+
+# -- controllers -------------------------------------------------------------------------
+
+
+def test_time_must_not_go_back(paper, rng):
+    controller = adsmc.ADSMC(paper)
+    state = random_reference(paper, rng, 0.1)
+    controller.compute(1.0, *state)
+    with pytest.raises(adsmc.AdsmcError) as caught:
+        controller.compute(0.5, *state)
+    assert str(caught.value) == "t must not decrease between calls: got t = 0.5, previous call at t = 1.0"
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"delta": -1}, "delta must be > 0, got -1.0"),
+        ({"delta": 0}, "delta must be > 0, got 0.0"),
+        ({"c": [40, np.nan]}, "c must be finite, got [40.0, nan]"),
+        ({"K": [0.5, 0.5, 0.5]}, "K must be a number or 2 numbers (one per joint), got 3 values"),
+        ({"h": [1, -2]}, "h must be > 0 for every joint, got [1.0, -2.0]"),
+        ({"boundary": -0.01}, "boundary must be > 0, got -0.01"),
+        ({"epsilon": [1, 2]}, "epsilon must be a number (the adaptive law (11) estimates one bound), got 2 values"),
+        ({"epsilon": float("nan")}, "epsilon must be finite, got nan"),
+        ({"gamma0": -0.1}, "gamma0 must be >= 0, got -0.1"),
+        ({"beta0": [0.1, np.inf]}, "beta0 must be finite, got [0.1, inf]"),
+        ({"switching": "tanh"}, "switching must be 'sat' or 'sign', got 'tanh'"),
+        ({"gamma_max": 0.001}, "gamma_max must be >= gamma0 = 0.01, got 0.001"),
+        ({"torque_limit": [1.0, 0.0]}, "torque_limit must be > 0 for every joint, got [1.0, 0.0]"),
+        ({"torque_limit": "max"}, "torque_limit must be None, 'urdf' or 2 numbers, got 'max'"),
+        ({"leakage": -1.0}, "leakage must be >= 0, got -1.0"),
+        ({"gamma_max": [1.0, 2.0]}, "gamma_max must be a number, got 2 values"),
+    ],
+)
+def test_bad_gains_are_refused_naming_the_gain(paper, kwargs, message):
+    with pytest.raises(adsmc.GainError) as caught:
+        adsmc.ADSMC(paper, **kwargs)
+    assert str(caught.value) == message
+    assert isinstance(caught.value, ValueError)
+
+
+@pytest.mark.parametrize(
+    "index, bad, message",
+    [
+        (1, [0.0, np.nan], "q must be finite, got [0.0, nan] (non-finite at index [1])"),
+        (2, [0.0], "v must have shape (2,), got shape (1,)"),
+        (3, [np.inf, 0.0], "q_d must be finite, got [inf, 0.0] (non-finite at index [0])"),
+        (5, [0.0, 0.0, 0.0], "a_d must have shape (2,), got shape (3,)"),
+        (0, np.nan, "t must be finite, got [nan] (non-finite at index [0])"),
+    ],
+)
+def test_bad_measurements_are_refused_never_a_nan_torque(paper, index, bad, message):
+    arguments = [0.0, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)]
+    arguments[index] = bad
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.ADSMC(paper).compute(*arguments)
+    assert str(caught.value) == message
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda r: adsmc.ClassicSMC(r, kappa=0), "kappa must be > 0, got 0.0"),
+        (lambda r: adsmc.ClassicSMC(r, f_half=-0.1), "f_half must be >= 0, got -0.1"),
+        (lambda r: adsmc.ClassicSMC(r, c=[4, 4, 4]), "c must be a number or 2 numbers (one per joint), got 3 values"),
+        (lambda r: adsmc.ClassicSMC(r, phi=float("nan")), "phi must be finite, got nan"),
+        (lambda r: adsmc.ComputedTorque(r, kp=-1), "kp must be > 0, got -1.0"),
+        (lambda r: adsmc.ComputedTorque(r, kd=[1, np.inf]), "kd must be finite, got [1.0, inf]"),
+    ],
+)
+def test_bad_baseline_gains_are_refused(fixture_robot, make, message):
+    with pytest.raises(adsmc.GainError) as caught:
+        make(fixture_robot)
+    assert str(caught.value) == message
+
+
+# -- references --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: adsmc.Sinusoid([0, 0], [1, 2, 3], 1.0), "amplitude must have shape (2,), got shape (3,)"),
+        (lambda: adsmc.Sinusoid([0, np.nan], 1.0, 1.0), "center must be finite, got [0.0, nan] (non-finite at index [1])"),
+        (lambda: adsmc.Sinusoid([0, 0], 1.0, -1.0), "frequency must be >= 0 for every joint, got [-1.0, -1.0]"),
+        (lambda: adsmc.Quintic([0, 0], [1, 1], 0.0), "duration must be > 0, got 0.0"),
+        (lambda: adsmc.Spline([0.0, 0.0], [[0, 0], [1, 1]]), "Spline times must be finite and strictly increasing, got [0.0, 0.0]"),
+        (lambda: adsmc.MultiSine([0, 0], []), "MultiSine needs at least one (amplitude, frequency, phase) component"),
+    ],
+)
+def test_bad_references_are_refused(make, message):
+    with pytest.raises(adsmc.InputError) as caught:
+        make()
+    assert str(caught.value) == message
+
+
+def test_a_reference_beyond_the_joint_limits_is_refused_before_the_run(ur5):
+    reference = adsmc.Sinusoid(ur5.home, [7.0, 0, 0, 0, 0, 0], 0.5, robot=ur5)
+    with pytest.raises(adsmc.TrajectoryError) as caught:
+        adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 1.0)
+    assert str(caught.value).startswith("the reference leaves the limits [-6.28319, 6.28319] of joint 'shoulder_pan_joint' at t = ")
+    assert isinstance(caught.value, ValueError)
+
+
+# -- simulate ----------------------------------------------------------------------------
+
+
+def wrong_shape(t, q, v):
+    return np.zeros(3)
+
+
+def raises(t, q, v):
+    raise ZeroDivisionError("division by zero")
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"duration": 0.0}, "duration must be a number > 0, got 0.0"),
+        ({"duration": -1}, "duration must be a number > 0, got -1"),
+        ({"dt": 0.0}, "dt must be a number > 0, got 0.0"),
+        ({"dt": 2.0}, "dt must be <= duration = 1 s, got 2"),
+        ({"q0": [0.0]}, "q0 must have shape (2,), got shape (1,)"),
+        ({"v0": [0.0, np.nan]}, "v0 must be finite, got [0.0, nan] (non-finite at index [1])"),
+        ({"mode": "euler"}, "mode must be 'sampled' or 'continuous', got 'euler'"),
+        ({"record_every": 0}, "record_every must be an integer >= 1, got 0"),
+        ({"disturbance": adsmc.Disturbance(d2=wrong_shape)}, "disturbance d2(t = 0 s) must have shape (2,), got shape (3,)"),
+        ({"disturbance": adsmc.Disturbance(d1=raises)}, "disturbance d1 raised ZeroDivisionError at t = 0 s: division by zero"),
+        ({"mode": "continuous", "sensor": adsmc.Sensor(delay=1)}, "sensor noise, quantization and delay need mode='sampled'"),
+        ({"friction": "viscous"}, "friction must be None, 'urdf' or an adsmc Friction, got 'viscous'"),
+    ],
+)
+def test_bad_simulate_arguments_are_refused(fixture_robot, kwargs, message):
+    arguments = {"duration": 1.0, **kwargs}
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), **arguments)
+    assert str(caught.value) == message
+
+
+def test_plant_and_controller_of_different_sizes_are_refused(fixture_robot, ur5):
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 1.0, plant=ur5)
+    assert str(caught.value) == "plant has nq = 6, nv = 6 but the robot has nq = 2, nv = 2"
+
+
+# -- the viewer --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        ({"fps": 0}, adsmc.InputError, "fps must be a number in (0, 240], got 0"),
+        ({"ghost": "yes"}, adsmc.InputError, "ghost must be True or False, got 'yes'"),
+        ({"frame": "hand"}, adsmc.InputError, "robot 'paper_2dof' has no frame 'hand'"),
+        ({"path": "/nonexistent-dir/x.html"}, adsmc.OutputError,
+         "cannot write /nonexistent-dir/x.html: No such file or directory (/nonexistent-dir)"),
+    ],
+)
+def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message):
+    import adsmc.viz
+
+    result = adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.1)
+    arguments = {"path": "/tmp/adsmc-unused.html", **kwargs}
+    with pytest.raises(error) as caught:
+        adsmc.viz.export_html(fixture_robot, result, **arguments)
+    assert str(caught.value) == message
+
+
+# -- the command line --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["robots", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), "
+         "a path to a .urdf or a path to a robot file (.toml)"),
+        (["frobnicate"], "adsmc: error: argument command: invalid choice: 'frobnicate'"),
+        (["robots", "--jsn"], "adsmc: error: unrecognized arguments: --jsn"),
+        (["robots", "ur5", "--json", "/nonexistent-dir/out.json"],
+         "adsmc: error: cannot write /nonexistent-dir/out.json: No such file or directory (/nonexistent-dir)"),
+        ([], "adsmc: error: the following arguments are required: command"),
+        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), "
+         "a path to a .urdf or a path to a robot file (.toml)"),
+        (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: invalid choice: 'pid'"),
+        (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0, got '-1'"),
+        (["paper", "--duration", "abc"], "adsmc: error: argument --duration: expected a number > 0, got 'abc'"),
+        (["paper", "--no-figures", "--duration", "0.01", "--json", "/nonexistent-dir/p.json"],
+         "adsmc: error: cannot write /nonexistent-dir/p.json: No such file or directory (/nonexistent-dir)"),
+        (["run", "paper_2dof", "--html", "/nonexistent-dir/a.html"],
+         "adsmc: error: cannot write /nonexistent-dir/a.html: No such file or directory (/nonexistent-dir)"),
+        (["sweep", "PaperTwoDof", "--samples", "0", "--out", "s.csv"],
+         "adsmc: error: argument --samples: expected an integer >= 1, got '0'"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--seed", "-3"],
+         "adsmc: error: argument --seed: expected an integer >= 0, got '-3'"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--controllers", "adsmc,pid"],
+         "adsmc: error: study controllers must be distinct names among adsmc, smc, ctc, got ['adsmc', 'pid']"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "/nonexistent-dir/study.toml"],
+         "adsmc: error: study file /nonexistent-dir/study.toml does not exist"),
+        (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected a bundled "
+         "name (paper_2dof, ur5), a path to a .urdf or a path to a robot file (.toml)"),
+    ],
+)
+def test_bad_command_lines_print_one_line_and_exit_2(args, message, tmp_path):
+    """Our own messages are asserted whole; argparse's up to its version-dependent tail."""
+    result = run(*args, cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.startswith(message) and result.stderr.count("\n") == 1
+    if not message.startswith(("adsmc: error: argument command", "adsmc: error: unrecognized", "adsmc: error: the following",
+                               "adsmc: error: argument --controller")):
+        assert result.stderr == message + "\n"
+    assert "Traceback" not in result.stdout + result.stderr
+
+
+def test_every_error_class_is_an_adsmc_error_and_a_builtin():
+    import adsmc.viz
+
+    classes = [getattr(adsmc.errors, name) for name in adsmc.errors.__all__]
+    classes += [adsmc.GainError, adsmc.TrajectoryError, adsmc.SimulationError, adsmc.viz.ViewerError]
+    builtins = (ValueError, LookupError, OSError, RuntimeError, ImportError)
+    for error in classes:
+        assert issubclass(error, adsmc.AdsmcError)
+        assert error is adsmc.AdsmcError or issubclass(error, builtins), error.__name__
