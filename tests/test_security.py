@@ -1,0 +1,51 @@
+"""Robot files and study definitions are data: nothing in them runs; their paths are
+relative to the file; the package itself neither evaluates text nor unpickles files.
+(The live viewer's 127.0.0.1-only binding is tested in test_viz.py.)"""
+
+import ast
+import shutil
+from pathlib import Path
+
+import pytest
+
+import adsmc
+from adsmc.sweep import Study
+
+from conftest import TREE_URDF
+
+PACKAGE = Path(adsmc.__file__).resolve().parent
+CODE = "__import__('pathlib').Path('pwned').touch()"
+
+
+def test_values_that_look_like_code_stay_strings(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(TREE_URDF, tmp_path / "tree.urdf")
+    robot_file = tmp_path / "r.toml"
+    robot_file.write_text(f'name = "{CODE}"\ndescription = "{CODE}"\n[model]\nurdf = "tree.urdf"\n')
+    assert adsmc.load_robot(robot_file).name == CODE
+    study_file = tmp_path / "study.toml"
+    study_file.write_text(f'robot = "{CODE}"\n')
+    with pytest.raises(adsmc.UnknownRobotError):
+        adsmc.sweep(Study.from_file(study_file), 1, workers=1, progress=False)
+    assert not (tmp_path / "pwned").exists()
+
+
+def test_a_study_files_robot_path_is_relative_to_the_file(tmp_path, monkeypatch):
+    (tmp_path / "studies").mkdir()
+    shutil.copy(TREE_URDF, tmp_path / "tree.urdf")
+    (tmp_path / "studies" / "s.toml").write_text('robot = "../tree.urdf"\n[parameters]\nmass = 0.1\n')
+    monkeypatch.chdir("/")
+    assert Study.from_file(tmp_path / "studies" / "s.toml").robot == str((tmp_path / "tree.urdf").resolve())
+
+
+def test_the_package_never_evaluates_text_or_unpickles():
+    calls = set()
+    for path in PACKAGE.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in ("eval", "exec", "compile"):
+                calls.add(f"{path.name}: {node.func.id}")
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [alias.name for alias in node.names] + [getattr(node, "module", None) or ""]
+                if any(name.split(".")[0] in ("pickle", "marshal", "shelve", "dill") for name in names):
+                    calls.add(f"{path.name}: import {names}")
+    assert not calls
