@@ -428,3 +428,18 @@ def test_every_error_class_is_an_adsmc_error_and_a_builtin():
     for error in classes:
         assert issubclass(error, adsmc.AdsmcError)
         assert error is adsmc.AdsmcError or issubclass(error, builtins), error.__name__
+
+
+def test_a_mesh_that_cannot_be_found_is_refused_by_the_viewer(tmp_path):
+    import adsmc.viz
+
+    mesh = '<visual><geometry><mesh filename="package://nowhere/arm.stl"/></geometry></visual>'
+    path = write(tmp_path, "mesh.urdf", f'<robot name="r"><link name="a"/><link name="b">{INERTIAL}{mesh}</link>'
+                 f'<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>{LIMIT}</joint></robot>')
+    robot = adsmc.load_robot(path)
+    result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid([0.0], 0.1, 1.0), 0.05)
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.viz.export_html(robot, result, tmp_path / "x.html")
+    assert str(caught.value) == (f"cannot read the visual geometry of 'mesh' ({path.resolve()}): "
+                                 "Mesh package://nowhere/arm.stl could not be found.")
+    assert not (tmp_path / "x.html").exists()

@@ -56,8 +56,11 @@ class _Geometry(MeshcatVisualizer):
         if color is None and not geometry_object.overrideMaterial:
             color = np.array(MESH_COLOR)
         with warnings.catch_warnings():
-            warnings.simplefilter("error")  # a geometry that cannot be shown is an error here
-            super().loadViewerGeometryObject(geometry_object, geometry_type, color)
+            warnings.simplefilter("error")  # Pinocchio only warns about a geometry it cannot show
+            try:
+                super().loadViewerGeometryObject(geometry_object, geometry_type, color)
+            except Warning as warning:
+                raise InputError(f"cannot show the geometry {geometry_object.name!r}: {warning}") from None
 
 
 def check_flags(**flags) -> None:
@@ -109,7 +112,11 @@ class RobotScene:
             raise InputError(f"robot {robot.name!r} has no frame {frame!r}")
         self.frame_id = robot.model.getFrameId(frame)
         packages = [str(p) for p in robot.package_dirs]
-        self.visual_model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL, package_dirs=packages)
+        try:
+            self.visual_model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
+                                                      package_dirs=packages)
+        except (ValueError, RuntimeError) as error:  # a mesh that cannot be found or read
+            raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path}): {error}") from None
         self.bodies = {ROBOT: self._load(ROBOT, None)}
         if ghost:
             self.bodies[GHOST] = self._load(GHOST, np.array(GHOST_COLOR))
