@@ -179,12 +179,17 @@ def _write_pages(robot, rows, path) -> None:
 def _sweep(args) -> int:
     from .sweep import Study, dask_executor, sweep, summary_table
 
-    options = {"controllers": tuple(args.controllers.split(","))}
-    if args.duration is not None:
-        options["duration"] = args.duration
-    study = Study.from_file(args.study) if args.study else Study.default(args.robot, **options)
-    if args.study and study.robot != args.robot:
-        raise StudyError(f"the study file is for robot {study.robot!r}, the command names {args.robot!r}")
+    if args.study:
+        if args.duration is not None or args.controllers is not None:
+            raise StudyError("--study sets the duration and the controllers; drop --duration and --controllers")
+        study = Study.from_file(args.study)
+        if study.robot != args.robot:
+            raise StudyError(f"the study file is for robot {study.robot!r}, the command names {args.robot!r}")
+    else:
+        options = {"controllers": tuple((args.controllers or "adsmc,smc").split(","))}
+        if args.duration is not None:
+            options["duration"] = args.duration
+        study = Study.default(args.robot, **options)
     if args.dask:
         with dask_executor(args.dask, args.workers) as executor:
             result = sweep(study, args.samples, args.seed, out=args.out, executor=executor)
@@ -243,7 +248,7 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", required=True, metavar="PATH", help="the CSV table; rerunning with it resumes")
     sweep.add_argument("--dask", metavar="local|ADDRESS", help="run on a Dask LocalCluster or an existing scheduler")
     sweep.add_argument("--workers", type=_count, metavar="K", help="worker processes (default: every core)")
-    sweep.add_argument("--controllers", default="adsmc,smc", metavar="LIST", help="comma-separated among adsmc, smc, ctc")
+    sweep.add_argument("--controllers", metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
     sweep.add_argument("--study", metavar="FILE", help="a study file (TOML) instead of the robot's default study")
     sweep.add_argument("--duration", type=_positive_float, metavar="S", help="run length [s] (default 10)")
     sweep.set_defaults(run=_sweep)

@@ -404,6 +404,8 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
          "adsmc: error: study controllers must be distinct names among adsmc, smc, ctc, got ['adsmc', 'pid']"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "/nonexistent-dir/study.toml"],
          "adsmc: error: study file /nonexistent-dir/study.toml does not exist"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--duration", "1"],
+         "adsmc: error: --study sets the duration and the controllers; drop --duration and --controllers"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected a bundled "
          "name (paper_2dof, ur5), a path to a .urdf or a path to a robot file (.toml)"),
     ],
