@@ -152,13 +152,27 @@ def _checked_parameter(study: Study, name: str, value):
             raise StudyError(f"study parameter {name} must be a range [low, high] of two finite numbers, got {value!r}")
         if name in RANGES and value[0] < 0:
             raise StudyError(f"study parameter {name} must be >= 0, got {list(value)}")
-        controller = name.partition(".")[0]
-        if controller in CONTROLLER_NAMES and controller not in study.controllers:
-            raise StudyError(f"study parameter {name} is for {controller}, which the study does not run")
+        controller, _, gain_name = name.partition(".")
+        if controller in CONTROLLER_NAMES:
+            if controller not in study.controllers:
+                raise StudyError(f"study parameter {name} is for {controller}, which the study does not run")
+            known = _gain_names(controller)
+            if gain_name not in known:
+                raise StudyError(f"study parameter {name}: {controller} has no numeric gain {gain_name!r} (gains: {', '.join(known)})")
         return [float(value[0]), float(value[1])]
     raise StudyError(
         f"unknown study parameter {name!r} (known: {', '.join(FRACTIONS + RANGES)}, <controller>.<gain>)"
     )
+
+
+def _gain_names(controller: str) -> tuple:
+    """The numeric keyword arguments of a controller's constructor (its gains)."""
+    import inspect
+
+    from .scenario import CONTROLLERS
+
+    parameters = inspect.signature(CONTROLLERS[controller]).parameters.values()
+    return tuple(p.name for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool))
 
 
 @dataclass

@@ -117,6 +117,7 @@ def test_urdf_draws_keep_every_body_physically_consistent(robot):
         ("PaperTwoDof", {"d1_scale": [2, 1]}, "d1_scale must be a range [low, high] of two finite numbers, got [2, 1]"),
         ("PaperTwoDof", {"velocity_noise": [-1, 1]}, "velocity_noise must be >= 0, got [-1, 1]"),
         ("PaperTwoDof", {"ctc.kp": [1, 2]}, "ctc.kp is for ctc, which the study does not run"),
+        ("PaperTwoDof", {"adsmc.gain": [1, 2]}, "adsmc.gain: adsmc has no numeric gain 'gain' (gains: delta, epsilon, h, K, c"),
     ],
 )
 def test_bad_studies_are_refused(robot, parameters, message):
