@@ -1,6 +1,7 @@
 """Monte Carlo studies (adsmc.sweep): the same table on any executor, failures recorded,
 interrupted studies resumed, sampled parameters physically valid, bad studies refused."""
 
+import re
 import signal
 import subprocess
 import sys
@@ -121,7 +122,7 @@ def test_urdf_draws_keep_every_body_physically_consistent(robot):
     ],
 )
 def test_bad_studies_are_refused(robot, parameters, message):
-    with pytest.raises(adsmc.StudyError, match=message.replace("[", r"\[").replace("]", r"\]").replace(".", r"\.")):
+    with pytest.raises(adsmc.StudyError, match=re.escape(message)):
         Study(robot, parameters)
 
 
