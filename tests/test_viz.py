@@ -246,3 +246,18 @@ def test_run_view_serves_the_robot_live_until_sigterm(browser):
     finally:
         owner.kill()
         owner.wait()
+
+
+def test_a_server_that_dies_during_playback_is_an_error_not_a_hang():
+    owner = subprocess.Popen([sys.executable, "-c", SHOW_SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert owner.stdout.readline().startswith("adsmc viewer: ")
+        server = int(Path(f"/proc/{owner.pid}/task/{owner.pid}/children").read_text().split()[0])
+        os.kill(server, signal.SIGKILL)
+        _, stderr = owner.communicate(timeout=60)
+        assert owner.returncode == 1
+        assert stderr.strip().splitlines()[-1] == ("adsmc.viz.live.ViewerError: the meshcat server stopped answering "
+                                                   "(no reply within 10 s)")
+    finally:
+        owner.kill()
+        owner.wait()

@@ -19,6 +19,7 @@ import time
 import webbrowser
 
 import meshcat
+import zmq
 
 from ..errors import AdsmcError, InputError
 from ..interrupts import sigterm_as_exit
@@ -26,8 +27,8 @@ from .scene import RobotScene, check_flags, frames_of
 
 __all__ = ["Viewer", "ViewerError", "show"]
 
-#: seconds to wait for the server to start, and then to stop
-START_TIMEOUT, STOP_TIMEOUT = 30.0, 5.0
+#: seconds to wait for the server to start, to stop, and to answer one command
+START_TIMEOUT, STOP_TIMEOUT, REPLY_TIMEOUT = 30.0, 5.0, 10.0
 
 
 class ViewerError(AdsmcError, RuntimeError):
@@ -54,6 +55,9 @@ class Viewer:
             zmq_url, self.url = self._read_urls()
             with contextlib.redirect_stdout(None):  # meshcat prints the URL; show() says it itself
                 self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+            socket = self.visualizer.window.zmq_socket
+            socket.setsockopt(zmq.RCVTIMEO, int(1000 * REPLY_TIMEOUT))  # a dead server is an error, not a hang
+            socket.setsockopt(zmq.LINGER, 0)
         except BaseException:
             self.close()
             raise
@@ -76,7 +80,15 @@ class Viewer:
 
     def wait_for_browser(self) -> None:
         """Block until a browser has connected to :attr:`url`."""
-        self.visualizer.wait()
+        socket = self.visualizer.window.zmq_socket
+        socket.send(b"wait")
+        while True:
+            try:
+                socket.recv()
+                return
+            except zmq.Again:  # no browser yet: keep waiting while the server lives
+                if self.process.poll() is not None:
+                    raise ViewerError("the meshcat server exited while waiting for a browser") from None
 
     def close(self) -> None:
         """Stop the server (SIGTERM, then SIGKILL after :data:`STOP_TIMEOUT`); idempotent."""
@@ -139,3 +151,5 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
             play(scene, frames, speed, loop)
         except KeyboardInterrupt:
             pass  # Ctrl-C ends the playback; the server stops on leaving the block
+        except zmq.Again:
+            raise ViewerError(f"the meshcat server stopped answering (no reply within {REPLY_TIMEOUT:g} s)") from None
