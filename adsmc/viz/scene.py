@@ -138,11 +138,11 @@ class RobotScene:
         viewer = self.viewer
         for side in ("top_color", "bottom_color"):
             viewer["/Background"].set_property(side, [1.0, 1.0, 1.0])
-        run, reference = self.positions(frames.q), self.positions(frames.q_d)
+        (run, joints), (reference, _) = self.positions(frames.q), self.positions(frames.q_d)
         # meshcat's orbit controls look at the world origin, the robot's base: the camera
         # sits from the front-right and above, 1.5 reaches away (the farthest any joint
         # gets, 75 degree field of view); its node is y-up, (x, z, -y) of the z-up world
-        reach = max(float(np.linalg.norm(self.joint_positions(frames.q), axis=1).max()), 0.1)
+        reach = max(float(max(np.linalg.norm(run, axis=-1).max(), np.linalg.norm(joints, axis=-1).max())), 0.1)
         eye = np.array([1.0, -0.8, 0.6]) / np.linalg.norm([1.0, -0.8, 0.6]) * 1.5 * reach
         viewer["/Cameras/default/rotated/<object>"].set_property("position", [eye[0], eye[2], -eye[1]])
         self.pose(frames.q[0], frames.q_d[0])
@@ -153,23 +153,16 @@ class RobotScene:
                 line = mg.Line(mg.PointsGeometry(points.T.astype(np.float32)), mg.LineBasicMaterial(color=color, linewidth=2))
                 viewer["paths"][name].set_object(line)
 
-    def positions(self, q: np.ndarray) -> np.ndarray:
-        """World positions [m] of the path frame at each row of ``q``."""
+    def positions(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World positions [m], at each row of ``q``, of the path frame (N, 3) and of
+        every joint (N, njoints, 3), from one forward-kinematics pass."""
         model, data = self.robot.model, self.robot.data
-        points = np.empty((len(q), 3))
+        path, joints = np.empty((len(q), 3)), np.empty((len(q), model.njoints, 3))
         for i, row in enumerate(q):
             pin.forwardKinematics(model, data, row)
-            points[i] = pin.updateFramePlacement(model, data, self.frame_id).translation
-        return points
-
-    def joint_positions(self, q: np.ndarray) -> np.ndarray:
-        """World positions [m] of every joint and the path frame, over the rows of ``q``."""
-        model, data = self.robot.model, self.robot.data
-        points = [self.positions(q)]
-        for row in q:
-            pin.forwardKinematics(model, data, row)
-            points.append(np.array([placement.translation for placement in data.oMi]))
-        return np.concatenate(points)
+            path[i] = pin.updateFramePlacement(model, data, self.frame_id).translation
+            joints[i] = [placement.translation for placement in data.oMi]
+        return path, joints
 
     def pose(self, q, q_d=None, viewer=None) -> None:
         """Place the robot at q (and the ghost at q_d) in ``viewer`` (default the scene's;
