@@ -201,24 +201,19 @@ def _sweep(args) -> int:
     return 0
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
+def _integer(minimum: int):
+    """An argparse type: an integer >= ``minimum``."""
 
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}")
+        return value
 
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
+    return parse
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -243,11 +238,11 @@ def _parser() -> argparse.ArgumentParser:
     run.set_defaults(run=_run)
     sweep = commands.add_parser("sweep", help="a Monte Carlo study over a robot's uncertainty, on processes or Dask")
     sweep.add_argument("robot", metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf or robot file")
-    sweep.add_argument("--samples", type=_count, required=True, metavar="N")
-    sweep.add_argument("--seed", type=_seed, default=0, metavar="S", help="the same seed gives the same table (default 0)")
+    sweep.add_argument("--samples", type=_integer(1), required=True, metavar="N")
+    sweep.add_argument("--seed", type=_integer(0), default=0, metavar="S", help="the same seed gives the same table (default 0)")
     sweep.add_argument("--out", required=True, metavar="PATH", help="the CSV table; rerunning with it resumes")
     sweep.add_argument("--dask", metavar="local|ADDRESS", help="run on a Dask LocalCluster or an existing scheduler")
-    sweep.add_argument("--workers", type=_count, metavar="K", help="worker processes (default: every core)")
+    sweep.add_argument("--workers", type=_integer(1), metavar="K", help="worker processes (default: every core)")
     sweep.add_argument("--controllers", metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
     sweep.add_argument("--study", metavar="FILE", help="a study file (TOML) instead of the robot's default study")
     sweep.add_argument("--duration", type=_positive_float, metavar="S", help="run length [s] (default 10)")
