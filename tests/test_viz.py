@@ -141,6 +141,20 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+def server_of(owner) -> int:
+    """The pid of the one child process (the meshcat server) of ``owner``."""
+    children = Path(f"/proc/{owner.pid}/task/{owner.pid}/children").read_text().split()
+    assert len(children) == 1
+    return int(children[0])
+
+
+def gone_within(pid: int, seconds: float = 10.0) -> bool:
+    deadline = time.monotonic() + seconds
+    while alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return not alive(pid)
+
+
 def test_the_live_server_listens_on_loopback_and_the_browser_receives_the_robot(browser, ur5):
     reference = adsmc.Sinusoid(ur5.home, 0.5, 0.25, robot=ur5)
     frames = frames_of(ur5, adsmc.simulate(ur5, adsmc.ComputedTorque(ur5), reference, 1.0))
@@ -182,18 +196,13 @@ def test_no_server_outlives_the_process_that_started_it(signum):
     try:
         line = owner.stdout.readline()
         assert line.startswith("adsmc viewer: http://127.0.0.1:")
-        children = Path(f"/proc/{owner.pid}/task/{owner.pid}/children").read_text().split()
-        assert len(children) == 1
-        server = int(children[0])
+        server = server_of(owner)
         assert alive(server)
         owner.send_signal(signum)
         owner.wait(30)
         if signum == signal.SIGINT:
             assert owner.returncode == 0  # Ctrl-C ends the playback; show returns normally
-        deadline = time.monotonic() + 10
-        while alive(server) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not alive(server)
+        assert gone_within(server)
     finally:
         owner.kill()
         owner.wait()
@@ -227,7 +236,7 @@ def test_run_view_serves_the_robot_live_until_sigterm(browser):
     try:
         lines = iter(owner.stdout.readline, "")
         url = next(line for line in lines if line.startswith("adsmc viewer: ")).split()[2]
-        server = int(Path(f"/proc/{owner.pid}/task/{owner.pid}/children").read_text().split()[0])
+        server = server_of(owner)
         page = browser.new_page(viewport=VIEWPORT)
         page.goto(url)
         # the fixture is all primitives: one mesh per visual, robot and ghost
@@ -239,10 +248,7 @@ def test_run_view_serves_the_robot_live_until_sigterm(browser):
         page.close()
         owner.send_signal(signal.SIGTERM)
         assert owner.wait(30) == 128 + signal.SIGTERM
-        deadline = time.monotonic() + 10
-        while alive(server) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not alive(server)
+        assert gone_within(server)
     finally:
         owner.kill()
         owner.wait()
@@ -252,8 +258,7 @@ def test_a_server_that_dies_during_playback_is_an_error_not_a_hang():
     owner = subprocess.Popen([sys.executable, "-c", SHOW_SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert owner.stdout.readline().startswith("adsmc viewer: ")
-        server = int(Path(f"/proc/{owner.pid}/task/{owner.pid}/children").read_text().split()[0])
-        os.kill(server, signal.SIGKILL)
+        os.kill(server_of(owner), signal.SIGKILL)
         _, stderr = owner.communicate(timeout=60)
         assert owner.returncode == 1
         assert stderr.strip().splitlines()[-1] == ("adsmc.viz.live.ViewerError: the meshcat server stopped answering "
