@@ -142,10 +142,10 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     with sigterm_as_exit(), Viewer() as viewer:
         scene = RobotScene(viewer.visualizer, robot, ghost=ghost, frame=frame)
         scene.stage(frames, path=end_effector_path)
-        print(f"adsmc viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
-        if open_browser:
-            webbrowser.open(viewer.url, new=2)
-        try:
+        try:  # from the printed URL on, Ctrl-C ends the playback
+            print(f"adsmc viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
+            if open_browser:
+                webbrowser.open(viewer.url, new=2)
             if wait:
                 viewer.wait_for_browser()
             play(scene, frames, speed, loop)
