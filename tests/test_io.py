@@ -69,22 +69,30 @@ def complete(path: Path) -> bool:
     raise AssertionError(f"unexpected output {path.name}")
 
 
+def outputs_in(folder: Path) -> list[Path]:
+    return [p for p in folder.iterdir() if not p.name.startswith(".")]
+
+
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL])
-def test_an_interrupted_adsmc_paper_leaves_only_whole_files(tmp_path, signum):
-    """Interrupted at several moments, ``adsmc paper`` leaves every output it wrote whole;
-    SIGTERM also removes its temporary file (SIGKILL cannot: a hidden .tmp may stay)."""
-    seen = 0
-    for delay in (2.0, 2.6, 3.2, 3.8):
-        out = tmp_path / f"after-{delay}"
-        out.mkdir()
-        command = [sys.executable, "-m", "adsmc.cli", "paper", "--duration", "2", "--out", str(out), "--json", str(out / "p.json")]
-        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(delay)
+@pytest.mark.parametrize("written", [0, 1, 4, 7])
+def test_an_interrupted_adsmc_paper_leaves_only_whole_files(tmp_path, signum, written):
+    """Interrupted as soon as it has written ``written`` of its 9 outputs (0: before the
+    first), ``adsmc paper`` leaves every output whole; SIGTERM also removes its temporary
+    file (SIGKILL cannot: a hidden .tmp may stay)."""
+    command = [sys.executable, "-m", "adsmc.cli", "paper", "--duration", "2", "--out", str(tmp_path), "--json",
+               str(tmp_path / "p.json")]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        while len(outputs_in(tmp_path)) < written and process.poll() is None:
+            time.sleep(0.002)
+        assert process.poll() is None, "adsmc paper ended before the moment to interrupt it"
         process.send_signal(signum)
         process.wait(60)
-        outputs = [p for p in out.iterdir() if not p.name.startswith(".")]
-        assert all(complete(p) for p in outputs)
-        if signum == signal.SIGTERM:
-            assert not [p for p in out.iterdir() if p.name.startswith(".")]
-        seen += len(outputs)
-    assert seen > 0  # some interruptions came after the first file was written
+    finally:
+        process.kill()
+        process.wait()
+    outputs = outputs_in(tmp_path)
+    assert written <= len(outputs) < 9
+    assert all(complete(p) for p in outputs)
+    if signum == signal.SIGTERM:
+        assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
