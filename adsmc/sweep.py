@@ -188,11 +188,16 @@ class SweepResult:
         """The values of column ``name`` (float), for one controller or all rows."""
         return np.array([row[name] for row in self.rows if controller in (None, row["controller"])], dtype=float)
 
+    def provenance(self) -> str:
+        """The study and seed that made the table, as JSON (the CSV's ``#`` line, the
+        Parquet file's ``adsmc sweep`` metadata)."""
+        return _provenance(self.study, self.seed)
+
     def csv(self) -> str:
         """The table as CSV: a ``#`` line with the study and seed, a header, the rows
         (floats written exactly)."""
         out = io.StringIO()
-        out.write(HEADER + json.dumps({"study": self.study.describe(), "seed": self.seed}, sort_keys=True) + "\n")
+        out.write(HEADER + self.provenance() + "\n")
         writer = csv.writer(out, lineterminator="\n")
         writer.writerow(self.columns)
         for row in self.rows:
@@ -355,12 +360,15 @@ def columns_of(study: Study) -> list:
 # -- the study -------------------------------------------------------------------------
 
 
+def _provenance(study: Study, seed: int) -> str:
+    return json.dumps({"study": study.describe(), "seed": seed}, sort_keys=True)
+
+
 def _read_finished(path: Path, study: Study, seed: int) -> dict:
     """Rows of the samples a previous run of the same study finished, by sample."""
     text = path.read_text(encoding="utf-8")
     first, _, body = text.partition("\n")
-    expected = json.dumps({"study": study.describe(), "seed": seed}, sort_keys=True)
-    if first != HEADER + expected:
+    if first != HEADER + _provenance(study, seed):
         raise StudyError(f"{path} holds another study or seed; choose another output or remove it")
     finished = {}
     for row in csv.DictReader(io.StringIO(body)):
@@ -402,7 +410,8 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     out : CSV path. Written atomically every ``checkpoint`` seconds, at the end and when
         interrupted; a rerun with the same study, seed and ``out`` skips the samples it
         holds. Also writes ``<out>.png`` (the RMSE distribution per controller and joint,
-        with ``plot``) and ``<out>.parquet`` where pyarrow is installed.
+        with ``plot``) and, where pyarrow is installed (extra ``parquet``),
+        ``<out>.parquet``: the rows, the study and seed in its ``adsmc sweep`` metadata.
     executor : any ``concurrent.futures.Executor`` (e.g. a Dask client's
         ``get_executor()``, see :func:`dask_executor`); default: ``workers`` local
         processes (default: every core).
@@ -472,7 +481,7 @@ def _write_extras(result: SweepResult, out: Path, plot: bool) -> None:
         import pyarrow.parquet as pq
     except ImportError:
         return
-    table = pa.Table.from_pylist(result.rows)
+    table = pa.Table.from_pylist(result.rows).replace_schema_metadata({"adsmc sweep": result.provenance()})
     buffer = pa.BufferOutputStream()
     pq.write_table(table, buffer)
     write_atomic(out.with_suffix(".parquet"), buffer.getvalue().to_pybytes())

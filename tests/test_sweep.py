@@ -69,7 +69,26 @@ def test_an_interrupted_study_resumes_to_the_uninterrupted_table(tmp_path):
     whole = sweep(study, 40, seed=5, out=tmp_path / "whole.csv", workers=2, progress=False)
     assert partial.read_text() == (tmp_path / "whole.csv").read_text() == resumed.csv() == whole.csv()
     assert (tmp_path / "whole.png").stat().st_size > 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["partial.csv", "partial.png", "whole.csv", "whole.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"{name}.{suffix}" for name in ("partial", "whole")
+                                                          for suffix in ("csv", "parquet", "png")]
+
+
+def test_the_parquet_table_holds_the_csv_rows_and_the_study(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow (the test extra) writes the Parquet table")
+    study = Study("PaperTwoDof", {"table1": 1.0, "adsmc.delta": [-2.0, 0.02]}, duration=0.2)
+    result = sweep(study, 3, seed=1, out=tmp_path / "s.csv", workers=1, progress=False, plot=False)
+    assert 0 < len(result.failures()) < len(result.rows)  # error text and NaN metrics in some rows
+    table = pq.read_table(tmp_path / "s.parquet")
+    assert table.column_names == result.columns
+    assert table.schema.metadata[b"adsmc sweep"].decode() == result.provenance()
+    assert (tmp_path / "s.csv").read_text().splitlines()[0] == "# adsmc sweep " + result.provenance()
+    for stored, row in zip(table.to_pylist(), result.rows, strict=True):
+        assert stored.keys() == row.keys()
+        for name, value in row.items():
+            if isinstance(value, float) and np.isnan(value):
+                assert np.isnan(stored[name]), name
+            else:
+                assert stored[name] == value and type(stored[name]) is type(value), name  # floats bit-exact
 
 
 def test_resuming_another_study_is_refused(tmp_path):
