@@ -493,13 +493,17 @@ def dask_executor(address: str = "local", workers: int | None = None):
     ``workers`` single-threaded worker processes (default: every core), anything else is
     the address of a running scheduler (e.g. ``tcp://10.0.0.5:8786``)."""
     try:
+        import dask
         from distributed import Client, LocalCluster
     except ImportError:
         raise MissingDependencyError("Dask is not installed: pip install 'adsmc[dask]'") from None
     cluster = None
     if address == "local":
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        # without a dashboard nothing reads the workers' statistical profiles, and taking
+        # them (a stack sample every 10 ms) slowed each run by about 15 % (bench_sweep)
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
         client = Client(cluster)
     else:
         try:

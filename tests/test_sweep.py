@@ -21,9 +21,16 @@ def on_processes():
     return sweep(SMALL, 4, seed=3, workers=2, progress=False)
 
 
+def profiling_enabled() -> bool:
+    import dask
+
+    return dask.config.get("distributed.worker.profile.enabled")
+
+
 def test_processes_and_a_dask_cluster_give_the_same_table(on_processes):
     with dask_executor("local", workers=2) as executor:
         on_dask = sweep(SMALL, 4, seed=3, executor=executor, progress=False)
+        assert executor.submit(profiling_enabled).result() is False  # no dashboard, so no stack sampling
     one_worker = sweep(SMALL, 4, seed=3, workers=1, progress=False)
     assert on_dask.csv() == on_processes.csv() == one_worker.csv()
     assert len(on_processes.rows) == 8 and not on_processes.failures()
