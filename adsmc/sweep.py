@@ -500,7 +500,7 @@ def dask_executor(address: str = "local", workers: int | None = None):
     cluster = None
     if address == "local":
         # without a dashboard nothing reads the workers' statistical profiles, and taking
-        # them (a stack sample every 10 ms) slowed each run by about 15 % (bench_sweep)
+        # them (a stack sample every 10 ms) slowed runs by about a fifth (README, Studies)
         with dask.config.set({"distributed.worker.profile.enabled": False}):
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                                    dashboard_address=None)
