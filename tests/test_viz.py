@@ -100,6 +100,13 @@ def test_the_same_file_renders_the_same_image(browser, runs):
     assert differing(first, second) < 0.001
 
 
+def test_the_same_run_exports_the_same_bytes(fixture_robot, tmp_path):
+    reference = adsmc.Sinusoid(fixture_robot.home, 0.5, 0.25, robot=fixture_robot)
+    result = adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), reference, 1.0)
+    first, second = (adsmc.viz.export_html(fixture_robot, result, tmp_path / f"{i}.html").read_bytes() for i in range(2))
+    assert first == second  # meshcat's random UUIDs are renumbered
+
+
 def test_the_page_fetches_nothing_and_references_no_web_resource(browser, runs):
     requests = []
     open_page(browser, runs["ur5"], 0.0, requests).close()

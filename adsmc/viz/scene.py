@@ -12,6 +12,8 @@ files.
 from __future__ import annotations
 
 import math
+import re
+import uuid
 import warnings
 
 import meshcat
@@ -35,14 +37,32 @@ REFERENCE_PATH_COLOR = 0x3366CC  # the same point on the reference
 ROBOT, GHOST = "robot", "reference"
 
 
+#: meshcat names each geometry, material and object by a random (time-based) UUID
+_UUID = re.compile(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}")
+
+
 class Recorder:
-    """A meshcat window that keeps each command (lowered to a dict) instead of sending it."""
+    """A meshcat window that keeps each command (lowered to a dict) instead of sending it.
+
+    meshcat's random UUIDs are renumbered in order of first appearance, so that the same
+    scene always records the same commands (and an exported page the same bytes).
+    """
 
     def __init__(self):
         self.commands: list[dict] = []
+        self._ids: dict[str, str] = {}
 
     def send(self, command) -> None:
-        self.commands.append(command.lower())
+        self.commands.append(self._renumbered(command.lower()))
+
+    def _renumbered(self, value):
+        if isinstance(value, dict):
+            return {key: self._renumbered(item) for key, item in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [self._renumbered(item) for item in value]
+        if isinstance(value, str) and _UUID.fullmatch(value):
+            return self._ids.setdefault(value, str(uuid.UUID(int=len(self._ids) + 1)))
+        return value
 
 
 class _Geometry(MeshcatVisualizer):
