@@ -1,4 +1,5 @@
-"""Validation of array arguments shared by the public functions."""
+"""Validation of arguments shared by the public functions: vectors, positive numbers,
+integer counts."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["as_vector"]
+__all__ = ["as_vector", "integer", "positive_number"]
 
 
 def as_vector(name: str, value, size: int) -> np.ndarray:
@@ -30,3 +31,19 @@ def as_vector(name: str, value, size: int) -> np.ndarray:
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
         raise InputError(f"{name} must be finite, got {array.tolist()} (non-finite at index {bad})")
     return array
+
+
+def positive_number(name: str, value, unit: str = "") -> float:
+    """Return ``value`` as a float if it is a finite number > 0 (not a bool); else
+    :class:`InputError` naming ``name`` (and ``unit``, e.g. ``" [kg]"``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not (math.isfinite(value) and value > 0):
+        raise InputError(f"{name} must be a number > 0{unit}, got {value!r}")
+    return float(value)
+
+
+def integer(name: str, value, minimum: int) -> int:
+    """Return ``value`` as an int if it is an integer >= ``minimum`` (not a bool); else
+    :class:`InputError`."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)

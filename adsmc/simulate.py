@@ -18,12 +18,11 @@ the acceleration the model fails to predict, plus d1 (with the paper's sensor v 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checks import as_vector
+from .checks import as_vector, integer, positive_number
 from .controllers.base import Controller
 from .controllers.limits import torque_limits
 from .disturbances import Disturbance, Friction, Sensor, evaluate_signal
@@ -82,18 +81,6 @@ class Result:
         from .plots import plot_result
 
         return plot_result(self, zoom=zoom)
-
-
-def _positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not (math.isfinite(value) and value > 0):
-        raise InputError(f"{name} must be a number > 0, got {value!r}")
-    return float(value)
-
-
-def _count(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise InputError(f"{name} must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 @dataclass
@@ -277,8 +264,8 @@ def _setup(dynamics, controller, reference, duration, q0, v0, plant, disturbance
             f"the reference has {reference.origin.size} coordinates and {reference.nv} velocities, "
             f"the robot nq = {plant.nq}, nv = {plant.nv}"
         )
-    duration = _positive("duration", duration)
-    dt = _positive("dt", dt)
+    duration = positive_number("duration", duration)
+    dt = positive_number("dt", dt)
     if dt > duration:
         raise InputError(f"dt must be <= duration = {duration:g} s, got {dt:g}")
     if mode not in MODES:
@@ -323,8 +310,8 @@ def _setup(dynamics, controller, reference, duration, q0, v0, plant, disturbance
         sensor=sensor,
         friction=friction,
         limit=torque_limits(plant, torque_limit),
-        substeps=_count("substeps", substeps),
-        record_every=_count("record_every", record_every),
+        substeps=integer("substeps", substeps, 1),
+        record_every=integer("record_every", record_every, 1),
         observer=hasattr(controller, "d_hat"),
         plant_change=plant_change,
     )

@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import integer
 from .errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from .interrupts import sigterm_as_exit
 from .io import check_writable, write_atomic
@@ -418,11 +419,9 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     """
     if not isinstance(study, Study):
         raise InputError(f"study must be an adsmc.sweep.Study, got {type(study).__name__}")
-    for name, value, low in (("samples", samples, 1), ("seed", seed, 0)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+    samples, seed = integer("samples", samples, 1), integer("seed", seed, 0)
+    if workers is not None:
+        integer("workers", workers, 1)
     columns = columns_of(study)
     by_sample = {}
     if out is not None:
@@ -435,7 +434,7 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
 
     def table() -> SweepResult:
         rows = [row for i in sorted(by_sample) for row in sorted(by_sample[i], key=lambda r: study.controllers.index(r["controller"]))]
-        return SweepResult(study, int(seed), columns, rows)
+        return SweepResult(study, seed, columns, rows)
 
     owned = executor is None and pending
     if owned:
@@ -445,7 +444,7 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     lost = []
     with sigterm_as_exit():  # SIGTERM, like Ctrl-C, still writes the finished samples
         try:
-            futures = {executor.submit(run_sample, study, int(seed), i): i for i in pending}
+            futures = {executor.submit(run_sample, study, seed, i): i for i in pending}
             written = time.monotonic()
             for future in as_completed(futures):
                 try:

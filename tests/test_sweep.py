@@ -103,6 +103,9 @@ def test_resuming_another_study_is_refused(tmp_path):
     sweep(Study.default("PaperTwoDof", duration=0.2), 1, out=out, workers=1, progress=False, plot=False)
     with pytest.raises(adsmc.StudyError, match="holds another study or seed; choose another output"):
         sweep(Study.default("PaperTwoDof", duration=0.2), 1, seed=1, out=out, workers=1, progress=False)
+    resumed = sweep(Study.default("PaperTwoDof", duration=0.2), 1, seed=np.int64(0), out=out, workers=1, progress=False,
+                    plot=False)
+    assert resumed.csv() == out.read_text()  # a numpy seed is the same seed
 
 
 def test_table1_draws_stay_in_range_and_positive_definite():

@@ -7,13 +7,12 @@ nv = 1) and prismatic joints work unchanged.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from ..checks import as_vector
+from ..checks import as_vector, positive_number
 from ..errors import InputError
 from .base import Dynamics
 
@@ -100,10 +99,8 @@ class RobotDynamics(Dynamics):
     def with_payload(self, mass: float, frame: str | None = None, radius: float = 0.02) -> "RobotDynamics":
         """A copy of this robot carrying a solid sphere of ``mass`` [kg] and ``radius`` [m]
         centred on ``frame`` (default: the model's last frame, the end effector)."""
-        if not (isinstance(mass, (int, float)) and math.isfinite(mass) and mass > 0):
-            raise InputError(f"payload mass must be a number > 0 [kg], got {mass!r}")
-        if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0):
-            raise InputError(f"payload radius must be a number > 0 [m], got {radius!r}")
+        positive_number("payload mass", mass, " [kg]")
+        positive_number("payload radius", radius, " [m]")
         model = pin.Model(self.model)
         name = model.frames[len(model.frames) - 1].name if frame is None else frame
         if not model.existFrame(name):

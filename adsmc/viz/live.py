@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import atexit
 import contextlib
-import math
 import subprocess
 import sys
 import tempfile
@@ -21,7 +20,8 @@ import webbrowser
 import meshcat
 import zmq
 
-from ..errors import AdsmcError, InputError
+from ..checks import positive_number
+from ..errors import AdsmcError
 from ..interrupts import sigterm_as_exit
 from .scene import RobotScene, check_flags, frames_of
 
@@ -135,8 +135,7 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     ``speed`` times real time, ``fps`` frames per second, once or (``loop``) until
     Ctrl-C. The server stops on return, Ctrl-C and SIGTERM.
     """
-    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and speed > 0):
-        raise InputError(f"speed must be a number > 0, got {speed!r}")
+    positive_number("speed", speed)
     check_flags(loop=loop, ghost=ghost, end_effector_path=end_effector_path, open_browser=open_browser, wait=wait)
     frames = frames_of(robot, result, fps)
     with sigterm_as_exit(), Viewer() as viewer:
