@@ -26,6 +26,7 @@ from .errors import AdsmcError, StudyError
 from .interrupts import sigterm_as_exit
 from .io import check_writable, json_ready, write_atomic
 from .robots import bundled_robots, load_robot
+from .scenario import CONTROLLERS, run_scenario, scenario_table
 
 __all__ = ["main"]
 
@@ -130,8 +131,6 @@ def _paper(args) -> int:
 
 
 def _run(args) -> int:
-    from .scenario import CONTROLLERS, run_scenario, scenario_table
-
     robot = load_robot(args.robot)
     for output in (args.json, args.html):
         if output:
@@ -228,7 +227,7 @@ def _parser() -> argparse.ArgumentParser:
     paper.set_defaults(run=_paper)
     run = commands.add_parser("run", help="run a robot's default scenario with each controller")
     run.add_argument("robot", metavar="ROBOT", help="bundled name, .urdf or robot file")
-    run.add_argument("--controller", choices=("adsmc", "smc", "ctc", "all"), default="all")
+    run.add_argument("--controller", choices=(*CONTROLLERS, "all"), default="all")
     run.add_argument("--duration", type=_positive_float, metavar="S", help="run length [s] (default: the robot file's)")
     run.add_argument("--json", metavar="PATH", help="also write the metrics as JSON")
     run.add_argument("--out", metavar="DIR", help="write one figure per controller into DIR")

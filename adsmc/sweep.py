@@ -45,14 +45,18 @@ from pathlib import Path
 import numpy as np
 
 from .checks import integer
+from .disturbances import Sensor, paper_disturbance
+from .dynamics.paper import PaperTwoDof, table1
 from .errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from .interrupts import sigterm_as_exit
 from .io import check_writable, write_atomic
+from .paper_study import MODELS as PAPER_MODELS, Q0, V0, paper_model, paper_reference, smc_f_half
+from .robots import load_robot
+from .scenario import CONTROLLERS, scenario_setup
+from .simulate import simulate
 
 __all__ = ["Study", "SweepResult", "dask_executor", "run_sample", "summary_table", "sweep"]
 
-CONTROLLER_NAMES = ("adsmc", "smc", "ctc")
-PAPER_MODELS = ("PaperTwoDof", "paper_2dof")
 FRACTIONS = ("table1", "mass", "inertia")  # one number each
 RANGES = ("d1_scale", "d2_scale", "disturbance_frequency", "position_noise", "velocity_noise")
 METRICS = ("rmse", "mse", "max_error", "settling_time", "rms_torque", "chattering", "observer_error_rms")
@@ -77,8 +81,8 @@ class Study:
         if not isinstance(self.robot, str) or not self.robot:
             raise StudyError(f"study robot must be a robot name or path, got {self.robot!r}")
         controllers = tuple(self.controllers)
-        if not controllers or any(c not in CONTROLLER_NAMES for c in controllers) or len(set(controllers)) != len(controllers):
-            raise StudyError(f"study controllers must be distinct names among {', '.join(CONTROLLER_NAMES)}, got {list(controllers)}")
+        if not controllers or any(c not in CONTROLLERS for c in controllers) or len(set(controllers)) != len(controllers):
+            raise StudyError(f"study controllers must be distinct names among {', '.join(CONTROLLERS)}, got {list(controllers)}")
         object.__setattr__(self, "controllers", controllers)
         for name in ("duration", "dt"):
             value = getattr(self, name)
@@ -144,7 +148,7 @@ def _checked_parameter(study: Study, name: str, value):
         if (name == "table1") != (study.robot == "PaperTwoDof"):
             raise StudyError(f"study parameter {name} applies to " + ("PaperTwoDof only" if name == "table1" else "URDF robots, not PaperTwoDof"))
         return float(value)
-    if name in RANGES or (name.partition(".")[0] in CONTROLLER_NAMES and name.partition(".")[2]):
+    if name in RANGES or (name.partition(".")[0] in CONTROLLERS and name.partition(".")[2]):
         if name in RANGES[:3] and not study.paper:
             raise StudyError(f"study parameter {name} applies to the paper's 2-DOF scenario (PaperTwoDof, paper_2dof)")
         ok = isinstance(value, (list, tuple)) and len(value) == 2 and all(
@@ -154,7 +158,7 @@ def _checked_parameter(study: Study, name: str, value):
         if name in RANGES and value[0] < 0:
             raise StudyError(f"study parameter {name} must be >= 0, got {list(value)}")
         controller, _, gain_name = name.partition(".")
-        if controller in CONTROLLER_NAMES:
+        if controller in CONTROLLERS:
             if controller not in study.controllers:
                 raise StudyError(f"study parameter {name} is for {controller}, which the study does not run")
             known = _gain_names(controller)
@@ -169,8 +173,6 @@ def _checked_parameter(study: Study, name: str, value):
 def _gain_names(controller: str) -> tuple:
     """The numeric keyword arguments of a controller's constructor (its gains)."""
     import inspect
-
-    from .scenario import CONTROLLERS
 
     parameters = inspect.signature(CONTROLLERS[controller]).parameters.values()
     return tuple(p.name for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool))
@@ -216,10 +218,6 @@ class SweepResult:
 def _base(robot: str):
     """The nominal model, reference, initial state and plant extras of a study's base
     scenario (cached per process)."""
-    from .paper_study import Q0, V0, paper_model, paper_reference
-    from .robots import load_robot
-    from .scenario import scenario_setup
-
     if robot in PAPER_MODELS:
         model = paper_model(robot)
         return {"model": model, "reference": paper_reference(), "q0": np.array(Q0), "v0": np.array(V0), "plant": model,
@@ -249,8 +247,6 @@ def _draw(study: Study, rng: np.random.Generator, base: dict) -> dict:
 
 
 def _draw_table1(fraction: float, rng: np.random.Generator, reference, duration: float) -> dict:
-    from .dynamics.paper import PaperTwoDof, table1
-
     nominal, half_width = table1()
     q2 = reference.sample(np.linspace(0.0, duration, 2001))[0][:, 1]
     grid = np.linspace(q2.min() - 0.2, q2.max() + 0.2, 401)  # the range q2 sweeps, and a margin for the error
@@ -265,8 +261,6 @@ def _draw_table1(fraction: float, rng: np.random.Generator, reference, duration:
 
 def _plant(study: Study, base: dict, values: dict):
     if "table1" in study.parameters:
-        from .dynamics.paper import PaperTwoDof
-
         return PaperTwoDof([values[f"a{i}"] for i in range(1, 9)])
     plant = base["plant"]
     if "mass" in study.parameters or "inertia" in study.parameters:
@@ -277,27 +271,15 @@ def _plant(study: Study, base: dict, values: dict):
 
 
 def _controller(name: str, study: Study, base: dict, values: dict):
-    from .controllers import ADSMC, ClassicSMC, ComputedTorque
-
     gains = {key.partition(".")[2]: value for key, value in values.items() if key.partition(".")[0] == name}
-    model = base["model"]
-    if name == "adsmc":
-        return ADSMC(model, **gains)
-    if name == "smc":
-        if study.paper and "f_half" not in gains:
-            from .paper_study import smc_f_half
-
-            gains["f_half"] = smc_f_half(model, base["reference"], study.duration)
-        return ClassicSMC(model, **gains)
-    return ComputedTorque(model, **gains)
+    if name == "smc" and study.paper and "f_half" not in gains:  # the paper's SMC is tuned to d2's bound
+        gains["f_half"] = smc_f_half(base["model"], base["reference"], study.duration)
+    return CONTROLLERS[name](base["model"], **gains)
 
 
 def run_sample(study: Study, seed: int, index: int) -> list:
     """The rows of sample ``index``: one per controller, with the sampled parameters,
     every metric per joint, and ``error`` (empty, or why the run failed)."""
-    from .disturbances import Sensor, paper_disturbance
-    from .simulate import simulate
-
     base = _base(study.robot)
     rng = np.random.default_rng([seed, index])
     rows = []
