@@ -24,7 +24,7 @@ import numpy as np
 
 from .checks import as_vector, integer, positive_number
 from .controllers.base import Controller
-from .controllers.limits import torque_limits
+from .controllers.limits import saturate, torque_limits
 from .disturbances import Disturbance, Friction, Sensor, evaluate_signal
 from .dynamics.base import Dynamics
 from .errors import AdsmcError, InputError
@@ -162,7 +162,7 @@ class _Setup:
         v_out[:] = v + step * a
 
     def saturate(self, tau: np.ndarray) -> np.ndarray:
-        return tau if self.limit is None else np.clip(tau, -self.limit, self.limit)
+        return saturate(tau, self.limit)
 
     def check(self, t, q, v) -> None:
         if not self.kernel.bounded(q, v, DIVERGED):

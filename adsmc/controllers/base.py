@@ -22,6 +22,7 @@ import numpy as np
 
 from ..checks import as_vector
 from ..dynamics.base import Dynamics
+from .limits import saturate
 
 __all__ = ["Controller", "Evaluation"]
 
@@ -51,9 +52,7 @@ class Controller(ABC):
 
     def _saturate(self, tau: np.ndarray) -> np.ndarray:
         """``tau`` clipped to ``torque_limit`` (unchanged where there is none)."""
-        if self.torque_limit is None:
-            return tau
-        return np.clip(tau, -self.torque_limit, self.torque_limit)
+        return saturate(tau, self.torque_limit)
 
     def _checked(self, t, q, v, q_d, v_d, a_d) -> tuple:
         robot = self.dynamics

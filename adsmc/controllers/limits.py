@@ -1,4 +1,5 @@
-"""Torque limits shared by the controllers: ``None``, ``"urdf"`` or per-joint values."""
+"""Torque limits shared by the controllers and the simulated actuators: ``None``, ``"urdf"``
+or per-joint values, and the saturation itself."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import numpy as np
 
 from .gains import GainError, per_joint
 
-__all__ = ["torque_limits"]
+__all__ = ["saturate", "torque_limits"]
 
 
 def torque_limits(dynamics, torque_limit) -> np.ndarray | None:
@@ -26,3 +27,8 @@ def torque_limits(dynamics, torque_limit) -> np.ndarray | None:
             raise GainError(f"torque_limit='urdf' needs an effort limit > 0 on every joint; none for {', '.join(missing)}")
         return limits.copy()
     return per_joint("torque_limit", torque_limit, dynamics.nv)
+
+
+def saturate(tau: np.ndarray, limit: np.ndarray | None) -> np.ndarray:
+    """``tau`` [N·m] clipped to [-limit, limit], unchanged where ``limit`` is None."""
+    return tau if limit is None else np.clip(tau, -limit, limit)
