@@ -32,7 +32,7 @@ START_TIMEOUT, STOP_TIMEOUT, REPLY_TIMEOUT = 30.0, 5.0, 10.0
 
 
 class ViewerError(AdsmcError, RuntimeError):
-    """The meshcat server could not be started."""
+    """The meshcat server could not be started, or stopped answering."""
 
 
 class Viewer:

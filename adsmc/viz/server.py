@@ -45,7 +45,7 @@ def main() -> None:
 
     def watch_parent():
         sys.stdin.buffer.read()  # returns at EOF: the parent closed the pipe or died
-        bridge.ioloop.add_callback(bridge.ioloop.stop)
+        stop()
 
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
