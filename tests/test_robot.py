@@ -117,3 +117,11 @@ def test_bad_arguments_are_refused_with_a_clear_message(ur5, call, message):
         call(ur5)
     assert str(caught.value) == message
     assert isinstance(caught.value, ValueError) and isinstance(caught.value, adsmc.AdsmcError)
+
+
+def test_the_payload_goes_on_the_last_frame_by_default(ur5):
+    assert ur5.last_frame == "tool0"
+    default, named = ur5.with_payload(2.0), ur5.with_payload(2.0, "tool0")
+    assert default.name == named.name == "ur5 + 2 kg at tool0"
+    np.testing.assert_allclose(default.mass_matrix(ur5.home), named.mass_matrix(ur5.home), rtol=0, atol=0)
+    assert not np.allclose(default.mass_matrix(ur5.home), ur5.mass_matrix(ur5.home))

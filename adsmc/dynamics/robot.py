@@ -96,13 +96,18 @@ class RobotDynamics(Dynamics):
                 return None
         return np.array(rows, dtype=int).reshape(self.nv, 2)
 
+    @property
+    def last_frame(self) -> str:
+        """The name of the model's last frame: the end effector of a serial arm (UR5's tool0)."""
+        return self.model.frames[len(self.model.frames) - 1].name
+
     def with_payload(self, mass: float, frame: str | None = None, radius: float = 0.02) -> "RobotDynamics":
         """A copy of this robot carrying a solid sphere of ``mass`` [kg] and ``radius`` [m]
         centred on ``frame`` (default: the model's last frame, the end effector)."""
         positive_number("payload mass", mass, " [kg]")
         positive_number("payload radius", radius, " [m]")
         model = pin.Model(self.model)
-        name = model.frames[len(model.frames) - 1].name if frame is None else frame
+        name = self.last_frame if frame is None else frame
         if not model.existFrame(name):
             known = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
             raise InputError(f"payload frame {name!r} is not in {self.name!r} (body frames: {known})")

@@ -127,7 +127,7 @@ class RobotScene:
     def __init__(self, viewer: meshcat.Visualizer, robot: RobotDynamics, ghost: bool = True, frame: str | None = None):
         self.viewer, self.robot = viewer, robot
         if frame is None:
-            frame = robot.model.frames[len(robot.model.frames) - 1].name
+            frame = robot.last_frame
         if not robot.model.existFrame(frame):
             raise InputError(f"robot {robot.name!r} has no frame {frame!r}")
         self.frame_id = robot.model.getFrameId(frame)
