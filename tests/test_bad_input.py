@@ -52,6 +52,13 @@ def paper():
 def bad_urdf_cases(tmp_path):
     robot = '<robot name="r"><link name="a"/>{}</robot>'
     joint = '<joint name="{n}" type="{t}"><parent link="{p}"/><child link="{c}"/><axis xyz="0 0 1"/>' + LIMIT + "</joint>"
+
+    def unsupported(name, kind):  # a robot whose one joint is of a type adsmc refuses
+        links = f'<link name="b">{INERTIAL}</link>' + joint.format(n=name, t=kind, p="a", c="b")
+        path = write(tmp_path, f"{kind}.urdf", robot.format(links))
+        return (path, adsmc.ModelError, f"{{path}}: joint '{name}' is of type '{kind}'; adsmc needs a fixed-base robot "
+                "(joints of type revolute, continuous, prismatic or fixed)")
+
     return {
         "missing": (tmp_path / "missing.urdf", adsmc.RobotNotFoundError, "URDF file not found: {path}"),
         "empty": (write(tmp_path, "empty.urdf", "  \n"), adsmc.ModelError,
@@ -60,20 +67,8 @@ def bad_urdf_cases(tmp_path):
                     "{path}: malformed XML: mismatched tag: line 1, column 33"),
         "not a robot": (write(tmp_path, "model.urdf", "<model/>"), adsmc.ModelError,
                         "{path}: root element is <model>, expected <robot>"),
-        "floating": (
-            write(tmp_path, "floating.urdf", robot.format(f'<link name="b">{INERTIAL}</link>'
-                  + joint.format(n="free", t="floating", p="a", c="b"))),
-            adsmc.ModelError,
-            "{path}: joint 'free' is of type 'floating'; adsmc needs a fixed-base robot "
-            "(joints of type revolute, continuous, prismatic or fixed)",
-        ),
-        "planar": (
-            write(tmp_path, "planar.urdf", robot.format(f'<link name="b">{INERTIAL}</link>'
-                  + joint.format(n="slab", t="planar", p="a", c="b"))),
-            adsmc.ModelError,
-            "{path}: joint 'slab' is of type 'planar'; adsmc needs a fixed-base robot "
-            "(joints of type revolute, continuous, prismatic or fixed)",
-        ),
+        "floating": unsupported("free", "floating"),
+        "planar": unsupported("slab", "planar"),
         "no movable joint": (
             write(tmp_path, "fixed.urdf", robot.format('<link name="b"/><joint name="weld" type="fixed">'
                   '<parent link="a"/><child link="b"/></joint>')),
