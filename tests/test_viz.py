@@ -127,7 +127,11 @@ def listening_addresses(pid: int) -> set[str]:
     """Local addresses of the TCP sockets process ``pid`` listens on (from /proc)."""
     inodes = set()
     for fd in Path(f"/proc/{pid}/fd").iterdir():
-        match = re.fullmatch(r"socket:\[(\d+)\]", os.readlink(fd))
+        try:
+            target = os.readlink(fd)
+        except FileNotFoundError:  # closed between the listing and the read: not a listening socket
+            continue
+        match = re.fullmatch(r"socket:\[(\d+)\]", target)
         if match:
             inodes.add(match.group(1))
     addresses = set()
