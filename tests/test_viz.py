@@ -190,29 +190,52 @@ def test_the_live_server_listens_on_loopback_and_the_browser_receives_the_robot(
         scene.pose(frames.q[-1])  # a live update reaches the page
         page.wait_for_function(f"({wrist})()[0] !== {before[0]!r}", timeout=10_000)
         page.close()
-    assert not alive(pid)
+    assert not alive(pid) and viewer.process.returncode == -signal.SIGTERM  # it stopped when asked, no SIGKILL needed
 
 
 SHOW_SCRIPT = """
+import faulthandler, signal, sys
+faulthandler.register(signal.SIGUSR1, all_threads=True)  # its stacks, should a test find it stuck
 import adsmc, adsmc.viz
 robot = adsmc.load_robot("paper_2dof")
 result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid(robot.home, 0.5, 0.25, robot=robot), 1.0)
-adsmc.viz.show(robot, result, loop=True, wait=False)
+adsmc.viz.show(robot, result, loop=True, wait=sys.argv[1] == "wait")
 """
 
 
+def start_show(tmp_path, wait: bool = False) -> subprocess.Popen:
+    """A process playing a run live (SHOW_SCRIPT), its standard error in ``tmp_path``."""
+    with open(tmp_path / "stderr.txt", "w") as stderr:
+        return subprocess.Popen([sys.executable, "-c", SHOW_SCRIPT, "wait" if wait else "play"], stdout=subprocess.PIPE,
+                                stderr=stderr, text=True)
+
+
+def exit_code(owner: subprocess.Popen, tmp_path, seconds: float = 30.0) -> int:
+    """``owner``'s exit code; if it is still running after ``seconds``, the test fails with
+    its threads' stacks."""
+    try:
+        return owner.wait(seconds)
+    except subprocess.TimeoutExpired:
+        owner.send_signal(signal.SIGUSR1)
+        time.sleep(2)
+        owner.kill()
+        owner.wait()
+        pytest.fail(f"still running {seconds:g} s after it was asked to stop:\n{(tmp_path / 'stderr.txt').read_text()}")
+
+
+@pytest.mark.parametrize("wait", [False, True], ids=["playing", "waiting for a browser"])
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL])
-def test_no_server_outlives_the_process_that_started_it(signum):
-    owner = subprocess.Popen([sys.executable, "-c", SHOW_SCRIPT], stdout=subprocess.PIPE, text=True)
+def test_no_server_outlives_the_process_that_started_it(signum, wait, tmp_path):
+    owner = start_show(tmp_path, wait)
     try:
         line = owner.stdout.readline()
         assert line.startswith("adsmc viewer: http://127.0.0.1:")
         server = server_of(owner)
         assert alive(server)
         owner.send_signal(signum)
-        owner.wait(30)
-        if signum == signal.SIGINT:
-            assert owner.returncode == 0  # Ctrl-C ends the playback; show returns normally
+        # Ctrl-C ends the playback and show returns normally; SIGTERM exits as SIGTERM asks
+        assert exit_code(owner, tmp_path) == {signal.SIGTERM: 128 + signal.SIGTERM, signal.SIGINT: 0,
+                                              signal.SIGKILL: -signal.SIGKILL}[signum]
         assert gone_within(server)
     finally:
         owner.kill()
@@ -256,6 +279,17 @@ def test_run_view_serves_the_robot_live_until_sigterm(browser):
             viewer.scene_tree.find(["meshcat", "robot"]).object.traverse(node => { if (node.isMesh) meshes += 1; });
             return meshes === 7;
         }""", timeout=60_000)
+        places = """() => {
+            const places = [];
+            viewer.scene_tree.find(["meshcat", "robot"]).object.traverse(node => {
+                if (node.isMesh) places.push(...node.getWorldPosition(node.position.clone()).toArray());
+            });
+            return JSON.stringify(places);
+        }"""
+        first = page.evaluate(places)
+        for _ in range(3):  # the playback runs on after the browser connected: the robot moves
+            page.wait_for_function(f"({places})() !== {first!r}", timeout=10_000)
+            first = page.evaluate(places)
         page.close()
         owner.send_signal(signal.SIGTERM)
         assert owner.wait(30) == 128 + signal.SIGTERM
@@ -265,15 +299,14 @@ def test_run_view_serves_the_robot_live_until_sigterm(browser):
         owner.wait()
 
 
-def test_a_server_that_dies_during_playback_is_an_error_not_a_hang():
-    owner = subprocess.Popen([sys.executable, "-c", SHOW_SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def test_a_server_that_dies_during_playback_is_an_error_not_a_hang(tmp_path):
+    owner = start_show(tmp_path)
     try:
         assert owner.stdout.readline().startswith("adsmc viewer: ")
         os.kill(server_of(owner), signal.SIGKILL)
-        _, stderr = owner.communicate(timeout=60)
-        assert owner.returncode == 1
-        assert stderr.strip().splitlines()[-1] == ("adsmc.viz.live.ViewerError: the meshcat server stopped answering "
-                                                   "(no reply within 10 s)")
+        assert exit_code(owner, tmp_path, 60) == 1
+        assert (tmp_path / "stderr.txt").read_text().strip().splitlines()[-1] == (
+            "adsmc.viz.live.ViewerError: the meshcat server stopped answering (no reply within 10 s)")
     finally:
         owner.kill()
         owner.wait()

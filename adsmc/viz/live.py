@@ -3,13 +3,16 @@ scene sent to it, and the recorded motion replayed at real-time pace.
 
 The server is a child process that exits when :meth:`Viewer.close` stops it, when this
 process returns from :func:`show`, on Ctrl-C and on SIGTERM, and by itself when this
-process dies any other way (it watches its standard input): no orphan server.
+process dies any other way (it watches its standard input): no orphan server. During
+playback Ctrl-C and SIGTERM are recorded and end it between two frames, so that no
+exception lands inside a meshcat request.
 """
 
 from __future__ import annotations
 
 import atexit
 import contextlib
+import signal
 import subprocess
 import sys
 import tempfile
@@ -22,13 +25,15 @@ import zmq
 
 from ..checks import positive_number
 from ..errors import AdsmcError
-from ..interrupts import sigterm_as_exit
+from ..interrupts import StopRequest, signals_as_stop, sigterm_as_exit
 from .scene import RobotScene, check_flags, frames_of
 
 __all__ = ["Viewer", "ViewerError", "show"]
 
 #: seconds to wait for the server to start, to stop, and to answer one command
 START_TIMEOUT, STOP_TIMEOUT, REPLY_TIMEOUT = 30.0, 5.0, 10.0
+#: longest wait, in seconds, between two looks at a stop request
+STOP_LATENCY = 0.1
 
 
 class ViewerError(AdsmcError, RuntimeError):
@@ -78,17 +83,17 @@ class Viewer:
             raise ViewerError(f"the meshcat server did not start within {START_TIMEOUT:g} s: {detail[-1] if detail else 'no output'}")
         return urls["zmq_url"], urls["web_url"]
 
-    def wait_for_browser(self) -> None:
-        """Block until a browser has connected to :attr:`url`."""
+    def wait_for_browser(self, stop: StopRequest | None = None) -> None:
+        """Block until a browser has connected to :attr:`url`, or until ``stop`` is set."""
+        stop = StopRequest() if stop is None else stop
         socket = self.visualizer.window.zmq_socket
         socket.send(b"wait")
-        while True:
-            try:
-                socket.recv()
+        while not socket.poll(int(1000 * STOP_LATENCY)):  # no browser yet: wait while the server lives
+            if stop:
                 return
-            except zmq.Again:  # no browser yet: keep waiting while the server lives
-                if self.process.poll() is not None:
-                    raise ViewerError("the meshcat server exited while waiting for a browser") from None
+            if self.process.poll() is not None:
+                raise ViewerError("the meshcat server exited while waiting for a browser")
+        socket.recv()
 
     def close(self) -> None:
         """Stop the server (SIGTERM, then SIGKILL after :data:`STOP_TIMEOUT`); idempotent."""
@@ -111,14 +116,17 @@ class Viewer:
         self.close()
 
 
-def play(scene: RobotScene, frames, speed: float = 1.0, loop: bool = False) -> None:
-    """Replay ``frames`` in ``scene`` at ``speed`` times real time, once or (``loop``) until interrupted."""
-    while True:
+def play(scene: RobotScene, frames, speed: float = 1.0, loop: bool = False, stop: StopRequest | None = None) -> None:
+    """Replay ``frames`` in ``scene`` at ``speed`` times real time, once or (``loop``)
+    forever; a set ``stop`` ends it before the next frame."""
+    stop = StopRequest() if stop is None else stop
+    while not stop:
         start = time.perf_counter()
         for t, q, q_d in zip(frames.t, frames.q, frames.q_d):
-            delay = start + t / speed - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
+            while not stop and (delay := start + t / speed - time.perf_counter()) > 0:
+                time.sleep(min(delay, STOP_LATENCY))
+            if stop:
+                return
             scene.pose(q, q_d)
         if not loop:
             return
@@ -133,7 +141,8 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     motion; the reference as a translucent ghost and the end-effector paths unless
     turned off), waits for a browser to connect (``wait``), then replays the motion at
     ``speed`` times real time, ``fps`` frames per second, once or (``loop``) until
-    Ctrl-C. The server stops on return, Ctrl-C and SIGTERM.
+    Ctrl-C. The server stops on return, Ctrl-C and SIGTERM; Ctrl-C then returns
+    normally, SIGTERM raises ``SystemExit(128 + SIGTERM)``.
     """
     positive_number("speed", speed)
     check_flags(loop=loop, ghost=ghost, end_effector_path=end_effector_path, open_browser=open_browser, wait=wait)
@@ -141,14 +150,15 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     with sigterm_as_exit(), Viewer() as viewer:
         scene = RobotScene(viewer.visualizer, robot, ghost=ghost, frame=frame)
         scene.stage(frames, path=end_effector_path)
-        try:  # from the printed URL on, Ctrl-C ends the playback
+        with signals_as_stop(signal.SIGINT, signal.SIGTERM) as stop:  # from the printed URL on
             print(f"adsmc viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
             if open_browser:
                 webbrowser.open(viewer.url, new=2)
-            if wait:
-                viewer.wait_for_browser()
-            play(scene, frames, speed, loop)
-        except KeyboardInterrupt:
-            pass  # Ctrl-C ends the playback; the server stops on leaving the block
-        except zmq.Again:
-            raise ViewerError(f"the meshcat server stopped answering (no reply within {REPLY_TIMEOUT:g} s)") from None
+            try:
+                if wait:
+                    viewer.wait_for_browser(stop)
+                play(scene, frames, speed, loop, stop)
+            except zmq.Again:
+                raise ViewerError(f"the meshcat server stopped answering (no reply within {REPLY_TIMEOUT:g} s)") from None
+    if stop.signum == signal.SIGTERM:  # the server has stopped; now leave as SIGTERM asks
+        raise SystemExit(128 + signal.SIGTERM)

@@ -4,11 +4,15 @@ interface for its web port).
 
 Run as ``python -m adsmc.viz.server``: prints ``zmq_url=...`` and ``web_url=...``, serves
 until SIGTERM or SIGINT, and exits by itself when its standard input closes, i.e. when the
-process that started it has gone, however it went (even SIGKILL): no orphan server.
+process that started it has gone, however it went (even SIGKILL): no orphan server. It
+holds nothing to save, so it ends at once: the signals keep their default action, which
+needs no event loop (meshcat's loop, once it has served a ZMQ request, no longer ran a
+stop callback given to it from a signal handler).
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -34,21 +38,27 @@ class LoopbackBridge(ZMQWebSocketBridge):
             (r"/", WebSocketHandler, {"bridge": self}),
         ])
 
+    def wait_for_websockets(self):
+        """Answer ``wait`` once a browser is connected, through the ZMQStream that reads
+        the requests. meshcat answers on the bare socket from this timer, outside the
+        stream, and the stream then left the next requests unread: ``adsmc run --view``
+        never moved the robot and failed after 10 s without a reply."""
+        if self.websocket_pool:
+            self.zmq_stream.send(b"ok")
+        else:
+            self.ioloop.call_later(0.1, self.wait_for_websockets)
+
 
 def main() -> None:
     bridge = LoopbackBridge(host=HOST)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
-
-    def stop(*_):
-        bridge.ioloop.add_callback(bridge.ioloop.stop)
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # like SIGTERM: the end of the process, no KeyboardInterrupt
 
     def watch_parent():
         sys.stdin.buffer.read()  # returns at EOF: the parent closed the pipe or died
-        stop()
+        os._exit(0)
 
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
     threading.Thread(target=watch_parent, daemon=True).start()
     bridge.run()
 
