@@ -27,8 +27,8 @@ def _handled(handler, signums):
     try:
         yield
     finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        for signum, earlier in previous.items():
+            signal.signal(signum, earlier)
 
 
 def sigterm_as_exit():
