@@ -1,11 +1,20 @@
 """adsmc: the adaptive disturbance-observer-based exponential sliding mode controller of
-Liu, Liu and Sheng (2020) for any fixed-base robot, on Pinocchio's rigid-body dynamics."""
+Liu, Liu and Sheng (2020) for any fixed-base robot, on Pinocchio's rigid-body dynamics.
 
-from .controllers import ADSMC, ClassicSMC, ComputedTorque, Controller, GainError
-from .disturbances import Disturbance, Friction, Sensor, paper_disturbance
-from .dynamics import Dynamics, PaperTwoDof, RobotDynamics
+The package follows the flow of a run: :mod:`adsmc.robots` (robot files and URDFs in) ->
+:mod:`adsmc.dynamics` (M, C v + G, forward dynamics) -> :mod:`adsmc.controllers` ->
+:mod:`adsmc.sim` (Scenario, plants, the closed loop, Result, metrics) -> :mod:`adsmc.studies`
+(the paper's study, robot scenarios, faults, sweeps) and, downstream, :mod:`adsmc.plots`,
+:mod:`adsmc.viz` and the command line (:mod:`adsmc.cli`). :mod:`adsmc.paper` holds
+everything specific to the paper; :mod:`adsmc.checks` the validation every entry point
+uses.
+"""
+
+from .controllers import ADSMC, ClassicSMC, ComputedTorque, Controller, Evaluation
+from .dynamics import Dynamics, RobotDynamics
 from .errors import (
     AdsmcError,
+    GainError,
     InputError,
     MissingDependencyError,
     ModelError,
@@ -13,13 +22,29 @@ from .errors import (
     OutputError,
     RobotFileError,
     RobotNotFoundError,
+    SimulationError,
     StudyError,
+    TrajectoryError,
     UnknownRobotError,
 )
+from .paper import PaperTwoDof, paper_disturbance, paper_scenario
 from .robots import bundled_robots, load_robot
-from .simulate import Result, SimulationError, simulate
-from .sweep import Study, SweepResult, sweep
-from .trajectories import MultiSine, Quintic, Reference, Sinusoid, Spline, TrajectoryError
+from .sim import (
+    Disturbance,
+    Friction,
+    MultiSine,
+    Plant,
+    Quintic,
+    Reference,
+    Result,
+    RigidBodyPlant,
+    Scenario,
+    Sensor,
+    Sinusoid,
+    Spline,
+    simulate,
+)
+from .studies import Study, SweepResult, robot_scenario, sweep
 
 __version__ = "0.1.0"
 
@@ -31,6 +56,7 @@ __all__ = [
     "Controller",
     "Disturbance",
     "Dynamics",
+    "Evaluation",
     "Friction",
     "GainError",
     "InputError",
@@ -40,12 +66,15 @@ __all__ = [
     "NotPositiveDefiniteError",
     "OutputError",
     "PaperTwoDof",
+    "Plant",
     "Quintic",
     "Reference",
     "Result",
+    "RigidBodyPlant",
     "RobotDynamics",
     "RobotFileError",
     "RobotNotFoundError",
+    "Scenario",
     "Sensor",
     "SimulationError",
     "Sinusoid",
@@ -58,6 +87,8 @@ __all__ = [
     "bundled_robots",
     "load_robot",
     "paper_disturbance",
+    "paper_scenario",
+    "robot_scenario",
     "simulate",
     "sweep",
 ]

@@ -1,49 +1,226 @@
-"""Validation of arguments shared by the public functions: vectors, positive numbers,
-integer counts."""
+"""The validation every entry point uses: the API, robot files, study files and the
+command line's argument types.
+
+One rule and one message per kind of value:
+
+=============  ==========================================================  ===============================
+kind           rule                                                        message (``name`` first)
+=============  ==========================================================  ===============================
+number         a real number (int or float, numpy's too; not a bool, a     ``must be a number > 0 [s],
+               string or a complex), finite, within a :class:`Bound`      got -1``
+per joint      such a number, or one per joint                             ``must be a number > 0 or 2 of
+                                                                           them (one per joint), got ...``
+vector         a 1-D sequence of real numbers of a given length, finite    ``must have shape (2,), ...``
+integer        an int (numpy's too; not a bool) within bounds              ``must be an integer >= 1, ...``
+flag           exactly True or False                                       ``must be True or False, ...``
+choice         one of a few values                                         ``must be one of 'a', 'b', ...``
+text           a string                                                    ``must be a string, got ...``
+path           a string or ``os.PathLike`` without NUL bytes, ``~`` expanded  ``must be a path, got ...``
+=============  ==========================================================  ===============================
+
+Each check returns the value in its canonical type (float, float64 array, int, Path) and
+raises ``error`` (:class:`adsmc.InputError` unless the caller names a subclass, e.g.
+:class:`adsmc.GainError`) with the message ``"<name> must be <what>, got <value>"``.
+"""
 
 from __future__ import annotations
 
 import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError
 
-__all__ = ["as_vector", "integer", "positive_number"]
+__all__ = [
+    "FINITE",
+    "NONNEGATIVE",
+    "POSITIVE",
+    "Bound",
+    "as_vector",
+    "choice",
+    "expected_number",
+    "flag",
+    "instance",
+    "integer",
+    "number",
+    "numbers",
+    "path",
+    "per_joint",
+    "real",
+    "shown",
+    "text",
+]
+
+
+@dataclass(frozen=True)
+class Bound:
+    """The interval a number must lie in: ``low`` to ``high``, each end open or closed."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+
+    def contains(self, x: float) -> bool:
+        above = x > self.low if self.low_open else x >= self.low
+        below = x < self.high if self.high_open else x <= self.high
+        return math.isfinite(x) and above and below
+
+    def __str__(self) -> str:
+        if self.high == math.inf:
+            if self.low == -math.inf:
+                return ""
+            return f"{'>' if self.low_open else '>='} {self.low:g}"
+        left, right = "(" if self.low_open else "[", ")" if self.high_open else "]"
+        return f"in {left}{self.low:g}, {self.high:g}{right}"
+
+
+POSITIVE = Bound(0.0, low_open=True)
+NONNEGATIVE = Bound(0.0)
+FINITE = Bound()
+
+
+def expected_number(bound: Bound = FINITE, unit: str = "") -> str:
+    """What :func:`number` asks for, in words: ``"a number > 0 [s]"``, ``"a finite number"``."""
+    words = f"a number {bound}" if str(bound) else "a finite number"
+    return words + (f" [{unit}]" if unit else "")
+
+
+def shown(value) -> str:
+    """``value`` as a message shows it: numpy scalars and arrays as plain numbers and
+    lists, long sequences cut after 12 entries."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    elif isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (list, tuple)) and len(value) > 12:
+        return repr(list(value[:12]))[:-1] + f", ... ({len(value)} values)]"
+    return repr(value)
+
+
+def real(value) -> float | None:
+    """``value`` as a float if it is a real number (int or float, numpy's included; not a
+    bool, a string or a complex), else None. Non-finite floats are returned as they are."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return None
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range
+        return None
+
+
+def _reals(value) -> np.ndarray | None:
+    """``value`` as a float64 array if it is an array or a list/tuple of real numbers
+    (any shape), else None."""
+    if isinstance(value, np.ndarray):
+        return value.astype(np.float64) if value.dtype.kind in "iuf" else None
+    if isinstance(value, (list, tuple)):
+        if any(isinstance(x, (bool, np.bool_, str, bytes, complex)) for x in value):
+            return None
+        try:
+            array = np.asarray(value)
+        except (TypeError, ValueError):  # ragged nested lists
+            return None
+        return array.astype(np.float64) if array.dtype.kind in "iuf" else None
+    return None
+
+
+def number(name: str, value, bound: Bound = POSITIVE, unit: str = "", error=InputError) -> float:
+    """``value`` as a float if it is a real number within ``bound`` (module doc)."""
+    x = real(value)
+    if x is None or not bound.contains(x):
+        raise error(f"{name} must be {expected_number(bound, unit)}, got {shown(value)}")
+    return x
+
+
+def per_joint(name: str, value, size: int, bound: Bound = POSITIVE, unit: str = "", error=InputError) -> np.ndarray:
+    """``value`` -- one number, or ``size`` numbers, each within ``bound`` -- as a float64
+    vector of length ``size`` (a number is broadcast to every joint)."""
+    x = real(value)
+    values = np.full(size, x) if x is not None else _reals(value)
+    if values is None or values.shape != (size,) or not all(bound.contains(v) for v in values.tolist()):
+        raise error(f"{name} must be {expected_number(bound, unit)} or {size} of them (one per joint), got {shown(value)}")
+    return values
+
+
+def numbers(name: str, value, length: int | None = None, bound: Bound = FINITE, unit: str = "", error=InputError) -> list:
+    """``value`` as a list of floats if it is a list/tuple/array of real numbers within
+    ``bound`` (of ``length`` entries when given)."""
+    values = _reals(value)
+    if values is None or values.ndim != 1 or (length is not None and values.size != length) or not all(
+            bound.contains(v) for v in values.tolist()):
+        count = "" if length is None else f"{length} "
+        each = expected_number(bound, unit).replace("a number", "numbers", 1).replace("a finite number", "finite numbers")
+        raise error(f"{name} must be a list of {count}{each}, got {shown(value)}")
+    return values.tolist()
 
 
 def as_vector(name: str, value, size: int) -> np.ndarray:
-    """Return ``value`` as a finite float64 vector of length ``size``.
-
-    Raises :class:`InputError` naming ``name``, the expected shape and what was given.
-    """
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        array = None
+    """``value`` as a finite float64 vector of length ``size``; a float64 array passes
+    through as it is (the fast path of the hot loops)."""
+    array = value if type(value) is np.ndarray else None
+    if array is None or array.dtype.kind not in "iuf":
+        array = _reals(value) if not isinstance(value, np.ndarray) else None
     if array is None or array.ndim == 0:
-        raise InputError(f"{name} must be a vector of {size} numbers, got {type(value).__name__} {value!r}")
+        raise InputError(f"{name} must be a vector of {size} numbers, got {type(value).__name__} {shown(value)}")
     if array.shape != (size,):
         raise InputError(f"{name} must have shape ({size},), got shape {array.shape}")
+    if array.dtype != np.float64:
+        array = array.astype(np.float64)
     # A finite sum proves every entry finite; it is five times cheaper than np.isfinite
     # on short vectors, and the exact test runs only when the sum is not finite.
     if not math.isfinite(sum(array.tolist())) and not np.isfinite(array).all():
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
-        raise InputError(f"{name} must be finite, got {array.tolist()} (non-finite at index {bad})")
+        raise InputError(f"{name} must be finite, got {shown(array)} (non-finite at index {bad})")
     return array
 
 
-def positive_number(name: str, value, unit: str = "") -> float:
-    """Return ``value`` as a float if it is a finite number > 0 (not a bool); else
-    :class:`InputError` naming ``name`` (and ``unit``, e.g. ``" [kg]"``)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not (math.isfinite(value) and value > 0):
-        raise InputError(f"{name} must be a number > 0{unit}, got {value!r}")
-    return float(value)
-
-
-def integer(name: str, value, minimum: int) -> int:
-    """Return ``value`` as an int if it is an integer >= ``minimum`` (not a bool); else
-    :class:`InputError`."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
+def integer(name: str, value, minimum: int = 0, maximum: int | None = None, error=InputError) -> int:
+    """``value`` as an int if it is an integer (not a bool) in [``minimum``, ``maximum``]."""
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not ok or value < minimum or (maximum is not None and value > maximum):
+        where = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+        raise error(f"{name} must be an integer {where}, got {shown(value)}")
     return int(value)
+
+
+def flag(name: str, value, error=InputError) -> bool:
+    """``value`` if it is exactly True or False (numpy's bool too)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise error(f"{name} must be True or False, got {shown(value)}")
+    return bool(value)
+
+
+def choice(name: str, value, options, error=InputError):
+    """``value`` if it is one of ``options`` (strings)."""
+    if not isinstance(value, str) or value not in options:
+        raise error(f"{name} must be one of {', '.join(map(repr, options))}, got {shown(value)}")
+    return value
+
+
+def text(name: str, value, error=InputError) -> str:
+    """``value`` if it is a string."""
+    if not isinstance(value, str):
+        raise error(f"{name} must be a string, got {shown(value)}")
+    return value
+
+
+def path(name: str, value, error=InputError) -> Path:
+    """``value`` (a string or ``os.PathLike``, not empty, no NUL byte) as a Path, ``~``
+    expanded."""
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if not isinstance(value, str) or not value or "\0" in value:
+        raise error(f"{name} must be a path (a non-empty string without NUL bytes), got {shown(value)}")
+    return Path(value).expanduser()
+
+
+def instance(name: str, value, kind: type, what: str, error=InputError):
+    """``value`` if it is an instance of ``kind``; ``what`` names it for the message
+    (e.g. ``"an adsmc Dynamics object"``)."""
+    if not isinstance(value, kind):
+        raise error(f"{name} must be {what}, got {type(value).__name__}")
+    return value

@@ -17,16 +17,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .errors import AdsmcError, StudyError
+from . import checks
+from .controllers import CONTROLLERS
+from .errors import AdsmcError, InputError, StudyError
 from .interrupts import sigterm_as_exit
 from .io import check_writable, json_ready, write_atomic
 from .robots import bundled_robots, load_robot
-from .scenario import CONTROLLERS, run_scenario, scenario_table
+from .studies.robot_scenario import robot_scenario, scenario_table
 
 __all__ = ["main"]
 
@@ -85,8 +88,8 @@ def _print_description(info: dict) -> None:
 
 
 def _paper_fixture_table(robot) -> str:
-    from .dynamics.paper import table1
-    from .fixture import deviation_table, eq28_parameters
+    from .paper import table1
+    from .paper.fixture import deviation_table, eq28_parameters
 
     nominal, half_width = table1()
     a_hat = eq28_parameters(robot.model)
@@ -111,18 +114,29 @@ def _robots(args) -> int:
     return 0
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not (value > 0 and value < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
-    return value
+def _argument(parse, check, expected: str):
+    """An argparse type: ``parse`` the text, then ``check`` it (a rule of
+    :mod:`adsmc.checks`); a failure says what was ``expected`` and what was given."""
+
+    def convert(text: str):
+        try:
+            return check(parse(text))
+        except (ValueError, InputError):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+
+    return convert
+
+
+def _seconds():
+    return _argument(float, lambda x: checks.number("value", x, checks.POSITIVE, "s"), checks.expected_number(checks.POSITIVE, "s"))
+
+
+def _integer(minimum: int):
+    return _argument(int, lambda x: checks.integer("value", x, minimum), f"an integer >= {minimum}")
 
 
 def _paper(args) -> int:
-    from .paper_study import run_paper_study
+    from .studies.paper_study import run_paper_study
 
     run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html)
     if args.json:
@@ -136,10 +150,10 @@ def _run(args) -> int:
         if output:
             check_writable(output)
     names = tuple(CONTROLLERS) if args.controller == "all" else (args.controller,)
-    rows, plant = [], ""
-    for name, plant, result in run_scenario(robot, names, duration=args.duration):
-        rows.append((name, result))
-    print(f"{robot.name}: {rows[0][1].t[-1]:g} s; the plant has what the controllers' model does not: {plant}")
+    scenario = robot_scenario(robot, args.duration)
+    rows = [(name, scenario.run(scenario.controller(name))) for name in names]
+    plant = scenario.description
+    print(f"{robot.name}: {scenario.duration:g} s; the plant has what the controllers' model does not: {plant}")
     print(scenario_table(rows))
     if args.out:
         from .plots import save_figure
@@ -176,7 +190,7 @@ def _write_pages(robot, rows, path) -> None:
 
 
 def _sweep(args) -> int:
-    from .sweep import Study, dask_executor, sweep, summary_table
+    from .studies.sweeps import Study, dask_executor, summary_table, sweep
 
     if args.study:
         if args.duration is not None or args.controllers is not None:
@@ -200,35 +214,20 @@ def _sweep(args) -> int:
     return 0
 
 
-def _integer(minimum: int):
-    """An argparse type: an integer >= ``minimum``."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or value < minimum:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}")
-        return value
-
-    return parse
-
-
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="adsmc", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     paper = commands.add_parser("paper", help="reproduce the paper's study (Table 2) on both paper models")
     paper.add_argument("--out", default="adsmc-paper", metavar="DIR", help="folder for the figures (default ./adsmc-paper)")
     paper.add_argument("--json", metavar="PATH", help="also write every printed number as JSON")
-    paper.add_argument("--duration", type=_positive_float, default=10.0, metavar="S", help="run length [s] (default 10)")
+    paper.add_argument("--duration", type=_seconds(), default=10.0, metavar="S", help="run length [s] (default 10)")
     paper.add_argument("--no-figures", action="store_true", help="skip the figures")
     paper.add_argument("--no-html", action="store_true", help="skip the offline HTML playback of each run")
     paper.set_defaults(run=_paper)
     run = commands.add_parser("run", help="run a robot's default scenario with each controller")
     run.add_argument("robot", metavar="ROBOT", help="bundled name, .urdf or robot file")
     run.add_argument("--controller", choices=(*CONTROLLERS, "all"), default="all")
-    run.add_argument("--duration", type=_positive_float, metavar="S", help="run length [s] (default: the robot file's)")
+    run.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default: the robot file's)")
     run.add_argument("--json", metavar="PATH", help="also write the metrics as JSON")
     run.add_argument("--out", metavar="DIR", help="write one figure per controller into DIR")
     run.add_argument("--html", metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added)")
@@ -244,7 +243,7 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--workers", type=_integer(1), metavar="K", help="worker processes (default: every core)")
     sweep.add_argument("--controllers", metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
     sweep.add_argument("--study", metavar="FILE", help="a study file (TOML) instead of the robot's default study")
-    sweep.add_argument("--duration", type=_positive_float, metavar="S", help="run length [s] (default 10)")
+    sweep.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default 10)")
     sweep.set_defaults(run=_sweep)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", metavar="ROBOT", help="bundled name, .urdf or robot file")
@@ -254,6 +253,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files here, on any machine: no window
     args = _parser().parse_args(argv)
     try:
         with sigterm_as_exit():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop

@@ -1,7 +1,8 @@
 """Exceptions raised by adsmc.
 
 Every error adsmc raises derives from :class:`AdsmcError` and also from the builtin that
-matches it (``ValueError``, ``FileNotFoundError``, ``LookupError``), so callers may catch
+matches it (``ValueError``, ``FileNotFoundError``, ``LookupError``, ``OSError``,
+``RuntimeError``, ``ImportError``), so callers may catch
 either. Messages say what was expected and what was given.
 """
 
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 __all__ = [
     "AdsmcError",
+    "GainError",
     "InputError",
     "MissingDependencyError",
     "ModelError",
@@ -16,7 +18,9 @@ __all__ = [
     "OutputError",
     "RobotFileError",
     "RobotNotFoundError",
+    "SimulationError",
     "StudyError",
+    "TrajectoryError",
     "UnknownRobotError",
 ]
 
@@ -27,6 +31,14 @@ class AdsmcError(Exception):
 
 class InputError(AdsmcError, ValueError):
     """A value passed to adsmc has the wrong shape, type or is not finite."""
+
+
+class GainError(InputError):
+    """A controller gain is negative, zero where forbidden, not finite or of the wrong length."""
+
+
+class TrajectoryError(InputError):
+    """A reference is malformed or leaves the robot's joint limits."""
 
 
 class MissingDependencyError(AdsmcError, ImportError):
@@ -51,6 +63,10 @@ class RobotFileError(AdsmcError, ValueError):
 
 class RobotNotFoundError(AdsmcError, FileNotFoundError):
     """A URDF or robot file that was named by path does not exist."""
+
+
+class SimulationError(AdsmcError, RuntimeError):
+    """The closed loop diverged (non-finite or runaway state) or could not be integrated."""
 
 
 class StudyError(AdsmcError, ValueError):

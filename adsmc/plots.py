@@ -1,19 +1,20 @@
-"""Figures (matplotlib, Agg): the paper's Figures 3 (tracking and tracking error) and 4
+"""Figures (matplotlib): the paper's Figures 3 (tracking and tracking error) and 4
 (control torque with a zoomed inset of the start, and the lumped disturbance against its
-estimate) for any run, one column per joint; and the RMSE distribution of a study."""
+estimate) for any run, one column per joint; and the RMSE distribution of a study.
+
+The functions draw on what they are given (a Result, a SweepResult) and import nothing
+of the simulation or the studies; they leave matplotlib's backend to the user (the
+command line chooses Agg).
+"""
 
 from __future__ import annotations
 
 import io
 
+import matplotlib.pyplot as plt
 import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after choosing the headless backend)
-
-from .io import write_atomic  # noqa: E402
+from .io import write_atomic
 
 __all__ = ["plot_result", "plot_sweep", "save_figure"]
 
@@ -59,9 +60,7 @@ def plot_result(result, zoom=None):
 def plot_sweep(result):
     """The RMSE distribution of a study (:func:`adsmc.sweep`): one panel per joint, a box
     per controller (log scale; whiskers 5-95 %), failed runs left out. Returns the Figure."""
-    from .sweep import _joint_names
-
-    joints = _joint_names(result.study.robot)
+    joints = result.joint_names
     figure, axes = plt.subplots(1, len(joints), figsize=(max(3.0 * len(joints), 4.0), 3.2), squeeze=False)
     for axis, joint in zip(axes[0], joints):
         data = [result.column(f"rmse_{joint}", c) for c in result.study.controllers]

@@ -1,6 +1,7 @@
 """Cost of one controller step (``compute``: torque plus observer/adaptation update) as a
-ratio to one ``pin.rnea`` call measured in the same process (issue target for ADSMC:
-<= 2.5x on UR5, <= 3x on the 2-DOF fixture), and the start-up cost of the compiled ADSMC.
+ratio to one ``pin.rnea`` call measured in the same process (the project's target for
+ADSMC: <= 2.2x on UR5, <= 3x on the 2-DOF fixture), and the start-up cost of the compiled
+ADSMC.
 
 Each ratio is the median over repeats of (controller time / rnea time) measured back to
 back, so a noisy neighbour on a shared machine moves both together.

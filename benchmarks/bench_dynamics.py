@@ -1,5 +1,5 @@
 """Cost of the dynamics objects' methods, as ratios to one ``pin.rnea`` call measured in
-the same process (GUIDE §5: never a wall-clock limit; these machines are shared).
+the same process (a ratio, not a wall-clock time: these machines are shared and noisy).
 
 Run: python benchmarks/bench_dynamics.py
 """

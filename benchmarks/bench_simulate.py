@@ -1,6 +1,7 @@
 """Cost of one sampled closed-loop step (controller at 1 kHz, plant by one RK4 step) on
-UR5, as a ratio to one ``pin.rnea`` call in the same process (issue target: <= 12x), with
-the breakdown per part of the step; and the wall time of ``adsmc paper``.
+UR5, as a ratio to one ``pin.rnea`` call in the same process (the project's target,
+<= 12x, is not met: the breakdown per part of the step shows where the rest goes); and
+the wall time of ``adsmc paper``.
 
 Run: python benchmarks/bench_simulate.py
 """
@@ -38,7 +39,7 @@ def main() -> None:
     q_d, v_d, a_d = (x[0] for x in reference.sample([0.0]))
     controller.reset()
     clock = iter(np.arange(10**7) * 1e-3)
-    from adsmc import simulate_kernel as kernel
+    from adsmc.sim import rk4_kernel as kernel
 
     out, mean = np.empty(6), np.empty(6)
     row = np.empty((1, 6))

@@ -1,7 +1,7 @@
 """Runs per second of the paper scenario (10 s at 1 kHz, ADSMC and classic SMC on
 PaperTwoDof under Table 1's ±) on local processes and on a Dask LocalCluster of
-single-threaded workers, 1 against 2 workers (issue target: Dask's 2-worker speed-up at
-least 80 % of the ideal 2x).
+single-threaded workers, 1 against 2 workers (the project's target: Dask's 2-worker
+speed-up at least 80 % of the ideal 2x).
 
 Run: python benchmarks/bench_sweep.py [--samples N]
 """
@@ -9,7 +9,7 @@ Run: python benchmarks/bench_sweep.py [--samples N]
 import argparse
 import time
 
-from adsmc.sweep import Study, dask_executor, sweep
+from adsmc.studies.sweeps import Study, dask_executor, sweep
 
 STUDY = Study.default("PaperTwoDof")
 

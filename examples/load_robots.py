@@ -6,7 +6,7 @@ Run: python examples/load_robots.py
 import numpy as np
 
 import adsmc
-from adsmc.fixture import eq28_parameters
+from adsmc.paper.fixture import eq28_parameters
 
 fixture = adsmc.load_robot("paper_2dof")  # Pinocchio on urdf/paper_2dof.urdf
 paper = adsmc.PaperTwoDof()  # eq. (28) with Table 1, as printed

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import adsmc
-from adsmc.resources import bundled_dir
-from adsmc.robot_file import read_robot_file
+from adsmc.robots import bundled_dir
+from adsmc.robots import read_robot_file
 
 DATA = Path(__file__).parent / "data"
 TREE_URDF = DATA / "tree_arm.urdf"

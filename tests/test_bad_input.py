@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import adsmc
-from adsmc.robot_file import read_robot_file
+from adsmc.robots import read_robot_file
 
 from conftest import TREE_URDF
 from test_adsmc import random_reference
@@ -165,16 +165,21 @@ def test_a_link_without_inertia_about_its_axis_is_refused(tmp_path):
         (VALID.replace("urdf =", "urfd ="),
          "unknown key 'model.urfd' (expected one of: urdf, example_robot_data, package_dirs)"),
         (VALID + "[defaults]\nhoem = [0.0]\n", "unknown key 'defaults.hoem' (expected one of: home)"),
-        (VALID.replace('name = "r"', "name = 5"), "key 'name' must be a string, got int 5"),
-        (VALID + "[defaults]\nhome = [0.0, \"up\"]\n", "key 'defaults.home' must be a list of finite numbers, got list [0.0, 'up']"),
-        (VALID + "[defaults]\nhome = [nan]\n", "key 'defaults.home' must be a list of finite numbers, got list [nan]"),
-        (VALID + "[defaults]\nhome = [true]\n", "key 'defaults.home' must be a list of finite numbers, got list [True]"),
-        (VALID.replace('urdf = "r.urdf"', "urdf = [1]"), "key 'model.urdf' must be a string (a path relative to the robot file), got list [1]"),
-        ("defaults = 1\n" + VALID, "key 'defaults' must be a table, got int 1"),
+        (VALID.replace('name = "r"', "name = 5"), "key 'name' must be a string, got 5"),
+        (VALID + "[defaults]\nhome = [0.0, \"up\"]\n", "key 'defaults.home' must be a list of finite numbers, got [0.0, 'up']"),
+        (VALID + "[defaults]\nhome = [nan]\n", "key 'defaults.home' must be a list of finite numbers, got [nan]"),
+        (VALID + "[defaults]\nhome = [true]\n", "key 'defaults.home' must be a list of finite numbers, got [True]"),
+        (VALID.replace('urdf = "r.urdf"', "urdf = [1]"), "key 'model.urdf' must be a string, got [1]"),
+        ("defaults = 1\n" + VALID, "key 'defaults' must be a table, got 1"),
         (VALID.replace('description = "a robot"\n', ""), "missing required key 'description'"),
         ('name = "r"\ndescription = "d"\n', "missing required key 'model'"),
-        (VALID + "[eq28]\ntable1 = [1, 2]\n", "key 'eq28.table1' must be a list of 8 finite numbers, got list [1, 2]"),
-        (VALID + "[eq28]\ntable1 = [1, 2, 3, 4, 5, 6, 7, 8]\n", "missing required key 'eq28.table1_range'"),
+        (VALID + "[eq28]\na_hat = [1, 2]\n", "key 'eq28.a_hat' must be a list of 8 finite numbers, got [1, 2]"),
+        (VALID + "[eq28]\n", "missing required key 'eq28.a_hat'"),
+        (VALID + "[eq28]\ntable1 = [1]\n", "unknown key 'eq28.table1' (expected one of: a_hat)"),
+        (VALID + "[scenario]\nduration = -1\n", "key 'scenario.duration' must be a number > 0 [s], got -1"),
+        (VALID + "[scenario]\nviscous = [1, true]\n",
+         "key 'scenario.viscous' must be a number >= 0 [N m s/rad] or 2 of them (one per joint), got [1, True]"),
+        (VALID + "[scenario]\ntorque_limit = \"max\"\n", "key 'scenario.torque_limit' must be one of 'urdf', got 'max'"),
         (VALID + 'example_robot_data = "x.urdf"\n',
          "table 'model' must have exactly one of 'urdf', 'example_robot_data', got ['urdf', 'example_robot_data']"),
         ('name = "r"\ndescription = "d"\n[model]\n', "table 'model' must have exactly one of 'urdf', 'example_robot_data', got neither"),
@@ -215,30 +220,35 @@ def test_time_must_not_go_back(paper, rng):
 
 
 @pytest.mark.parametrize(
-    "kwargs, message",
+    "kwargs, fragments",
     [
-        ({"delta": -1}, "delta must be > 0, got -1.0"),
-        ({"delta": 0}, "delta must be > 0, got 0.0"),
-        ({"c": [40, np.nan]}, "c must be finite, got [40.0, nan]"),
-        ({"K": [0.5, 0.5, 0.5]}, "K must be a number or 2 numbers (one per joint), got 3 values"),
-        ({"h": [1, -2]}, "h must be > 0 for every joint, got [1.0, -2.0]"),
-        ({"boundary": -0.01}, "boundary must be > 0, got -0.01"),
-        ({"epsilon": [1, 2]}, "epsilon must be a number (the adaptive law (11) estimates one bound), got 2 values"),
-        ({"epsilon": float("nan")}, "epsilon must be finite, got nan"),
-        ({"gamma0": -0.1}, "gamma0 must be >= 0, got -0.1"),
-        ({"beta0": [0.1, np.inf]}, "beta0 must be finite, got [0.1, inf]"),
-        ({"switching": "tanh"}, "switching must be 'sat' or 'sign', got 'tanh'"),
-        ({"gamma_max": 0.001}, "gamma_max must be >= gamma0 = 0.01, got 0.001"),
-        ({"torque_limit": [1.0, 0.0]}, "torque_limit must be > 0 for every joint, got [1.0, 0.0]"),
-        ({"torque_limit": "max"}, "torque_limit must be None, 'urdf' or 2 numbers, got 'max'"),
-        ({"leakage": -1.0}, "leakage must be >= 0, got -1.0"),
-        ({"gamma_max": [1.0, 2.0]}, "gamma_max must be a number, got 2 values"),
+        ({"delta": -1}, ["delta must be a number > 0 [1/s] or 2 of them (one per joint)", "got -1"]),
+        ({"delta": 0}, ["delta must be a number > 0", "got 0"]),
+        ({"delta": True}, ["delta must be a number > 0", "got True"]),
+        ({"delta": "15"}, ["delta must be a number > 0", "got '15'"]),
+        ({"c": [40, np.nan]}, ["c must be a number > 0", "got [40, nan]"]),
+        ({"K": [0.5, 0.5, 0.5]}, ["K must be a number > 0 [rad/s^2] or 2 of them (one per joint)", "got [0.5, 0.5, 0.5]"]),
+        ({"h": [1, -2]}, ["h must be a number > 0", "got [1, -2]"]),
+        ({"boundary": -0.01}, ["boundary must be a number > 0", "got -0.01"]),
+        ({"epsilon": [1, 2]}, ["epsilon must be a number > 0 [1/(rad^2 s)], got [1, 2]"]),
+        ({"epsilon": float("nan")}, ["epsilon must be a number > 0", "got nan"]),
+        ({"epsilon": True}, ["epsilon must be a number > 0", "got True"]),
+        ({"gamma0": -0.1}, ["gamma0 must be a number >= 0 [1/s], got -0.1"]),
+        ({"beta0": [0.1, np.inf]}, ["beta0 must be a finite number [rad] or 2 of them", "got [0.1, inf]"]),
+        ({"switching": "tanh"}, ["switching must be one of 'sat', 'sign', got 'tanh'"]),
+        ({"gamma_max": 0.001}, ["gamma_max must be >= gamma0 = 0.01, got 0.001"]),
+        ({"torque_limit": [1.0, 0.0]}, ["torque_limit must be a number > 0 [N m] or 2 of them", "got [1.0, 0.0]"]),
+        ({"torque_limit": True}, ["torque_limit must be a number > 0", "got True"]),
+        ({"torque_limit": "max"}, ["torque_limit must be None, 'urdf' or 2 numbers > 0 [N m], got 'max'"]),
+        ({"leakage": -1.0}, ["leakage must be a number >= 0", "got -1.0"]),
+        ({"gamma_max": [1.0, 2.0]}, ["gamma_max must be a number > 0", "got [1.0, 2.0]"]),
     ],
 )
-def test_bad_gains_are_refused_naming_the_gain(paper, kwargs, message):
+def test_bad_gains_are_refused_naming_the_gain(paper, kwargs, fragments):
     with pytest.raises(adsmc.GainError) as caught:
         adsmc.ADSMC(paper, **kwargs)
-    assert str(caught.value) == message
+    assert all(fragment in str(caught.value) for fragment in fragments), str(caught.value)
+    assert str(caught.value).startswith(next(iter(kwargs)))
     assert isinstance(caught.value, ValueError)
 
 
@@ -261,20 +271,26 @@ def test_bad_measurements_are_refused_never_a_nan_torque(paper, index, bad, mess
 
 
 @pytest.mark.parametrize(
-    "make, message",
+    "make, fragments",
     [
-        (lambda r: adsmc.ClassicSMC(r, kappa=0), "kappa must be > 0, got 0.0"),
-        (lambda r: adsmc.ClassicSMC(r, f_half=-0.1), "f_half must be >= 0, got -0.1"),
-        (lambda r: adsmc.ClassicSMC(r, c=[4, 4, 4]), "c must be a number or 2 numbers (one per joint), got 3 values"),
-        (lambda r: adsmc.ClassicSMC(r, phi=float("nan")), "phi must be finite, got nan"),
-        (lambda r: adsmc.ComputedTorque(r, kp=-1), "kp must be > 0, got -1.0"),
-        (lambda r: adsmc.ComputedTorque(r, kd=[1, np.inf]), "kd must be finite, got [1.0, inf]"),
+        (lambda r: adsmc.ClassicSMC(r, kappa=0), ["kappa must be a number > 0", "got 0"]),
+        (lambda r: adsmc.ClassicSMC(r, f_half=-0.1), ["f_half must be a number >= 0", "got -0.1"]),
+        (lambda r: adsmc.ClassicSMC(r, c=[4, 4, 4]), ["c must be a number > 0 [1/s] or 2 of them (one per joint)", "got [4, 4, 4]"]),
+        (lambda r: adsmc.ClassicSMC(r, phi=float("nan")), ["phi must be a number > 0", "got nan"]),
+        (lambda r: adsmc.ComputedTorque(r, kp=-1), ["kp must be a number > 0", "got -1"]),
+        (lambda r: adsmc.ComputedTorque(r, kd=[1, np.inf]), ["kd must be a number > 0", "got [1, inf]"]),
     ],
 )
-def test_bad_baseline_gains_are_refused(fixture_robot, make, message):
+def test_bad_baseline_gains_are_refused(fixture_robot, make, fragments):
     with pytest.raises(adsmc.GainError) as caught:
         make(fixture_robot)
-    assert str(caught.value) == message
+    assert all(fragment in str(caught.value) for fragment in fragments), str(caught.value)
+
+
+def test_a_controller_of_something_that_is_not_a_model_is_refused():
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.ADSMC("ur5")
+    assert str(caught.value) == "dynamics must be an adsmc Dynamics object, got str"
 
 
 # -- references --------------------------------------------------------------------------
@@ -283,10 +299,11 @@ def test_bad_baseline_gains_are_refused(fixture_robot, make, message):
 @pytest.mark.parametrize(
     "make, message",
     [
-        (lambda: adsmc.Sinusoid([0, 0], [1, 2, 3], 1.0), "amplitude must have shape (2,), got shape (3,)"),
+        (lambda: adsmc.Sinusoid([0, 0], [1, 2, 3], 1.0),
+         "amplitude must be a finite number [rad] or 2 of them (one per joint), got [1, 2, 3]"),
         (lambda: adsmc.Sinusoid([0, np.nan], 1.0, 1.0), "center must be finite, got [0.0, nan] (non-finite at index [1])"),
-        (lambda: adsmc.Sinusoid([0, 0], 1.0, -1.0), "frequency must be >= 0 for every joint, got [-1.0, -1.0]"),
-        (lambda: adsmc.Quintic([0, 0], [1, 1], 0.0), "duration must be > 0, got 0.0"),
+        (lambda: adsmc.Sinusoid([0, 0], 1.0, -1.0), "frequency must be a number >= 0 [Hz] or 2 of them (one per joint), got -1.0"),
+        (lambda: adsmc.Quintic([0, 0], [1, 1], 0.0), "duration must be a number > 0 [s], got 0.0"),
         (lambda: adsmc.Spline([0.0, 0.0], [[0, 0], [1, 1]]), "Spline times must be finite and strictly increasing, got [0.0, 0.0]"),
         (lambda: adsmc.MultiSine([0, 0], []), "MultiSine needs at least one (amplitude, frequency, phase) component"),
     ],
@@ -319,13 +336,14 @@ def raises(t, q, v):
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"duration": 0.0}, "duration must be a number > 0, got 0.0"),
-        ({"duration": -1}, "duration must be a number > 0, got -1"),
-        ({"dt": 0.0}, "dt must be a number > 0, got 0.0"),
+        ({"duration": 0.0}, "duration must be a number > 0 [s], got 0.0"),
+        ({"duration": -1}, "duration must be a number > 0 [s], got -1"),
+        ({"duration": True}, "duration must be a number > 0 [s], got True"),
+        ({"dt": 0.0}, "dt must be a number > 0 [s], got 0.0"),
         ({"dt": 2.0}, "dt must be <= duration = 1 s, got 2"),
         ({"q0": [0.0]}, "q0 must have shape (2,), got shape (1,)"),
         ({"v0": [0.0, np.nan]}, "v0 must be finite, got [0.0, nan] (non-finite at index [1])"),
-        ({"mode": "euler"}, "mode must be 'sampled' or 'continuous', got 'euler'"),
+        ({"mode": "euler"}, "mode must be one of 'sampled', 'continuous', got 'euler'"),
         ({"record_every": 0}, "record_every must be an integer >= 1, got 0"),
         ({"disturbance": adsmc.Disturbance(d2=wrong_shape)}, "disturbance d2(t = 0 s) must have shape (2,), got shape (3,)"),
         ({"disturbance": adsmc.Disturbance(d1=raises)}, "disturbance d1 raised ZeroDivisionError at t = 0 s: division by zero"),
@@ -352,7 +370,7 @@ def test_plant_and_controller_of_different_sizes_are_refused(fixture_robot, ur5)
 @pytest.mark.parametrize(
     "kwargs, error, message",
     [
-        ({"fps": 0}, adsmc.InputError, "fps must be a number in (0, 240], got 0"),
+        ({"fps": 0}, adsmc.InputError, "fps must be a number in (0, 240] [frames/s], got 0"),
         ({"ghost": "yes"}, adsmc.InputError, "ghost must be True or False, got 'yes'"),
         ({"frame": "hand"}, adsmc.InputError, "robot 'paper_2dof' has no frame 'hand'"),
         ({"path": "/nonexistent-dir/x.html"}, adsmc.OutputError,
@@ -385,8 +403,9 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), "
          "a path to a .urdf or a path to a robot file (.toml)"),
         (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: invalid choice: 'pid'"),
-        (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0, got '-1'"),
-        (["paper", "--duration", "abc"], "adsmc: error: argument --duration: expected a number > 0, got 'abc'"),
+        (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0 [s], got '-1'"),
+        (["paper", "--duration", "abc"], "adsmc: error: argument --duration: expected a number > 0 [s], got 'abc'"),
+        (["paper", "--duration", "nan"], "adsmc: error: argument --duration: expected a number > 0 [s], got 'nan'"),
         (["paper", "--no-figures", "--duration", "0.01", "--json", "/nonexistent-dir/p.json"],
          "adsmc: error: cannot write /nonexistent-dir/p.json: No such file or directory (/nonexistent-dir)"),
         (["run", "paper_2dof", "--html", "/nonexistent-dir/a.html"],

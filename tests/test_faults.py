@@ -1,4 +1,4 @@
-"""The fault matrix (adsmc.faults) on the fixture and on UR5: under each fault the closed
+"""The fault matrix (adsmc.studies.faults) on the fixture and on UR5: under each fault the closed
 loop stays finite and raises nothing, gamma_hat stays within gamma_max when it is set,
 and the tracking error stays within the bound each fault allows (measured values in the
 README's fault table)."""
@@ -6,7 +6,7 @@ README's fault table)."""
 import numpy as np
 import pytest
 
-from adsmc.faults import FAULTS, GAMMA_MAX, fault_run, task_torque
+from adsmc.studies.faults import FAULTS, GAMMA_MAX, fault_run, task_torque
 
 #: worst |e| after 1 s [rad] each fault may leave, with gamma_max set (README: measured)
 ERROR_BOUND = {

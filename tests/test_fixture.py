@@ -1,4 +1,4 @@
-"""The URDF fixture (adsmc.fixture, urdf/paper_2dof.urdf): Pinocchio against eq. (28)."""
+"""The URDF fixture (adsmc.paper.fixture, urdf/paper_2dof.urdf): Pinocchio against eq. (28)."""
 
 import re
 from pathlib import Path
@@ -8,8 +8,8 @@ import pinocchio as pin
 import pytest
 
 import adsmc
-from adsmc.dynamics.paper import table1
-from adsmc.fixture import (
+from adsmc.paper import table1
+from adsmc.paper.fixture import (
     BOUNDS,
     LINK_LENGTH,
     arm_inertials,

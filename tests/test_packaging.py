@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 CHECK = """
 import numpy as np, adsmc
-from adsmc.resources import bundled_dir
+from adsmc.robots import bundled_dir
 assert "site-packages" in str(bundled_dir("urdf")), bundled_dir("urdf")
 fixture, ur5 = adsmc.load_robot("paper_2dof"), adsmc.load_robot("ur5")
 assert (fixture.nq, ur5.nq) == (2, 6)

@@ -1,4 +1,4 @@
-"""The paper's closed-form model (adsmc.dynamics.paper): eq. (28) with Table 1."""
+"""The paper's closed-form model (adsmc.paper.model): eq. (28) with Table 1."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import brentq, minimize_scalar
 
 import adsmc
-from adsmc.dynamics.paper import table1
+from adsmc.paper import table1
 
 TABLE1 = np.array([6.11, -2.89, -4.24, 3.01, 2.05, 1.92, 1.60, -8.32]) * 1e-3
 TABLE1_RANGE = np.array([0.9, 0.43, 1.01, 0.52, 0.15, 0.23, 0.05, 2.78]) * 1e-3
@@ -69,7 +69,7 @@ def test_printed_form_violates_passivity_and_consistent_forms_keep_it(rng):
     rigid-body model and does not for the printed form.
     """
     a4, a5 = TABLE1[3], TABLE1[4]
-    for form in adsmc.dynamics.FORMS:
+    for form in adsmc.paper.FORMS:
         model = adsmc.PaperTwoDof(form=form)
         for q, v, _ in random_states(rng):
             power = v @ mass_matrix_rate(model, q, v) @ v - 2 * v @ (model.nonlinear_effects(q, v) - model.gravity(q))
@@ -101,7 +101,7 @@ def test_the_printed_coriolis_terms_are_those_of_the_swapped_mass_matrix(rng):
 
 
 def test_forward_dynamics_inverts_inverse_dynamics(rng):
-    for form in adsmc.dynamics.FORMS:
+    for form in adsmc.paper.FORMS:
         model = adsmc.PaperTwoDof(form=form)
         for q, v, a in random_states(rng, 50):
             tau = model.inverse_dynamics(q, v, a)
@@ -139,7 +139,7 @@ def test_non_positive_definite_state_is_refused_with_a_clear_error():
 def test_bad_construction_is_refused():
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.PaperTwoDof(form="transposed")
-    assert str(caught.value) == "form must be one of printed, christoffel, swapped, got 'transposed'"
+    assert str(caught.value) == "form must be one of 'printed', 'christoffel', 'swapped', got 'transposed'"
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.PaperTwoDof(a=[1.0] * 7)
     assert str(caught.value) == "a must have shape (8,), got shape (7,)"

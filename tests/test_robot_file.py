@@ -3,8 +3,8 @@
 from pathlib import Path
 
 
-from adsmc.resources import bundled_dir
-from adsmc.robot_file import read_robot_file
+from adsmc.robots import bundled_dir
+from adsmc.robots import read_robot_file
 
 VALID = 'name = "r"\ndescription = "a robot"\n[model]\nurdf = "r.urdf"\n'
 

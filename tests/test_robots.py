@@ -5,7 +5,7 @@ import shutil
 import numpy as np
 
 import adsmc
-from adsmc.resources import bundled_dir
+from adsmc.robots import bundled_dir
 
 from conftest import TREE_URDF
 

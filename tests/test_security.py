@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import adsmc
-from adsmc.sweep import Study
+from adsmc.studies.sweeps import Study
 
 from conftest import TREE_URDF
 

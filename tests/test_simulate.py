@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import adsmc
-from adsmc.paper_study import paper_runs
+from adsmc.studies.paper_study import paper_runs
 
 SIN_T = adsmc.Sinusoid([0.0, 0.0], 1.0, 1 / (2 * np.pi))  # the paper scenario's q_d = (sin t, sin t)
 
@@ -28,12 +28,13 @@ def test_adsmc_beats_classic_smc_on_the_paper_scenario(paper_results, model):
 
 
 # With v = x2, SMC holds s = c e + (v - v_d) = 0 while e' = (v - v_d) + d1: e' = -c e + d1, so
-# e follows d1 = A cos 0.5t through a first-order lag, peak A / sqrt(c^2 + 0.25) (GUIDE §2.7: ~ d1 / c)
+# e follows d1 = A cos 0.5t through a first-order lag, peak A / sqrt(c^2 + 0.25) ~ d1 / c
+# (docs/paper-notes.md, "Classic SMC keeps a steady error under d1")
 D1_PEAK = np.array([0.1, 0.05]) / np.sqrt(4.0**2 + 0.5**2)
 
 
 def test_classic_smc_keeps_the_steady_error_d1_over_c(paper_results):
-    """GUIDE §2.7: with v = x2, d1 = 0.1 cos 0.5t is invisible to SMC's velocity feedback."""
+    """With v = x2, d1 = 0.1 cos 0.5t is invisible to SMC's velocity feedback."""
     steady = paper_results["PaperTwoDof", "smc"].metrics(after=2.0)["max_error"][0]
     assert steady == pytest.approx(D1_PEAK[0], rel=0.1)
 

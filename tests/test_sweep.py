@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 import adsmc
-from adsmc.sweep import Study, _base, _draw, _plant, dask_executor, sweep
-from adsmc.dynamics.paper import table1
+from adsmc.studies.sweeps import Study, dask_executor, sweep
+from adsmc.studies.sweeps.sampling import base_scenario, draw, sample_scenario
+from adsmc.paper import table1
 
 SMALL = Study.default("PaperTwoDof", duration=0.5)
 
@@ -47,7 +48,7 @@ def test_a_failing_sample_is_recorded_with_its_error():
     result = sweep(study, 2, workers=1, progress=False)
     adsmc_rows = [row for row in result.rows if row["controller"] == "adsmc"]
     smc_rows = [row for row in result.rows if row["controller"] == "smc"]
-    assert all(row["error"].startswith("GainError: delta must be > 0") for row in adsmc_rows)
+    assert all(row["error"].startswith("GainError: delta must be a number > 0") for row in adsmc_rows)
     assert all(np.isnan(row["rmse_elbow"]) for row in adsmc_rows)
     assert all(row["error"] == "" and row["rmse_elbow"] > 0 for row in smc_rows)
     assert all(row["adsmc.delta"] < -1.0 for row in adsmc_rows)
@@ -55,7 +56,7 @@ def test_a_failing_sample_is_recorded_with_its_error():
 
 INTERRUPTED = """
 import sys
-from adsmc.sweep import Study, sweep
+from adsmc.studies.sweeps import Study, sweep
 sweep(Study.default("PaperTwoDof", duration=1.0), 40, seed=5, out=sys.argv[1], workers=1, checkpoint=0.0)
 """
 
@@ -110,24 +111,24 @@ def test_resuming_another_study_is_refused(tmp_path):
 
 def test_table1_draws_stay_in_range_and_positive_definite():
     nominal, half_width = table1()
-    base = _base("PaperTwoDof")
+    base = base_scenario(SMALL)
     q2 = np.linspace(-1.2, 1.2, 241)  # sin t's range and the draw's 0.2 rad margin
     for index in range(200):
-        values = _draw(SMALL, np.random.default_rng([0, index]), base)
+        values = draw(SMALL, np.random.default_rng([0, index]), base)
         a = np.array([values[f"a{i}"] for i in range(1, 9)])
         assert np.all(np.abs(a - nominal) <= half_width)
-        plant = _plant(SMALL, base, values)
+        plant = sample_scenario(SMALL, base, values, 0).plant
         assert all(np.all(np.linalg.eigvalsh(plant.mass_matrix([0.0, x])) > 0) for x in q2)
 
 
 @pytest.mark.parametrize("robot", ["paper_2dof", "ur5"])
 def test_urdf_draws_keep_every_body_physically_consistent(robot):
     study = Study(robot, {"mass": 0.3, "inertia": 0.3})
-    base = _base(robot)
-    nominal = base["plant"].model.inertias
+    base = base_scenario(study)
+    nominal = (base.plant or base.robot).model.inertias
     for index in range(20):
-        values = _draw(study, np.random.default_rng([0, index]), base)
-        plant = _plant(study, base, values)
+        values = draw(study, np.random.default_rng([0, index]), base)
+        plant = sample_scenario(study, base, values, 0).plant
         for i, body in enumerate(plant.model.inertias[1:], start=1):
             assert 0.7 - 1e-12 <= body.mass / nominal[i].mass <= 1.3 + 1e-12
             np.testing.assert_allclose(body.lever, nominal[i].lever)
@@ -144,7 +145,9 @@ def test_urdf_draws_keep_every_body_physically_consistent(robot):
         ("PaperTwoDof", {"mass": 0.1}, "mass applies to URDF robots, not PaperTwoDof"),
         ("ur5", {"table1": 1.0}, "table1 applies to PaperTwoDof only"),
         ("ur5", {"d1_scale": [0, 2]}, "d1_scale applies to the paper's 2-DOF scenario"),
-        ("PaperTwoDof", {"d1_scale": [2, 1]}, "d1_scale must be a range [low, high] of two finite numbers, got [2, 1]"),
+        ("PaperTwoDof", {"d1_scale": [2, 1]}, "d1_scale must be a range [low, high] with low <= high, got [2, 1]"),
+        ("PaperTwoDof", {"d1_scale": [0, "2"]}, "d1_scale (a range [low, high]) must be a list of 2 finite numbers, got [0, '2']"),
+        ("PaperTwoDof", {"table1": True}, "table1 must be a number in [0, 1], got True"),
         ("PaperTwoDof", {"velocity_noise": [-1, 1]}, "velocity_noise must be >= 0, got [-1, 1]"),
         ("PaperTwoDof", {"ctc.kp": [1, 2]}, "ctc.kp is for ctc, which the study does not run"),
         ("PaperTwoDof", {"adsmc.gain": [1, 2]}, "adsmc.gain: adsmc has no numeric gain 'gain' (gains: delta, epsilon, h, K, c"),

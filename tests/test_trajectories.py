@@ -44,7 +44,7 @@ def test_continuous_joints_move_on_the_circle(tree_robot):
     np.testing.assert_allclose(tree_robot.difference(center, q_d), np.full(tree_robot.nv, 2.0), atol=1e-12)
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.Sinusoid(center, [2.0] * 4, 0.25)  # 4 velocities for 6 coordinates needs robot=
-    assert str(caught.value) == "amplitude must have shape (6,), got shape (4,)"
+    assert str(caught.value).startswith("amplitude must be a finite number [rad] or 6 of them (one per joint)")
     unbound = adsmc.Sinusoid(center, 2.0, 0.25)  # taken as 6 plain coordinates
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.simulate(tree_robot, adsmc.ComputedTorque(tree_robot), unbound, 1.0)

@@ -23,7 +23,7 @@ from adsmc.viz.scene import RobotScene, frames_of
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs Debian's chromium)")
 
-# GUIDE §5: software WebGL in headless Chromium, no background network
+# software WebGL in headless Chromium (--use-gl=swiftshader renders blank), no background network
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-quic",
                  "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 VIEWPORT = {"width": 800, "height": 600}

@@ -15,14 +15,10 @@ With e = q (-) q_d (Pinocchio's difference, so continuous joints work), de = v -
 
 Discretisation. ``compute`` is called at sample times; on each call after the first it
 advances (beta, gamma_hat) from the previous call's time to this one holding the
-previous call's measurements, reference and applied torque (zero-order hold). Under that
-hold, (8) is linear in alpha: alpha' = -(delta + gamma_hat) alpha - u with
-u = M^-1 (tau_applied - n) + v - v_d - a_d, solved exactly for a given gamma_hat;
-gamma_hat integrates epsilon alpha^T alpha (and its leakage) exactly along that solution.
-The coupling through gamma_hat is handled by one predictor-corrector pass (gamma_hat at
-the interval's midpoint), so the update is exact for the linear part and second order in
-the coupling. M^-1 (tau_applied - n) is the commanded acceleration itself while no
-torque saturates, so forward dynamics (ABA) runs only under saturation.
+previous call's measurements, reference and applied torque (zero-order hold), by the
+exact update of :mod:`adsmc.controllers.adsmc_hold`. M^-1 (tau_applied - n) is the
+commanded acceleration itself while no torque saturates, so forward dynamics (ABA) runs
+only under saturation.
 
 Continuous time. :meth:`ADSMC.evaluate` gives the torque and d/dt (beta, gamma_hat) at
 any controller state, for integrating controller and plant together (the paper's
@@ -38,10 +34,10 @@ Options beyond the paper (off by default):
   is that gamma_hat no longer reaches the true bound in the noise-free proof (22).
 - ``torque_limit`` saturates the output; the observer then uses the applied torque.
 
-Two implementations run the same arithmetic: a numba-compiled step
-(:mod:`adsmc.controllers.adsmc_kernel`, the default where the model's tangent layout is
-known) and the readable numpy reference in this module (``backend="numpy"``), which the
-tests compare to the compiled one.
+Two backends run the same arithmetic on the same state (:mod:`adsmc.controllers.adsmc_state`):
+a numba-compiled step (:mod:`adsmc.controllers.adsmc_kernel`, the default where the
+model's tangent layout is known) and the numpy reference in this module
+(``backend="numpy"``, which imports no numba); the tests compare the two to 1e-12.
 """
 
 from __future__ import annotations
@@ -51,23 +47,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import AdsmcError, InputError
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, choice, number, per_joint
+from ..errors import AdsmcError, GainError, InputError
+from .adsmc_hold import advance
+from .adsmc_state import State
 from .base import Controller, Evaluation
-from .gains import GainError, per_joint, scalar, switch, switching_mode
 from .limits import torque_limits
+from .switching import switch, switching_mode
 
 __all__ = ["ADSMC"]
 
 BACKENDS = ("auto", "numba", "numpy")
-
-
-def _weighted_integral(leakage: float, rate: np.ndarray, duration: float) -> np.ndarray:
-    """Integral over [0, T] of exp(-leakage (T - t)) exp(-rate t) dt, T = duration, rate >= 0."""
-    rate = np.asarray(rate, dtype=float)
-    gap = np.abs(leakage - rate)
-    safe_gap = np.where(gap == 0, 1.0, gap)
-    decay = np.where(gap == 0, duration, -np.expm1(-gap * duration) / safe_gap)
-    return np.exp(-np.minimum(leakage, rate) * duration) * decay
 
 
 class _Law(NamedTuple):
@@ -86,22 +76,46 @@ class _Law(NamedTuple):
 class ADSMC(Controller):
     """ADSMC of Liu, Liu and Sheng (2020) on the model ``dynamics``.
 
-    Parameters (each a number or one per joint, except where said; paper values)
+    Parameters
     ----------
-    delta : observer gain of (8), (10) [1/s], > 0.
-    epsilon : adaptation gain of (11) [1/(rad^2 s)], > 0; one number (one bound is estimated).
-    h : gain of the error term of the sliding surface (14) [rad/s], > 0.
-    K : switching gain of the reaching law (17) [rad/s^2], > 0.
-    c : exponential gain of the reaching law (17) [1/s], > 0.
-    boundary : boundary-layer thickness Delta of sat (19) [rad, rad/s], > 0.
-    beta0 : initial observer state [rad], any finite values.
-    gamma0 : initial bound estimate [1/s], >= 0; one number.
-    switching : ``"sat"`` (Remark 1, the paper's simulation) or ``"sign"`` (as printed).
-    torque_limit : ``None``, ``"urdf"`` (the model's effort limits) or per-joint [N·m].
-    gamma_max : ``None`` (the paper) or an upper bound for gamma_hat [1/s], >= gamma0.
-    leakage : decay rate of gamma_hat [1/s], >= 0; 0 is the paper's law (11).
-    backend : ``"auto"`` (compiled where possible), ``"numba"`` or ``"numpy"`` (the reference).
+    dynamics : Dynamics
+        The controller's model of the robot.
+    delta : number or one per joint
+        Observer gain of (8), (10) [1/s], > 0 (paper: 15).
+    epsilon : number
+        Adaptation gain of (11) [1/(rad^2 s)], > 0; one number, as one bound is estimated (10).
+    h : number or one per joint
+        Gain of the error term of the sliding surface (14) [rad/s], > 0 (2).
+    K : number or one per joint
+        Switching gain of the reaching law (17) [rad/s^2], > 0 (0.5).
+    c : number or one per joint
+        Exponential gain of the reaching law (17) [1/s], > 0 (40).
+    boundary : number or one per joint
+        Boundary-layer thickness Delta of sat (19) [rad, rad/s], > 0 (0.01).
+    beta0 : number or one per joint
+        Initial observer state [rad], any finite values (0.01).
+    gamma0 : number
+        Initial bound estimate [1/s], >= 0 (0.01).
+    switching : {"sat", "sign"}
+        sat (Remark 1, the paper's simulation) or sgn (as printed).
+    torque_limit : None, "urdf" or one per joint
+        Output saturation [N·m]; "urdf" takes the model's effort limits.
+    gamma_max : number, optional
+        Upper bound for gamma_hat [1/s], >= gamma0; None is the paper's law.
+    leakage : number
+        Decay rate of gamma_hat [1/s], >= 0; 0 is the paper's law (11).
+    backend : {"auto", "numba", "numpy"}
+        "auto" compiles where the model's tangent layout is known; "numpy" is the reference.
+
+    Raises
+    ------
+    GainError
+        A gain is out of its range, not finite, or of the wrong length.
+    InputError
+        ``dynamics`` is not a Dynamics, or the backend is unknown or cannot run the model.
     """
+
+    has_observer = True
 
     def __init__(
         self,
@@ -122,28 +136,27 @@ class ADSMC(Controller):
     ):
         super().__init__(dynamics)
         n = dynamics.nv
-        self.delta = per_joint("delta", delta, n)
-        self.epsilon = scalar("epsilon", epsilon, why=" (the adaptive law (11) estimates one bound)")
-        self.h = per_joint("h", h, n)
-        self.K = per_joint("K", K, n)
-        self.c = per_joint("c", c, n)
-        self.boundary = per_joint("boundary", boundary, n)
-        self.beta0 = per_joint("beta0", beta0, n, sign="any")
-        self.gamma0 = scalar("gamma0", gamma0, sign="nonnegative", why=" (one bound is estimated)")
+        self.delta = per_joint("delta", delta, n, unit="1/s", error=GainError)
+        self.epsilon = number("epsilon", epsilon, POSITIVE, "1/(rad^2 s)", GainError)
+        self.h = per_joint("h", h, n, unit="rad/s", error=GainError)
+        self.K = per_joint("K", K, n, unit="rad/s^2", error=GainError)
+        self.c = per_joint("c", c, n, unit="1/s", error=GainError)
+        self.boundary = per_joint("boundary", boundary, n, error=GainError)
+        self.beta0 = per_joint("beta0", beta0, n, FINITE, "rad", GainError)
+        self.gamma0 = number("gamma0", gamma0, NONNEGATIVE, "1/s", GainError)
         self.switching = switching_mode(switching)
         self.torque_limit = torque_limits(dynamics, torque_limit)
-        self.gamma_max = None if gamma_max is None else scalar("gamma_max", gamma_max)
+        self.gamma_max = None if gamma_max is None else number("gamma_max", gamma_max, POSITIVE, "1/s", GainError)
         if self.gamma_max is not None and self.gamma_max < self.gamma0:
-            raise GainError(f"gamma_max must be >= gamma0 = {self.gamma0}, got {self.gamma_max}")
-        self.leakage = scalar("leakage", leakage, sign="nonnegative")
+            raise GainError(f"gamma_max must be >= gamma0 = {self.gamma0:g}, got {self.gamma_max:g}")
+        self.leakage = number("leakage", leakage, NONNEGATIVE, "1/s", GainError)
         layout = dynamics.tangent_layout()
         self.backend = self._choose_backend(backend, layout)
         self._setup_storage(layout)
         self.reset()
 
     def _choose_backend(self, backend, layout) -> str:
-        if backend not in BACKENDS:
-            raise InputError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
+        choice("backend", backend, BACKENDS)
         if backend == "numba" and layout is None:
             raise InputError(
                 f"backend='numba' needs a model whose joints are revolute, prismatic or continuous; {self.dynamics.name!r} has others"
@@ -153,30 +166,25 @@ class ADSMC(Controller):
         return "numba"
 
     def _setup_storage(self, layout) -> None:
-        """One flat array ``_work`` in the compiled step's layout (see
-        :mod:`adsmc.controllers.adsmc_kernel`); the state attributes are views into it."""
-        from . import adsmc_kernel as kernel  # numba loads only when an ADSMC is built
-
-        n = self.dynamics.nv
-        self._work = np.zeros(len(kernel.SCALARS) + len(kernel.BLOCKS) * n)
-        self._scalar = {name: i for i, name in enumerate(kernel.SCALARS)}
-        blocks = dict(zip(kernel.BLOCKS, self._work[len(kernel.SCALARS):].reshape(len(kernel.BLOCKS), n)))
-        header = {
-            "n": n, "nq": self.dynamics.nq, "epsilon": self.epsilon, "leakage": self.leakage,
-            "gamma_max": math.inf if self.gamma_max is None else self.gamma_max, "sign": float(self.switching == "sign"),
-        }
-        for name, value in header.items():
-            self._work[self._scalar[name]] = value
+        """The state array (:mod:`adsmc.controllers.adsmc_state`) with the gains filled in;
+        the state attributes are views into it. numba loads only for the compiled backend."""
+        self._state = state = State(self.dynamics.nv, self.dynamics.nq)
+        state["epsilon"], state["leakage"] = self.epsilon, self.leakage
+        state["gamma_max"] = math.inf if self.gamma_max is None else self.gamma_max
+        state["sign"] = float(self.switching == "sign")
         for name in ("delta", "h", "K", "c", "boundary"):
-            blocks[name][:] = getattr(self, name)
+            state.block(name)[:] = getattr(self, name)
         if layout is not None:
-            blocks["q_index"][:], blocks["kind"][:] = layout[:, 0], layout[:, 1]
-        self._beta, self._y, self._u = blocks["beta"], blocks["y"], blocks["u"]
+            state.block("q_index")[:], state.block("kind")[:] = layout[:, 0], layout[:, 1]
+        self._beta, self._y, self._u = state.block("beta"), state.block("y"), state.block("u")
         self._alpha, self._d_hat, self._s, self._sigma, self._a_cmd = (
-            blocks[name] for name in ("alpha", "d_hat", "s", "sigma", "a_cmd")
+            state.block(name) for name in ("alpha", "d_hat", "s", "sigma", "a_cmd")
         )
-        self._kernel = kernel.step if self.backend == "numba" else None
-        self._clip = kernel.clip
+        self._kernel = self._clip = None
+        if self.backend == "numba":
+            from . import adsmc_kernel as kernel
+
+            self._kernel, self._clip = kernel.step, kernel.clip
         self._inverse_dynamics = self.dynamics.inverse_dynamics_unchecked
 
     # -- state ----------------------------------------------------------------------
@@ -185,15 +193,7 @@ class ADSMC(Controller):
         for block in (self._beta, self._y, self._u, self._alpha, self._d_hat, self._s, self._sigma, self._a_cmd):
             block[:] = 0.0
         self._beta[:] = self.beta0
-        self._set("last_t", 0.0)
-        self._set("started", 0.0)
-        self._set("gamma", self.gamma0)
-
-    def _get(self, name: str) -> float:
-        return float(self._work[self._scalar[name]])
-
-    def _set(self, name: str, value: float) -> None:
-        self._work[self._scalar[name]] = value
+        self._state["last_t"], self._state["started"], self._state["gamma"] = 0.0, 0.0, self.gamma0
 
     @property
     def beta(self) -> np.ndarray:
@@ -203,7 +203,7 @@ class ADSMC(Controller):
     @property
     def gamma_hat(self) -> float:
         """Estimated bound of the lumped disturbance gamma_hat [1/s]."""
-        return self._get("gamma")
+        return self._state["gamma"]
 
     @property
     def alpha(self) -> np.ndarray:
@@ -232,7 +232,7 @@ class ADSMC(Controller):
         else (lists, other dtypes) is checked and converted, then takes the reference."""
         if self._kernel is not None:
             try:
-                status = self._kernel(t, q, v, q_d, v_d, a_d, self._work)
+                status = self._kernel(t, q, v, q_d, v_d, a_d, self._state.work)
             except TypeError:  # not float64 vectors: the checked path converts or refuses them
                 status = None
             if status == 0:  # adsmc_kernel.OK: the torque will be finite (adsmc_kernel.SAFE)
@@ -258,36 +258,19 @@ class ADSMC(Controller):
 
     def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
         """The numpy reference of one sampled step (the compiled step does the same)."""
-        if self._get("started"):
-            dt = t - self._get("last_t")
+        state = self._state
+        if state["started"]:
+            dt = t - state["last_t"]
             if dt < 0:
-                raise AdsmcError(f"t must not decrease between calls: got t = {t}, previous call at t = {self._get('last_t')}")
+                raise AdsmcError(f"t must not decrease between calls: got t = {t}, previous call at t = {state['last_t']}")
             if dt > 0:
-                self._advance(dt)
+                state["gamma"] = advance(self._beta, state["gamma"], self._y, self._u, self._alpha, self.delta,
+                                         self.epsilon, self.leakage, state["gamma_max"], dt)
         law = self._law(t, q, v, q_d, v_d, a_d, self._beta, self.gamma_hat)
         self._y[:], self._u[:] = law.y, law.a_model + v - v_d - a_d
         self._alpha[:], self._d_hat[:], self._s[:], self._sigma[:], self._a_cmd[:] = law.alpha, law.d_hat, law.s, law.sigma, law.a_cmd
-        self._set("last_t", t)
-        self._set("started", 1.0)
+        state["last_t"], state["started"] = t, 1.0
         return law.tau
-
-    def _advance(self, dt: float) -> None:
-        """Update of (8), (11) over ``dt`` under the zero-order hold (module doc)."""
-        y, u, alpha0, gamma = self._y, self._u, self._alpha, self.gamma_hat
-        gamma_max = math.inf if self.gamma_max is None else self.gamma_max
-        gamma_end = gamma
-        for _ in range(2):  # predictor (gamma frozen), then corrector at the midpoint gamma
-            k = self.delta + 0.5 * (gamma + gamma_end)
-            alpha_inf = -u / k  # alpha' = -k alpha - u  =>  alpha(t) = alpha_inf + jump exp(-k t)
-            jump = alpha0 - alpha_inf
-            integral = (
-                alpha_inf**2 * _weighted_integral(self.leakage, np.zeros_like(k), dt)
-                + 2 * alpha_inf * jump * _weighted_integral(self.leakage, k, dt)
-                + jump**2 * _weighted_integral(self.leakage, 2 * k, dt)
-            )
-            gamma_end = min(math.exp(-self.leakage * dt) * gamma + self.epsilon * float(np.sum(integral)), gamma_max)
-        self._beta[:] = y - (alpha_inf + jump * np.exp(-k * dt))
-        self._set("gamma", gamma_end)
 
     def _switch(self, x: np.ndarray) -> np.ndarray:
         return switch(x, self.switching, self.boundary)
@@ -329,4 +312,4 @@ class ADSMC(Controller):
         d_gamma = self.epsilon * float(law.alpha @ law.alpha) - self.leakage * gamma  # (11)
         if self.gamma_max is not None and gamma >= self.gamma_max and d_gamma > 0:
             d_gamma = 0.0  # projection onto [0, gamma_max]
-        return Evaluation(law.tau, np.append(d_beta, d_gamma), law.d_hat)
+        return Evaluation(law.tau, np.append(d_beta, d_gamma), law.d_hat, gamma)

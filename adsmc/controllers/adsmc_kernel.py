@@ -1,19 +1,15 @@
 """The ADSMC step compiled with numba: everything in :class:`adsmc.ADSMC`'s ``compute``
 except the one inverse-dynamics call, fused into one machine-code function.
 
-It does exactly the arithmetic of the readable numpy reference in
-:mod:`adsmc.controllers.adsmc` (the tests compare the two to 1e-12), on one flat float
-array ``work`` so that a call passes little: the scalars :data:`SCALARS`, then one block
-of nv values for each name in :data:`BLOCKS` (gains, the model's tangent layout of
-:meth:`adsmc.dynamics.base.Dynamics.tangent_layout`, the observer state, the values held
-from the previous call, and this call's alpha, D_hat, s, sigma and commanded acceleration).
+It reads and writes the controller's state array (layout: :mod:`adsmc.controllers.adsmc_state`),
+advances the observer with :func:`adsmc.controllers.adsmc_hold.advance` compiled as it is,
+and evaluates the law (9), (10), (14), (18) up to the commanded acceleration as the numpy
+reference in :mod:`adsmc.controllers.adsmc` does (the tests compare the two to 1e-12).
 
 :func:`step` first checks sizes, finiteness and time order and returns an error status,
-changing nothing, if any fails (the caller then raises the precise error). Then it
-advances (beta, gamma_hat) over the elapsed time (the zero-order-hold update documented
-in :mod:`adsmc.controllers.adsmc`) and evaluates the law up to the commanded acceleration.
-It returns :data:`OK` when |v| and |a_cmd| are below :data:`SAFE`, so that the
-inverse dynamics is finite and needs no check, and :data:`CHECK_TORQUE` otherwise.
+changing nothing, if any fails (the caller then raises the precise error). It returns
+:data:`OK` when |v| and |a_cmd| are below :data:`SAFE`, so that the inverse dynamics is
+finite and needs no check, and :data:`CHECK_TORQUE` otherwise.
 
 Compiled once per installation (numba's on-disk cache, next to this file or in the user's
 cache folder), then loaded in well under a second.
@@ -25,19 +21,35 @@ import math
 
 import numba
 
-__all__ = ["BLOCKS", "SCALARS", "clip", "step"]
+from . import adsmc_hold
+from .adsmc_state import BLOCKS, SCALARS
+
+__all__ = ["CHECK_TORQUE", "OK", "clip", "step"]
 
 OK, CHECK_TORQUE, BAD_INPUT, TIME_NOT_FINITE, TIME_DECREASED = 0, 1, 2, 3, 4
 #: below this, |v| and |a_cmd| give a finite M a + C v + G for any physical model
 SAFE = 1e100
 
-SCALARS = ("n", "nq", "epsilon", "leakage", "gamma_max", "sign", "last_t", "started", "gamma")
-BLOCKS = ("delta", "h", "K", "c", "boundary", "q_index", "kind", "beta", "y", "u", "alpha", "d_hat", "s", "sigma", "a_cmd")
-_NQ, _EPSILON, _LEAKAGE, _GAMMA_MAX, _SIGN, _LAST_T, _STARTED, _GAMMA = range(1, 9)
-_BLOCKS_START = len(SCALARS)
+# the layout's indices, frozen into the compiled code
+_N, _NQ, _EPSILON, _LEAKAGE, _GAMMA_MAX, _SIGN, _LAST_T, _STARTED, _GAMMA = (
+    SCALARS.index(name) for name in ("n", "nq", "epsilon", "leakage", "gamma_max", "sign", "last_t", "started", "gamma"))
+(_DELTA, _H, _K, _C, _BOUNDARY, _Q_INDEX, _KIND, _BETA, _Y, _U, _ALPHA, _D_HAT, _S, _SIGMA, _A_CMD) = (
+    BLOCKS.index(name) for name in ("delta", "h", "K", "c", "boundary", "q_index", "kind", "beta", "y", "u", "alpha",
+                                    "d_hat", "s", "sigma", "a_cmd"))
+_FIRST_BLOCK = len(SCALARS)
 
 _vector = numba.float64[::1]
 _options = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+
+_advance = numba.njit(
+    numba.float64(_vector, numba.float64, _vector, _vector, _vector, _vector, numba.float64, numba.float64,
+                  numba.float64, numba.float64), **_options)(adsmc_hold.advance)
+
+
+@numba.njit(_vector(_vector, numba.int64, numba.int64), inline="always", **_options)
+def _block(work, index, n):
+    start = _FIRST_BLOCK + index * n
+    return work[start: start + n]
 
 
 @numba.njit(numba.float64(numba.float64, numba.float64, numba.int64), **_options)
@@ -47,24 +59,9 @@ def _switch(x, boundary, sign):
     return min(1.0, max(-1.0, x / boundary))
 
 
-@numba.njit(numba.float64(numba.float64, numba.float64), **_options)
-def _decay_integral(rate, duration):
-    """Integral of exp(-rate t) over [0, duration], rate >= 0."""
-    if rate == 0.0:
-        return duration
-    return -math.expm1(-rate * duration) / rate
-
-
-@numba.njit(numba.float64(numba.float64, numba.float64, numba.float64), **_options)
-def _weighted_integral(leakage, rate, duration):
-    """Integral over [0, T] of exp(-leakage (T - t)) exp(-rate t), T = duration."""
-    low = min(leakage, rate)
-    return math.exp(-low * duration) * _decay_integral(abs(leakage - rate), duration)
-
-
 @numba.njit(numba.int64(numba.float64, _vector, _vector, _vector, _vector, _vector, _vector), **_options)
 def step(t, q, v, q_d, v_d, a_d, work):
-    n = int(work[0])
+    n = int(work[_N])
     nq = int(work[_NQ])
     if q.shape[0] != nq or q_d.shape[0] != nq or v.shape[0] != n or v_d.shape[0] != n or a_d.shape[0] != n:
         return BAD_INPUT
@@ -81,40 +78,20 @@ def step(t, q, v, q_d, v_d, a_d, work):
     if started and t < work[_LAST_T]:
         return TIME_DECREASED
 
-    epsilon, leakage, gamma_max, sign = work[_EPSILON], work[_LEAKAGE], work[_GAMMA_MAX], int(work[_SIGN])
-    o = _BLOCKS_START
-    delta, h, K, c, boundary = work[o : o + n], work[o + n : o + 2 * n], work[o + 2 * n : o + 3 * n], work[o + 3 * n : o + 4 * n], work[o + 4 * n : o + 5 * n]
-    q_index, kind = work[o + 5 * n : o + 6 * n], work[o + 6 * n : o + 7 * n]
-    beta, y, u = work[o + 7 * n : o + 8 * n], work[o + 8 * n : o + 9 * n], work[o + 9 * n : o + 10 * n]
-    alpha, d_hat, s = work[o + 10 * n : o + 11 * n], work[o + 11 * n : o + 12 * n], work[o + 12 * n : o + 13 * n]
-    sigma, a_cmd = work[o + 13 * n : o + 14 * n], work[o + 14 * n : o + 15 * n]
+    delta, h, K, c, boundary = (_block(work, _DELTA, n), _block(work, _H, n), _block(work, _K, n), _block(work, _C, n),
+                                _block(work, _BOUNDARY, n))
+    q_index, kind = _block(work, _Q_INDEX, n), _block(work, _KIND, n)
+    beta, y, u = _block(work, _BETA, n), _block(work, _Y, n), _block(work, _U, n)
+    alpha, d_hat, s, sigma, a_cmd = (_block(work, _ALPHA, n), _block(work, _D_HAT, n), _block(work, _S, n),
+                                     _block(work, _SIGMA, n), _block(work, _A_CMD, n))
 
-    # advance (8), (11) over dt under the zero-order hold: predictor, then corrector
     dt = t - work[_LAST_T]
     if started and dt > 0.0:
-        gamma = work[_GAMMA]
-        gamma_end = mid = gamma
-        for _ in range(2):
-            mid = 0.5 * (gamma + gamma_end)
-            integral = 0.0
-            for i in range(n):
-                k = delta[i] + mid
-                alpha_inf = -u[i] / k
-                jump = alpha[i] - alpha_inf
-                integral += (
-                    alpha_inf * alpha_inf * _weighted_integral(leakage, 0.0, dt)
-                    + 2.0 * alpha_inf * jump * _weighted_integral(leakage, k, dt)
-                    + jump * jump * _weighted_integral(leakage, 2.0 * k, dt)
-                )
-            gamma_end = min(math.exp(-leakage * dt) * gamma + epsilon * integral, gamma_max)
-        for i in range(n):
-            k = delta[i] + mid
-            alpha_inf = -u[i] / k
-            beta[i] = y[i] - (alpha_inf + (alpha[i] - alpha_inf) * math.exp(-k * dt))
-        work[_GAMMA] = gamma_end
+        work[_GAMMA] = _advance(beta, work[_GAMMA], y, u, alpha, delta, work[_EPSILON], work[_LEAKAGE],
+                                work[_GAMMA_MAX], dt)
 
     # the law (9), (10), (14), (18) up to the commanded acceleration
-    gamma = work[_GAMMA]
+    gamma, sign = work[_GAMMA], int(work[_SIGN])
     status = OK
     for i in range(n):
         iq = int(q_index[i])

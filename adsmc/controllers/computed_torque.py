@@ -7,21 +7,37 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import per_joint
+from ..errors import GainError
 from .base import Controller
-from .gains import per_joint
 from .limits import torque_limits
 
 __all__ = ["ComputedTorque"]
 
 
 class ComputedTorque(Controller):
-    """Computed torque. ``kp`` [1/s^2] and ``kd`` [1/s], > 0, a number or one per joint;
-    the defaults place both closed-loop poles of each joint at -10 rad/s."""
+    """Computed torque on the model ``dynamics``.
+
+    Parameters
+    ----------
+    dynamics : Dynamics
+        The controller's model of the robot.
+    kp, kd : number or one per joint
+        Position [1/s^2] and velocity [1/s] gains, > 0; the defaults place both
+        closed-loop poles of each joint at -10 rad/s.
+    torque_limit : None, "urdf" or one per joint
+        Output saturation [N·m].
+
+    Raises
+    ------
+    GainError
+        A gain is not > 0, not finite, or of the wrong length.
+    """
 
     def __init__(self, dynamics, kp=100.0, kd=20.0, torque_limit=None):
         super().__init__(dynamics)
-        self.kp = per_joint("kp", kp, dynamics.nv)
-        self.kd = per_joint("kd", kd, dynamics.nv)
+        self.kp = per_joint("kp", kp, dynamics.nv, unit="1/s^2", error=GainError)
+        self.kd = per_joint("kd", kd, dynamics.nv, unit="1/s", error=GainError)
         self.torque_limit = torque_limits(dynamics, torque_limit)
 
     def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .gains import GainError, per_joint
+from ..checks import per_joint
+from ..errors import GainError
 
 __all__ = ["saturate", "torque_limits"]
 
@@ -14,19 +15,19 @@ def torque_limits(dynamics, torque_limit) -> np.ndarray | None:
     """Per-joint torque bounds [N·m], or ``None`` for no saturation.
 
     ``"urdf"`` takes the model's effort limits; a joint whose URDF gives none (0 or inf)
-    is an error that names it.
+    is a :class:`adsmc.GainError` that names it, as is any other bad value.
     """
     if torque_limit is None:
         return None
     if isinstance(torque_limit, str):
         if torque_limit != "urdf":
-            raise GainError(f"torque_limit must be None, 'urdf' or {dynamics.nv} numbers, got {torque_limit!r}")
+            raise GainError(f"torque_limit must be None, 'urdf' or {dynamics.nv} numbers > 0 [N m], got {torque_limit!r}")
         limits = np.asarray(dynamics.effort_limit, dtype=float)
         missing = [name for name, x in zip(dynamics.joint_names, limits) if not (0 < x < np.inf)]
         if missing:
             raise GainError(f"torque_limit='urdf' needs an effort limit > 0 on every joint; none for {', '.join(missing)}")
         return limits.copy()
-    return per_joint("torque_limit", torque_limit, dynamics.nv)
+    return per_joint("torque_limit", torque_limit, dynamics.nv, unit="N m", error=GainError)
 
 
 def saturate(tau: np.ndarray, limit: np.ndarray | None) -> np.ndarray:

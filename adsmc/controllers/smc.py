@@ -15,21 +15,41 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import FINITE, NONNEGATIVE, per_joint
+from ..errors import GainError
 from .base import Controller
-from .gains import per_joint, switch, switching_mode
 from .limits import torque_limits
+from .switching import switch, switching_mode
 
 __all__ = ["ClassicSMC"]
 
 
 class ClassicSMC(Controller):
-    """Classic SMC (30). Gains a number or one per joint (paper values by default):
+    """Classic SMC (30) on the model ``dynamics``; paper values by default.
 
-    c : sliding-surface slope [1/s], > 0.  kappa : proportional reaching gain [1/s], > 0.
-    phi : switching gain [rad/s^2], > 0.  f_mid : midpoint of d2's range [rad/s^2].
-    f_half : half-width of d2's range [rad/s^2], >= 0.
-    switching : ``"sign"`` (the paper) or ``"sat"`` with ``boundary`` [rad/s], > 0.
-    torque_limit : ``None``, ``"urdf"`` or per-joint [N·m].
+    Parameters
+    ----------
+    dynamics : Dynamics
+        The controller's model of the robot.
+    c : number or one per joint
+        Sliding-surface slope [1/s], > 0 (paper: 4).
+    kappa : number or one per joint
+        Proportional reaching gain [1/s], > 0 (5).
+    phi : number or one per joint
+        Switching gain [rad/s^2], > 0 (0.5).
+    f_mid : number or one per joint
+        Midpoint of the matched disturbance's range [rad/s^2] (the paper's f_p).
+    f_half : number or one per joint
+        Half-width of the matched disturbance's range [rad/s^2], >= 0 (the paper's f_m).
+    switching : {"sign", "sat"}
+        sgn as in the paper, or sat with ``boundary`` [rad/s], > 0.
+    torque_limit : None, "urdf" or one per joint
+        Output saturation [N·m].
+
+    Raises
+    ------
+    GainError
+        A gain is out of its range, not finite, or of the wrong length.
     """
 
     def __init__(
@@ -46,13 +66,13 @@ class ClassicSMC(Controller):
     ):
         super().__init__(dynamics)
         n = dynamics.nv
-        self.c = per_joint("c", c, n)
-        self.kappa = per_joint("kappa", kappa, n)
-        self.phi = per_joint("phi", phi, n)
-        self.f_mid = per_joint("f_mid", f_mid, n, sign="any")
-        self.f_half = per_joint("f_half", f_half, n, sign="nonnegative")
+        self.c = per_joint("c", c, n, unit="1/s", error=GainError)
+        self.kappa = per_joint("kappa", kappa, n, unit="1/s", error=GainError)
+        self.phi = per_joint("phi", phi, n, unit="rad/s^2", error=GainError)
+        self.f_mid = per_joint("f_mid", f_mid, n, FINITE, "rad/s^2", GainError)
+        self.f_half = per_joint("f_half", f_half, n, NONNEGATIVE, "rad/s^2", GainError)
         self.switching = switching_mode(switching)
-        self.boundary = per_joint("boundary", boundary, n)
+        self.boundary = per_joint("boundary", boundary, n, unit="rad/s", error=GainError)
         self.torque_limit = torque_limits(dynamics, torque_limit)
 
     def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:

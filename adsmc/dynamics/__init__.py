@@ -1,7 +1,8 @@
-"""Dynamics models: Pinocchio for any fixed-base URDF, and the paper's eq. (28)."""
+"""Rigid-body dynamics of fixed-base robots: the interface every model offers
+(:class:`Dynamics`) and its Pinocchio implementation for any URDF (:class:`RobotDynamics`).
+The paper's closed-form model, eq. (28), is :class:`adsmc.PaperTwoDof` (:mod:`adsmc.paper`)."""
 
 from .base import Dynamics
-from .paper import FORMS, PaperTwoDof, table1
 from .robot import RobotDynamics
 
-__all__ = ["FORMS", "Dynamics", "PaperTwoDof", "RobotDynamics", "table1"]
+__all__ = ["Dynamics", "RobotDynamics"]

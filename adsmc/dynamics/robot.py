@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..checks import as_vector, positive_number
+from ..checks import POSITIVE, number, per_joint
 from ..errors import InputError
 from .base import Dynamics
 
@@ -26,7 +26,7 @@ class RobotDynamics(Dynamics):
     Pinocchio directly in a hot loop. ``urdf_path`` and ``package_dirs`` say where the
     model and its meshes came from (the viewer needs them); ``home`` is the robot
     file's default configuration, or the neutral one; ``scenario`` its default study
-    (the ``[scenario]`` table, see :mod:`adsmc.robot_file`).
+    (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`).
     """
 
     def __init__(
@@ -104,15 +104,14 @@ class RobotDynamics(Dynamics):
     def with_payload(self, mass: float, frame: str | None = None, radius: float = 0.02) -> "RobotDynamics":
         """A copy of this robot carrying a solid sphere of ``mass`` [kg] and ``radius`` [m]
         centred on ``frame`` (default: the model's last frame, the end effector)."""
-        positive_number("payload mass", mass, " [kg]")
-        positive_number("payload radius", radius, " [m]")
+        mass, radius = number("payload mass", mass, POSITIVE, "kg"), number("payload radius", radius, POSITIVE, "m")
         model = pin.Model(self.model)
         name = self.last_frame if frame is None else frame
         if not model.existFrame(name):
             known = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
             raise InputError(f"payload frame {name!r} is not in {self.name!r} (body frames: {known})")
         placed = model.frames[model.getFrameId(name)]
-        sphere = pin.Inertia.FromSphere(float(mass), float(radius))
+        sphere = pin.Inertia.FromSphere(mass, radius)
         model.inertias[placed.parentJoint] = model.inertias[placed.parentJoint] + placed.placement.act(sphere)
         return self._copy(model, f"{self.name} + {mass:g} kg at {name}")
 
@@ -122,11 +121,8 @@ class RobotDynamics(Dynamics):
         centre of mass by ``inertia_factors[i]`` (each > 0; the centre of mass stays).
         Scaling by positive numbers keeps every body physically consistent: mass > 0, the
         inertia positive definite and within the triangle inequalities."""
-        factors = [as_vector(name, value, self.nv) for name, value in
+        factors = [per_joint(name, value, self.nv) for name, value in
                    (("mass_factors", mass_factors), ("inertia_factors", inertia_factors))]
-        for name, values in zip(("mass_factors", "inertia_factors"), factors):
-            if not np.all(values > 0):
-                raise InputError(f"{name} must all be > 0, got {values.tolist()}")
         if len(self.model.joints) - 1 != self.nv:
             raise InputError(f"with_inertials needs one degree of freedom per joint; {self.name!r} has others")
         model = pin.Model(self.model)

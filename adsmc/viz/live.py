@@ -23,7 +23,7 @@ import webbrowser
 import meshcat
 import zmq
 
-from ..checks import positive_number
+from ..checks import POSITIVE, number
 from ..errors import AdsmcError
 from ..interrupts import StopRequest, signals_as_stop, sigterm_as_exit
 from .scene import RobotScene, check_flags, frames_of
@@ -144,7 +144,7 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     Ctrl-C. The server stops on return, Ctrl-C and SIGTERM; Ctrl-C then returns
     normally, SIGTERM raises ``SystemExit(128 + SIGTERM)``.
     """
-    positive_number("speed", speed)
+    speed = number("speed", speed, POSITIVE)
     check_flags(loop=loop, ghost=ghost, end_effector_path=end_effector_path, open_browser=open_browser, wait=wait)
     frames = frames_of(robot, result, fps)
     with sigterm_as_exit(), Viewer() as viewer:

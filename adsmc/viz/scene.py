@@ -11,7 +11,6 @@ files.
 
 from __future__ import annotations
 
-import math
 import re
 import uuid
 import warnings
@@ -23,10 +22,14 @@ import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import loadMesh
 
+from ..checks import Bound, flag, number
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError
 
 __all__ = ["Frames", "RobotScene", "Recorder", "check_flags", "frames_of"]
+
+#: the display rates a scene accepts [frames/s]
+FPS = Bound(0.0, 240.0, low_open=True)
 
 #: colour of a mesh whose URDF gives none (RGBA): brushed aluminium, visible on white
 MESH_COLOR = (0.62, 0.64, 0.68, 1.0)
@@ -86,8 +89,7 @@ class _Geometry(MeshcatVisualizer):
 def check_flags(**flags) -> None:
     """Refuse a display option that is not True or False."""
     for name, value in flags.items():
-        if not isinstance(value, bool):
-            raise InputError(f"{name} must be True or False, got {value!r}")
+        flag(name, value)
 
 
 class Frames:
@@ -109,12 +111,11 @@ def frames_of(robot: RobotDynamics, result, fps: float = 30.0) -> Frames:
             raise InputError(f"result must be an adsmc Result (adsmc.simulate), got {type(result).__name__}")
     if result.q.shape[1] != robot.nq:
         raise InputError(f"the result has {result.q.shape[1]} coordinates per sample, robot {robot.name!r} has nq = {robot.nq}")
-    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not (math.isfinite(fps) and 0 < fps <= 240):
-        raise InputError(f"fps must be a number in (0, 240], got {fps!r}")
+    fps = number("fps", fps, FPS, "frames/s")
     t = result.t - result.t[0]
     shown = np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)
     index = np.rint(np.interp(shown, t, np.arange(t.size))).astype(int)  # the nearest recorded sample
-    return Frames(shown, result.q[index], result.q_d[index], float(fps))
+    return Frames(shown, result.q[index], result.q_d[index], fps)
 
 
 class RobotScene:

@@ -9,15 +9,15 @@ rms_torque : RMS of the applied torque [N·m].
 chattering : total variation of the torque per second, sum |tau[k+1] - tau[k]| / duration [N·m/s].
 observer_error_rms : RMS of d_true - d_hat [rad/s^2] (NaN without an observer).
 
-The paper's "E_MSE (rad)" has the unit of a root mean square (GUIDE §2.6): compare it with
-``rmse``; ``mse`` [rad^2] is given beside it.
+The paper's "E_MSE (rad)" has the unit of a root mean square (docs/paper-notes.md,
+"E_MSE is an RMS"): compare it with ``rmse``; ``mse`` [rad^2] is given beside it.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 __all__ = ["metrics", "settling_time"]
 

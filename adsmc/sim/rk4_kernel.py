@@ -1,4 +1,4 @@
-"""The vector arithmetic of the plant's RK4 step (:mod:`adsmc.simulate`), compiled with
+"""The vector arithmetic of the plant's RK4 step (:mod:`adsmc.sim.plants`), compiled with
 numba: each function replaces several small numpy operations by one call, which is most
 of the cost of a step on a robot of a few joints. Compiled once per installation (numba's
 on-disk cache), like :mod:`adsmc.controllers.adsmc_kernel`.

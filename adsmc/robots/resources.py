@@ -9,15 +9,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..checks import choice
+
 __all__ = ["bundled_dir"]
 
-_PACKAGE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parents[1]  # the adsmc package
 
 
 def bundled_dir(kind: str) -> Path:
     """Absolute path of the bundled folder ``kind`` (``"urdf"`` or ``"robots"``)."""
-    if kind not in ("urdf", "robots"):
-        raise ValueError(f"kind must be 'urdf' or 'robots', got {kind!r}")
+    choice("kind", kind, ("urdf", "robots"))
     installed = _PACKAGE / "_data" / kind
     if installed.is_dir():
         return installed

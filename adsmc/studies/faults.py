@@ -2,8 +2,9 @@
 robot's nominal plant tracking q_d = home (+) 0.3 sin(2 pi 0.25 t) rad on every joint
 with ADSMC (the paper's gains) for 10 s at 1 kHz, from rest on the reference.
 
-``python -m adsmc.faults [ROBOT ...]`` prints the matrix (default: paper_2dof and ur5);
-the README's table comes from it, the tests (``tests/test_faults.py``) check each row.
+Each fault is a :class:`adsmc.Scenario` (:func:`fault_scenario`). ``python -m
+adsmc.studies.faults [ROBOT ...]`` prints the matrix (default: paper_2dof and ur5); the
+README's table comes from it, the tests (``tests/test_faults.py``) check each row.
 """
 
 from __future__ import annotations
@@ -12,13 +13,13 @@ import sys
 
 import numpy as np
 
-from .controllers import ADSMC
-from .disturbances import Sensor
-from .errors import InputError
-from .simulate import simulate
-from .trajectories import Sinusoid
+from ..checks import choice
+from ..controllers import ADSMC
+from ..sim.scenario import Scenario
+from ..sim.sensors import Sensor
+from .robot_scenario import home_sinusoid
 
-__all__ = ["FAULTS", "GAMMA_MAX", "fault_run", "task_torque"]
+__all__ = ["FAULTS", "GAMMA_MAX", "fault_run", "fault_scenario", "task_torque"]
 
 FAULTS = {
     "nominal": "no fault",
@@ -32,25 +33,20 @@ FAULTS = {
 }
 DURATION = 10.0  # [s]
 GAMMA_MAX = 2.0  # [1/s]: the bound on gamma_hat when one is set
-AMPLITUDE, FREQUENCY = 0.3, 0.25  # [rad], [Hz]
-
-
-def reference_of(robot) -> Sinusoid:
-    return Sinusoid(robot.home, AMPLITUDE, FREQUENCY, robot=robot)
 
 
 def task_torque(robot, duration: float = DURATION) -> np.ndarray:
     """The peak |tau| per joint [N·m] that following the reference exactly needs: inverse
     dynamics along q_d, v_d, a_d."""
-    q_d, v_d, a_d = reference_of(robot).sample(np.linspace(0.0, duration, 2001))
+    q_d, v_d, a_d = home_sinusoid(robot).sample(np.linspace(0.0, duration, 2001))
     return np.abs([robot.inverse_dynamics(*row) for row in zip(q_d, v_d, a_d)]).max(axis=0)
 
 
-def fault_run(robot, fault: str, gamma_max: float | None = GAMMA_MAX, seed: int = 0):
-    """The run of ``robot`` under ``fault`` (a key of :data:`FAULTS`), ADSMC with
-    ``gamma_max`` (None: the paper's unbounded law). Returns the Result."""
-    if fault not in FAULTS:
-        raise InputError(f"fault must be one of {', '.join(FAULTS)}, got {fault!r}")
+def fault_scenario(robot, fault: str, seed: int = 0) -> Scenario:
+    """The Scenario of ``robot`` under ``fault`` (a key of :data:`FAULTS`): its
+    :attr:`~adsmc.Scenario.robot` is the controllers' model (off by ±30 % under
+    ``"model_error"``), the plant is ``robot``."""
+    choice("fault", fault, tuple(FAULTS))
     model, options, duration = robot, {}, DURATION
     if fault == "saturation":
         options["torque_limit"] = 0.5 * task_torque(robot)
@@ -68,8 +64,19 @@ def fault_run(robot, fault: str, gamma_max: float | None = GAMMA_MAX, seed: int 
         options["plant_change"] = (DURATION / 2, robot.with_payload(0.1 * moving))
     elif fault == "ten_minutes":
         duration, options["record_every"] = 600.0, 100
-    controller = ADSMC(model, gamma_max=gamma_max)
-    return simulate(model, controller, reference_of(robot), duration, plant=robot, **options)
+    return Scenario(model, home_sinusoid(robot), duration, plant=robot, description=FAULTS[fault], **options)
+
+
+def fault_run(robot, fault: str, gamma_max: float | None = GAMMA_MAX, seed: int = 0):
+    """The run of ``robot`` under ``fault`` with ADSMC (the paper's gains) and
+    ``gamma_max`` (None: the paper's unbounded law).
+
+    Returns
+    -------
+    Result
+    """
+    scenario = fault_scenario(robot, fault, seed)
+    return scenario.run(ADSMC(scenario.robot, gamma_max=gamma_max))
 
 
 def _summary(result) -> tuple[float, float, float]:
@@ -79,7 +86,7 @@ def _summary(result) -> tuple[float, float, float]:
 
 
 def main(argv=None) -> int:
-    from .robots import load_robot
+    from ..robots import load_robot
 
     names = (sys.argv[1:] if argv is None else argv) or ["paper_2dof", "ur5"]
     print(f"gamma_max = {GAMMA_MAX:g} 1/s, and (unbounded) the paper's law; errors after 1 s [rad], gamma_hat at the end [1/s]")

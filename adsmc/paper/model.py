@@ -8,7 +8,8 @@
 
 with n = C v + G = (v1, v2). Units: a1..a6 [kg·m^2], a7, a8 [N·m].
 
-Eq. (28) is not self-consistent (GUIDE §2.1): its v1, v2 are the Christoffel terms of
+Eq. (28) is not self-consistent (docs/paper-notes.md, "Eq. (28) is not self-consistent"):
+its v1, v2 are the Christoffel terms of
 m11 with a4 and a5 swapped (a4 sin q2 + a5 cos q2), so with the printed m11 the matrix
 dM/dt - 2C is not skew-symmetric. Three forms are offered:
 
@@ -20,7 +21,8 @@ dM/dt - 2C is not skew-symmetric. Three forms are offered:
     m11 with a4, a5 swapped, with the printed v1, v2, which are its Christoffel terms:
     the other consistent reading.
 
-With Table 1, m11 < 0 for q2 in about [-3.12, -2.15] rad as printed (GUIDE §2.2); every
+With Table 1, m11 < 0 for q2 in about [-3.12, -2.15] rad as printed (docs/paper-notes.md,
+"Not positive definite everywhere"); every
 method that needs M refuses such states with :class:`NotPositiveDefiniteError` unless
 built with ``check_positive_definite=False``.
 """
@@ -28,30 +30,17 @@ built with ``check_positive_definite=False``.
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 
-from ..checks import as_vector
-from ..errors import InputError, NotPositiveDefiniteError
-from ..resources import bundled_dir
-from ..robot_file import read_robot_file
-from .base import Dynamics
+from ..checks import as_vector, choice, flag
+from ..dynamics.base import Dynamics
+from ..errors import NotPositiveDefiniteError
+from .tables import TABLE1
 
-__all__ = ["FORMS", "PaperTwoDof", "table1"]
+__all__ = ["FORMS", "PaperTwoDof"]
 
 FORMS = ("printed", "christoffel", "swapped")
-
-
-@lru_cache(maxsize=1)
-def _eq28_data() -> dict:
-    return read_robot_file(bundled_dir("robots") / "paper_2dof.toml").eq28
-
-
-def table1() -> tuple[np.ndarray, np.ndarray]:
-    """Table 1 of the paper in SI units: (nominal a1..a8, their ± half-widths)."""
-    data = _eq28_data()
-    return np.array(data["table1"], dtype=float), np.array(data["table1_range"], dtype=float)
 
 
 class PaperTwoDof(Dynamics):
@@ -66,6 +55,13 @@ class PaperTwoDof(Dynamics):
         Which reading of eq. (28) (see the module docstring).
     check_positive_definite : bool
         Refuse configurations where M is not positive definite (m11 <= 0 or a6 <= 0).
+
+    Raises
+    ------
+    InputError
+        ``a`` is not 8 finite numbers, or ``form`` is unknown.
+    NotPositiveDefiniteError
+        (from the methods that need M) M is not positive definite at the configuration.
     """
 
     name = "PaperTwoDof"
@@ -74,11 +70,9 @@ class PaperTwoDof(Dynamics):
     joint_names = ("base_yaw", "elbow")
 
     def __init__(self, a=None, form: str = "printed", check_positive_definite: bool = True):
-        if form not in FORMS:
-            raise InputError(f"form must be one of {', '.join(FORMS)}, got {form!r}")
-        self.a = table1()[0] if a is None else as_vector("a", a, 8)
-        self.form = form
-        self.check_positive_definite = bool(check_positive_definite)
+        self.form = choice("form", form, FORMS)
+        self.a = np.array(TABLE1) if a is None else as_vector("a", a, 8).copy()
+        self.check_positive_definite = flag("check_positive_definite", check_positive_definite)
         # m11 uses the swapped cos/sin q2 terms in the "swapped" form; v1, v2 are the
         # Christoffel terms of the swapped m11 in the "printed" and "swapped" forms.
         self._mass_swapped = form == "swapped"

@@ -16,21 +16,15 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from .checks import as_vector
-from .errors import InputError
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, as_vector, number, per_joint
+from ..errors import TrajectoryError
 
-__all__ = ["MultiSine", "Quintic", "Reference", "Sinusoid", "Spline", "TrajectoryError"]
-
-
-class TrajectoryError(InputError):
-    """A reference is malformed or leaves the robot's joint limits."""
+__all__ = ["MultiSine", "Quintic", "Reference", "Sinusoid", "Spline"]
 
 
-def _vector(name: str, value, size: int | None = None) -> np.ndarray:
-    array = np.atleast_1d(np.asarray(value, dtype=float))
-    if size is not None and array.shape == (1,):
-        array = np.full(size, array[0])
-    return as_vector(name, array, array.size if size is None else size)
+def _configuration(name: str, value) -> np.ndarray:
+    """A configuration of any length (its robot, when one is given, checks the length)."""
+    return as_vector(name, value, 0 if isinstance(value, (str, bytes)) else np.size(value))
 
 
 class Reference(ABC):
@@ -95,13 +89,11 @@ class Sinusoid(Reference):
     """
 
     def __init__(self, center, amplitude, frequency, phase=0.0, robot=None):
-        self.origin = _vector("center", center)
+        self.origin = _configuration("center", center)
         nv = robot.nv if robot is not None else self.origin.size
-        self.amplitude = _vector("amplitude", amplitude, nv)
-        self.frequency = _vector("frequency", frequency, nv)
-        self.phase = _vector("phase", phase, nv)
-        if np.any(self.frequency < 0):
-            raise TrajectoryError(f"frequency must be >= 0 for every joint, got {self.frequency.tolist()}")
+        self.amplitude = per_joint("amplitude", amplitude, nv, FINITE, "rad", TrajectoryError)
+        self.frequency = per_joint("frequency", frequency, nv, NONNEGATIVE, "Hz", TrajectoryError)
+        self.phase = per_joint("phase", phase, nv, FINITE, "rad", TrajectoryError)
         self.nv = nv
         self._bind(robot)
 
@@ -116,7 +108,7 @@ class MultiSine(Reference):
     ``(amplitude, frequency, phase)`` triples, each entry a number or one per joint."""
 
     def __init__(self, center, components, robot=None):
-        self.origin = _vector("center", center)
+        self.origin = _configuration("center", center)
         if not components:
             raise TrajectoryError("MultiSine needs at least one (amplitude, frequency, phase) component")
         self.parts = [Sinusoid(np.zeros(robot.nv if robot is not None else self.origin.size), *part) for part in components]
@@ -134,11 +126,9 @@ class Quintic(Reference):
     afterwards and ``start`` before t = 0."""
 
     def __init__(self, start, goal, duration, robot=None):
-        self.origin = _vector("start", start)
-        goal = _vector("goal", goal, self.origin.size)
-        if not (np.isfinite(duration) and duration > 0):
-            raise TrajectoryError(f"duration must be > 0, got {duration}")
-        self.duration = float(duration)
+        self.origin = _configuration("start", start)
+        goal = as_vector("goal", goal, self.origin.size)
+        self.duration = number("duration", duration, POSITIVE, "s", TrajectoryError)
         self.distance = goal - self.origin if robot is None else robot.difference(self.origin, goal)
         self.nv = self.distance.size
         self._bind(robot)

@@ -23,17 +23,14 @@ The schema (documented for users in ``robots/README.md``):
     name), ``viscous`` [N·m·s/rad] and ``coulomb`` [N·m] friction (a number or one per
     joint), ``torque_limit`` (``"urdf"`` or one number per joint [N·m]).
 ``[eq28]`` (table, optional; the paper's 2-DOF robot only)
-    ``table1``, ``table1_range`` (8 numbers each): Table 1's a1..a8 and their ± column,
-    in SI units (the paper prints them in units of 1e-3); ``a_hat`` (8 numbers): the
-    parameters of eq. (28), printed form of m11, realized by the robot's URDF;
-    ``gravity`` (number): the gravity constant used for a7, a8 [m/s^2].
+    ``a_hat`` (8 numbers): the parameters of eq. (28), printed form of m11, realized by
+    the robot's URDF, in SI units (written by ``python -m adsmc.paper.fixture``).
 
 Any key not listed is an error that names the key; so is a value of the wrong type.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,69 +40,72 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-from .errors import RobotFileError, RobotNotFoundError
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, choice, number, numbers, per_joint, text
+from ..checks import path as check_path
+from ..errors import RobotFileError, RobotNotFoundError
 
 __all__ = ["RobotFile", "read_robot_file"]
 
 
-def _string(value) -> bool:
-    return isinstance(value, str)
+def _text(name, value):
+    return text(name, value, RobotFileError)
 
 
-def _number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+def _texts(name, value):
+    if not isinstance(value, list):
+        raise RobotFileError(f"{name} must be a list of strings, got {value!r}")
+    return [_text(f"{name}[{i}]", x) for i, x in enumerate(value)]
 
 
-def _numbers(length: int | None = None):
-    def check(value) -> bool:
-        return (
-            isinstance(value, list)
-            and all(_number(x) for x in value)
-            and (length is None or len(value) == length)
-        )
+def _number(bound, unit=""):
+    return lambda name, value: number(name, value, bound, unit, RobotFileError)
+
+
+def _numbers(length=None, bound=FINITE, unit=""):
+    return lambda name, value: numbers(name, value, length, bound, unit, RobotFileError)
+
+
+def _per_joint(bound, unit):
+    """A number, or a list of them (one per joint; its length is checked against the robot
+    when the scenario is built)."""
+
+    def check(name, value):
+        per_joint(name, value, len(value) if isinstance(value, list) else 1, bound, unit, RobotFileError)
+        return value
 
     return check
 
 
-def _number_or_numbers(value) -> bool:
-    return _number(value) or _numbers()(value)
+def _torque_limit(name, value):
+    if isinstance(value, str):
+        return choice(name, value, ("urdf",), RobotFileError)
+    return _numbers(bound=POSITIVE, unit="N m")(name, value)
 
 
-def _urdf_or_numbers(value) -> bool:
-    return value == "urdf" or _numbers()(value)
-
-
-def _strings(value) -> bool:
-    return isinstance(value, list) and all(_string(x) for x in value)
-
-
-# key -> (check, description of the expected value, required)
+# key -> (check(name, value) -> value, required); a nested dict is a table
 _SCHEMA = {
-    "name": (_string, "a string", True),
-    "description": (_string, "a string", True),
+    "name": (_text, True),
+    "description": (_text, True),
     "model": {
-        "urdf": (_string, "a string (a path relative to the robot file)", False),
-        "example_robot_data": (_string, "a string (a path inside example-robot-data)", False),
-        "package_dirs": (_strings, "a list of strings", False),
+        "urdf": (_text, False),
+        "example_robot_data": (_text, False),
+        "package_dirs": (_texts, False),
     },
     "defaults": {
-        "home": (_numbers(), "a list of finite numbers", False),
+        "home": (_numbers(), False),
     },
     "scenario": {
-        "duration": (_number, "a finite number [s]", False),
-        "amplitude": (_number_or_numbers, "a number or a list of numbers [rad]", False),
-        "frequency": (_number_or_numbers, "a number or a list of numbers [Hz]", False),
-        "payload_mass": (_number, "a finite number [kg]", False),
-        "payload_frame": (_string, "a string (a frame name)", False),
-        "viscous": (_number_or_numbers, "a number or a list of numbers [N m s/rad]", False),
-        "coulomb": (_number_or_numbers, "a number or a list of numbers [N m]", False),
-        "torque_limit": (_urdf_or_numbers, "\"urdf\" or a list of numbers [N m]", False),
+        "duration": (_number(POSITIVE, "s"), False),
+        "amplitude": (_per_joint(FINITE, "rad"), False),
+        "frequency": (_per_joint(NONNEGATIVE, "Hz"), False),
+        "payload_mass": (_number(POSITIVE, "kg"), False),
+        "payload_frame": (_text, False),
+        "viscous": (_per_joint(NONNEGATIVE, "N m s/rad"), False),
+        "coulomb": (_per_joint(NONNEGATIVE, "N m"), False),
+        "torque_limit": (_torque_limit, False),
     },
     "eq28": {
-        "table1": (_numbers(8), "a list of 8 finite numbers", True),
-        "table1_range": (_numbers(8), "a list of 8 finite numbers", True),
-        "a_hat": (_numbers(8), "a list of 8 finite numbers", True),
-        "gravity": (_number, "a finite number", True),
+        "a_hat": (_numbers(8), True),
     },
 }
 _REQUIRED_TABLES = ("model",)
@@ -126,10 +126,6 @@ class RobotFile:
     eq28: dict = field(default_factory=dict)
 
 
-def _type_name(value) -> str:
-    return type(value).__name__
-
-
 def _check_table(path: Path, table: dict, schema: dict, prefix: str) -> None:
     for key, value in table.items():
         dotted = prefix + key
@@ -139,25 +135,19 @@ def _check_table(path: Path, table: dict, schema: dict, prefix: str) -> None:
         rule = schema[key]
         if isinstance(rule, dict):
             if not isinstance(value, dict):
-                raise RobotFileError(
-                    f"{path}: key '{dotted}' must be a table, got {_type_name(value)} {value!r}"
-                )
+                raise RobotFileError(f"{path}: key '{dotted}' must be a table, got {value!r}")
             _check_table(path, value, rule, dotted + ".")
         else:
-            check, expected, _ = rule
-            if not check(value):
-                raise RobotFileError(
-                    f"{path}: key '{dotted}' must be {expected}, got {_type_name(value)} {value!r}"
-                )
+            rule[0](f"{path}: key '{dotted}'", value)
     for key, rule in schema.items():
-        required = (key in _REQUIRED_TABLES) if isinstance(rule, dict) else rule[2]
+        required = (key in _REQUIRED_TABLES) if isinstance(rule, dict) else rule[1]
         if required and key not in table:
             raise RobotFileError(f"{path}: missing required key '{prefix + key}'")
 
 
 def read_robot_file(path: str | Path) -> RobotFile:
     """Read and validate a robot file; raise :class:`RobotFileError` naming the bad key."""
-    path = Path(path).expanduser().resolve()
+    path = check_path("robot file", path).resolve()
     if not path.is_file():
         raise RobotNotFoundError(f"robot file not found: {path}")
     try:

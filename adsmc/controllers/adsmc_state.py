@@ -1,0 +1,47 @@
+"""The state of an :class:`adsmc.ADSMC` in one flat float64 array, declared once.
+
+The compiled step (:mod:`adsmc.controllers.adsmc_kernel`) takes this array as its one
+argument of state, so that a call passes little; the controller reads its attributes
+(``beta``, ``gamma_hat``, ...) as views into it. The array holds the scalars
+:data:`SCALARS`, then one block of nv values for each name in :data:`BLOCKS`: the gains,
+the model's tangent layout (:meth:`adsmc.Dynamics.tangent_layout`), the observer state,
+the values held from the previous call, and the last call's alpha, D_hat, s, sigma and
+commanded acceleration. Offsets anywhere else are derived from these two tuples.
+
+The compiled step freezes the offsets when it is compiled, and numba's on-disk cache
+follows the kernel's source file only: after editing this layout, touch
+``adsmc_kernel.py`` (or clear its ``__pycache__``) so that the step is compiled anew.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["BLOCKS", "SCALARS", "State", "block_start"]
+
+SCALARS = ("n", "nq", "epsilon", "leakage", "gamma_max", "sign", "last_t", "started", "gamma")
+BLOCKS = ("delta", "h", "K", "c", "boundary", "q_index", "kind", "beta", "y", "u", "alpha", "d_hat", "s", "sigma", "a_cmd")
+
+
+def block_start(name: str, n: int) -> int:
+    """Index in the array of the first value of block ``name`` for nv = ``n``."""
+    return len(SCALARS) + BLOCKS.index(name) * n
+
+
+class State:
+    """The array (``work``) for a robot of ``n`` velocities, with a view per block
+    (``state.block("beta")``) and its scalars by name (``state["gamma"]``)."""
+
+    def __init__(self, n: int, nq: int):
+        self.work = np.zeros(len(SCALARS) + len(BLOCKS) * n)
+        self._blocks = {name: self.work[block_start(name, n): block_start(name, n) + n] for name in BLOCKS}
+        self["n"], self["nq"] = n, nq
+
+    def block(self, name: str) -> np.ndarray:
+        return self._blocks[name]
+
+    def __getitem__(self, name: str) -> float:
+        return float(self.work[SCALARS.index(name)])
+
+    def __setitem__(self, name: str, value: float) -> None:
+        self.work[SCALARS.index(name)] = value

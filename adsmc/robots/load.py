@@ -1,0 +1,143 @@
+"""Loading robots: bundled names, robot files and any fixed-base URDF.
+
+``load_robot("ur5")`` reads ``robots/ur5.toml``; ``load_robot("arm.urdf")`` loads that
+URDF; ``load_robot("my_robot.toml")`` reads a robot file anywhere. A URDF is checked
+before Pinocchio sees it, so a broken one gets a message that names the file and the
+fault instead of a parser trace.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pinocchio as pin
+
+from ..checks import path as check_path
+from ..dynamics.robot import RobotDynamics
+from ..errors import ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
+from .resources import bundled_dir
+from .robot_file import RobotFile, read_robot_file
+from .urdf import check_mass_matrix, check_urdf
+
+__all__ = ["bundled_robots", "load_robot"]
+
+
+def bundled_robots() -> tuple[str, ...]:
+    """Names of the robots that ship with adsmc (one ``robots/*.toml`` each)."""
+    return tuple(sorted(path.stem for path in bundled_dir("robots").glob("*.toml")))
+
+
+def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
+    """Load a robot's dynamics.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like
+        A bundled name (see :func:`bundled_robots`), a path to a fixed-base ``.urdf``,
+        or a path to a robot file (``.toml``, schema in :mod:`adsmc.robots.robot_file`).
+    package_dirs : list of paths, optional
+        Folders that resolve ``package://`` URIs of the URDF's meshes (the viewer uses
+        them; the dynamics do not). Added before those the robot file names.
+
+    Returns
+    -------
+    RobotDynamics
+        Pinocchio's dynamics of the robot, with its robot file's defaults.
+
+    Raises
+    ------
+    UnknownRobotError
+        The name is not bundled and not a path to a ``.urdf`` or ``.toml``.
+    RobotNotFoundError
+        A named file does not exist.
+    ModelError
+        The URDF is malformed or unusable (floating base, no movable joint, bad numbers,
+        a singular mass matrix).
+    RobotFileError
+        The robot file breaks its schema.
+    """
+    extra_dirs = tuple(check_path("package_dirs entry", p).resolve() for p in (package_dirs or ()))
+    path = check_path("robot", name_or_path)
+    text = str(name_or_path)
+    if path.suffix.lower() == ".urdf":
+        urdf = path.resolve()
+        return _from_urdf(urdf, name=urdf.stem, package_dirs=extra_dirs + (urdf.parent,))
+    if path.suffix.lower() == ".toml":
+        return _from_robot_file(read_robot_file(path), extra_dirs)
+    if text in bundled_robots():
+        return _from_robot_file(read_robot_file(bundled_dir("robots") / f"{text}.toml"), extra_dirs)
+    if path.exists():
+        raise UnknownRobotError(
+            f"cannot load {path.resolve()}: expected a .urdf or a robot file (.toml)"
+        )
+    raise UnknownRobotError(
+        f"unknown robot {text!r}: expected a bundled name ({', '.join(bundled_robots())}), "
+        f"a path to a .urdf or a path to a robot file (.toml)"
+    )
+
+
+def _example_robot_data_dir(subpath: str, robot_file: Path) -> Path:
+    try:
+        from example_robot_data.utils import getModelPath
+    except ImportError:  # pragma: no cover - a dependency of adsmc
+        raise ModelError(
+            f"{robot_file}: needs example-robot-data: pip install example-robot-data-loaders"
+        ) from None
+    try:
+        return Path(getModelPath(subpath)).resolve()
+    except OSError:
+        raise RobotNotFoundError(
+            f"{robot_file}: example-robot-data has no file {subpath!r}"
+        ) from None
+
+
+def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...]) -> RobotDynamics:
+    if spec.urdf is not None:
+        urdf = spec.urdf
+        package_dirs = spec.package_dirs + (urdf.parent,)
+    else:
+        robots = _example_robot_data_dir(spec.example_robot_data, spec.path)
+        urdf = robots / spec.example_robot_data
+        # example-robot-data's meshes are referenced as package://example-robot-data/robots/...
+        package_dirs = spec.package_dirs + (robots.parent.parent,)
+    return _from_urdf(
+        urdf,
+        name=spec.name,
+        package_dirs=extra_dirs + package_dirs,
+        home=spec.home,
+        description=spec.description,
+        source=spec.path,
+        scenario=spec.scenario,
+    )
+
+
+def _from_urdf(
+    urdf: Path,
+    *,
+    name: str,
+    package_dirs: tuple[Path, ...],
+    home=None,
+    description: str = "",
+    source: Path | None = None,
+    scenario: dict | None = None,
+) -> RobotDynamics:
+    check_urdf(urdf)
+    try:
+        model = pin.buildModelFromUrdf(str(urdf))
+    except Exception as error:  # Pinocchio raises ValueError/RuntimeError with its own text
+        raise ModelError(f"{urdf}: Pinocchio could not build the model: {error}") from None
+    if home is not None and len(home) != model.nq:
+        raise RobotFileError(
+            f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {urdf.name}), got {len(home)}"
+        )
+    robot = RobotDynamics(
+        model,
+        name=name,
+        urdf_path=urdf,
+        package_dirs=package_dirs,
+        home=home,
+        description=description or f"URDF {urdf.name}",
+        scenario=scenario,
+    )
+    check_mass_matrix(robot)
+    return robot

@@ -1,0 +1,147 @@
+"""The closed loop of one run: a controller (with its model of the robot) drives a
+:class:`~adsmc.sim.plants.Plant` through a sensor and saturating actuators.
+
+``sampled``: the controller runs at 1/dt on the sensor's measurement and its torque is
+held (zero-order hold) while the plant advances. ``continuous``: controller state and
+plant are integrated together by ``scipy.integrate.solve_ivp`` (the controllers'
+continuous-time form, as the paper's Simulink model did), with output every dt.
+
+Recorded besides the state: the observer's estimate and, for comparison, the true
+lumped disturbance it estimates (:meth:`Plant.lumped_disturbance`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..controllers.limits import saturate
+from ..errors import AdsmcError, SimulationError
+
+__all__ = ["DIVERGED", "continuous", "sampled"]
+
+#: a velocity beyond this [rad/s] is taken as divergence
+DIVERGED = 1e6
+#: reference samples computed at once in sampled mode
+CHUNK = 4096
+COLUMNS = ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat")
+
+
+class _Record:
+    """Preallocated columns (:data:`COLUMNS`) for every ``every``-th of ``steps + 1`` samples."""
+
+    def __init__(self, steps: int, every: int, nq: int, nv: int):
+        n = steps // every + 1
+        self.every = every
+        self.t = np.empty(n)
+        self.q, self.q_d = np.empty((n, nq)), np.empty((n, nq))
+        self.v, self.v_d, self.e, self.tau = (np.empty((n, nv)) for _ in range(4))
+        self.d_hat, self.d_true = (np.full((n, nv), np.nan) for _ in range(2))
+        self.gamma_hat = np.full(n, np.nan)
+
+    def columns(self) -> dict:
+        return {name: getattr(self, name) for name in COLUMNS}
+
+
+def _check(kernel, t, q, v) -> None:
+    if not kernel.bounded(q, v, DIVERGED):
+        raise SimulationError(
+            f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
+        )
+
+
+def sampled(scenario, controller, plant, limit) -> dict:
+    """The sampled loop of ``scenario``; ``limit``: the actuators' torque bounds or None.
+    Returns the recorded columns."""
+    from . import rk4_kernel as kernel  # numba loads only when a simulation runs
+
+    model, sensor, reference, dt = controller.dynamics, scenario.sensor, scenario.reference, scenario.dt
+    steps, observer = scenario.steps, controller.has_observer
+    exact = sensor.ideal and sensor.velocity == "state"  # the controller sees (q, v) itself
+    record = _Record(steps, scenario.record_every, plant.dynamics.nq, plant.dynamics.nv)
+    every, difference = record.every, plant.dynamics.difference_unchecked
+    rng = np.random.default_rng(sensor.seed)
+    delayed = []  # measurements waiting out the sensor's delay
+    change = scenario.plant_change
+    for k in range(steps + 1):
+        c = k % CHUNK
+        if c == 0:  # the reference, sampled a chunk at a time so long runs stay small
+            times = np.arange(k, min(k + CHUNK, steps + 1) + 1) * dt
+            Q_d, V_d, A_d = reference.sample(times[:-1])
+        t, q_d = times[c], Q_d[c]
+        if change is not None and t >= change[0]:
+            plant = scenario.changed_plant(plant)
+            difference, change = plant.dynamics.difference_unchecked, None
+        q, v = plant.q, plant.v
+        q_m, v_m = (q, v) if exact else _measure(sensor, plant, t, rng, delayed)
+        tau = saturate(controller.compute(t, q_m, v_m, q_d, V_d[c], A_d[c]), limit)
+        last = k == steps
+        a = plant.acceleration(t, tau) if last else plant.step(t, tau, dt)
+        if k % every == 0:
+            i = k // every
+            record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau
+            record.q_d[i], record.v_d[i], record.e[i] = q_d, V_d[c], difference(q_d, q)
+            if observer:
+                record.d_hat[i], record.gamma_hat[i] = controller.d_hat, controller.gamma_hat
+                measured = None if q_m is q and v_m is v else (q_m, v_m)
+                record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, measured)
+        if last:
+            break
+        _check(kernel, times[c + 1], plant.q, plant.v)
+    return record.columns()
+
+
+def _measure(sensor, plant, t, rng, delayed):
+    """What the sensor gives the controller at t: (q, v) differentiated, corrupted, delayed."""
+    q_m, v_m = plant.q, plant.v
+    if sensor.velocity == "derivative":
+        v_m = plant.velocity(t)
+    q_m, v_m = sensor.corrupt(plant.dynamics, q_m, v_m, rng)
+    if sensor.delay:
+        delayed.append((q_m, v_m))
+        q_m, v_m = delayed.pop(0) if len(delayed) > sensor.delay else delayed[0]
+    return q_m, v_m
+
+
+def continuous(scenario, controller, plant, limit) -> dict:
+    """Controller and plant integrated together; state z = (dq, v, x) with q = q0 (+) dq.
+    Returns the recorded columns."""
+    from scipy.integrate import solve_ivp  # imported here: scipy.integrate takes 0.4 s to load
+
+    from . import rk4_kernel as kernel
+
+    dynamics, model, reference = plant.dynamics, controller.dynamics, scenario.reference
+    nv, q0 = dynamics.nv, plant.q
+    derivative_sensor = scenario.sensor.velocity == "derivative"
+
+    def evaluate(t, z):
+        q, v, x = dynamics.integrate(q0, z[:nv]), z[nv: 2 * nv], z[2 * nv:]
+        dq = plant.velocity_at(t, q, v)
+        v_m = dq if derivative_sensor else v
+        q_d, v_d, a_d = reference(t)
+        out = controller.evaluate(t, x, q, v_m, q_d, v_d, a_d)
+        tau = saturate(out.tau, limit)
+        return q, v, v_m, dq, q_d, v_d, out, tau, plant.acceleration_at(t, q, v, tau)
+
+    def rhs(t, z):
+        _, _, _, dq, _, _, out, _, a = evaluate(t, z)
+        return np.concatenate([dq, a, out.dx])
+
+    times = (np.arange(scenario.steps + 1) * scenario.dt)[:: scenario.record_every]
+    z0 = np.concatenate([np.zeros(nv), plant.v, controller.initial_state()])
+    try:
+        solution = solve_ivp(rhs, (0.0, times[-1]), z0, t_eval=times, rtol=scenario.rtol, atol=scenario.atol)
+    except (AdsmcError, FloatingPointError) as error:
+        raise SimulationError(f"the closed loop could not be integrated: {error}") from error
+    if solution.status != 0 or solution.y.shape[1] != times.size:
+        last = solution.t[-1] if solution.t.size else 0.0
+        raise SimulationError(f"the closed loop diverged or stalled near t = {last:.6g} s: {solution.message}")
+    record = _Record(scenario.steps, scenario.record_every, dynamics.nq, nv)
+    for i, (t, z) in enumerate(zip(solution.t, np.ascontiguousarray(solution.y.T))):
+        q, v, v_m, _, q_d, v_d, out, tau, a = evaluate(t, z)
+        _check(kernel, t, q, v)
+        record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau
+        record.q_d[i], record.v_d[i], record.e[i] = q_d, v_d, dynamics.difference_unchecked(q_d, q)
+        if controller.has_observer:
+            record.d_hat[i], record.gamma_hat[i] = out.d_hat, out.gamma_hat
+            record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, None if v_m is v else (q, v_m))
+    return record.columns()

@@ -1,0 +1,262 @@
+"""A scenario: everything a closed-loop run needs except the controller.
+
+One :class:`Scenario` is built once per study -- the paper's (:func:`adsmc.paper.paper_scenario`),
+a robot file's (:func:`adsmc.studies.robot_scenario.robot_scenario`), a sweep's sample,
+a fault -- checked once, and run for each controller with :meth:`Scenario.run`.
+:func:`adsmc.simulate` is a Scenario built from its arguments and run once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, instance, integer, number
+from ..controllers import CONTROLLERS
+from ..controllers.base import Controller
+from ..controllers.limits import torque_limits
+from ..dynamics.base import Dynamics
+from ..errors import InputError
+from . import loop
+from .disturbances import Disturbance, Friction
+from .plants import Plant, RigidBodyPlant
+from .result import Result
+from .sensors import Sensor
+from .trajectories import Reference
+
+__all__ = ["MODES", "Scenario"]
+
+MODES = ("sampled", "continuous")
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A closed-loop task for any controller of ``robot``.
+
+    Parameters
+    ----------
+    robot : Dynamics
+        The robot: the controllers' model, and the plant unless ``plant`` is given.
+    reference : Reference
+        What to track, ``reference(t) -> (q_d, v_d, a_d)``; it must stay within the
+        robot's joint limits over the run.
+    duration : number
+        Run length [s], > 0.
+    q0, v0 : vectors, optional
+        Initial plant state [rad, rad/s]; None starts on the reference at t = 0.
+    plant : Dynamics or Plant, optional
+        The simulated robot: a Dynamics (stepped by RK4, :class:`RigidBodyPlant`), any
+        :class:`Plant`, or None for ``robot`` itself.
+    disturbance : Disturbance, optional
+        d1 (mismatched) and d2 (matched) of plant (2).
+    dt : number
+        Control period and output interval [s], > 0 and <= duration.
+    mode : {"sampled", "continuous"}
+        Controller at 1/dt with zero-order hold, or controller and plant integrated
+        together by ``solve_ivp`` (no sensor noise, quantization or delay).
+    sensor : Sensor, optional
+        What the controller measures (default: exact, v = x2).
+    friction : None, "urdf" or Friction
+        Joint friction of the plant ("urdf": its URDF's damping and friction).
+    torque_limit : None, "urdf" or one per joint
+        The plant's actuator saturation [N·m].
+    substeps : int
+        RK4 steps of a Dynamics plant per control period (sampled mode), >= 1.
+    record_every : int
+        Keep one sample in this many, >= 1 (long runs stay small).
+    rtol, atol : number
+        Solver tolerances (continuous mode), > 0.
+    plant_change : (time, Dynamics or Plant), optional
+        The plant becomes the given one at that time [s] (sampled mode), e.g. a payload
+        picked up halfway.
+    gains : dict, optional
+        Gains this scenario tunes, per controller name (``{"smc": {"f_half": ...}}``);
+        :meth:`controller` applies them.
+    description : str
+        What the plant has that the controllers' model has not, in words.
+
+    Raises
+    ------
+    InputError
+        An argument is of the wrong kind, size or range (the message names it).
+    TrajectoryError
+        The reference leaves the robot's joint limits.
+    """
+
+    robot: Dynamics
+    reference: Reference
+    duration: float = 10.0
+    q0: np.ndarray | None = None
+    v0: np.ndarray | None = None
+    plant: Dynamics | Plant | None = None
+    disturbance: Disturbance | None = None
+    dt: float = 1e-3
+    mode: str = "sampled"
+    sensor: Sensor | None = None
+    friction: Friction | str | None = None
+    torque_limit: object = None
+    substeps: int = 1
+    record_every: int = 1
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    plant_change: tuple | None = None
+    gains: dict = field(default_factory=dict)
+    description: str = ""
+
+    def __post_init__(self):
+        def set_(name, value):
+            object.__setattr__(self, name, value)
+
+        robot = instance("dynamics", self.robot, Dynamics, "an adsmc Dynamics object")
+        plant = robot if self.plant is None else self._plant_dynamics("plant", self.plant)
+        if (plant.nq, plant.nv) != (robot.nq, robot.nv):
+            raise InputError(f"plant has nq = {plant.nq}, nv = {plant.nv} but the robot has nq = {robot.nq}, nv = {robot.nv}")
+        reference = instance("reference", self.reference, Reference, "an adsmc Reference (e.g. adsmc.Sinusoid)")
+        if reference.nv != plant.nv or reference.origin.size != plant.nq:
+            raise InputError(f"the reference has {reference.origin.size} coordinates and {reference.nv} velocities, "
+                             f"the robot nq = {plant.nq}, nv = {plant.nv}")
+        set_("duration", number("duration", self.duration, POSITIVE, "s"))
+        set_("dt", number("dt", self.dt, POSITIVE, "s"))
+        if self.dt > self.duration:
+            raise InputError(f"dt must be <= duration = {self.duration:g} s, got {self.dt:g}")
+        choice("mode", self.mode, MODES)
+        set_("disturbance", instance("disturbance", Disturbance() if self.disturbance is None else self.disturbance,
+                                     Disturbance, "an adsmc Disturbance or None"))
+        set_("sensor", instance("sensor", Sensor() if self.sensor is None else self.sensor, Sensor, "an adsmc Sensor or None"))
+        if self.mode == "continuous" and not self.sensor.ideal:
+            raise InputError("sensor noise, quantization and delay need mode='sampled'")
+        if self.friction == "urdf":
+            set_("friction", Friction.from_urdf(plant))
+        if self.friction is not None and not isinstance(self.friction, Friction):
+            raise InputError(f"friction must be None, 'urdf' or an adsmc Friction, got {self.friction!r}")
+        set_("torque_limit", torque_limits(plant, self.torque_limit))
+        set_("substeps", integer("substeps", self.substeps, 1))
+        if self.substeps != 1 and isinstance(self.plant, Plant):
+            raise InputError("substeps applies to a plant given as a Dynamics; a Plant object sets its own stepping")
+        set_("record_every", integer("record_every", self.record_every, 1))
+        set_("rtol", number("rtol", self.rtol))
+        set_("atol", number("atol", self.atol))
+        if self.mode == "continuous" and isinstance(self.plant, Plant) and not self.plant.continuous:
+            raise InputError(f"mode='continuous' needs a plant with a continuous-time form; {type(self.plant).__name__} has none")
+        self._check_plant_change(plant)
+        reference.check_limits(plant, np.linspace(0.0, self.duration, 1 + int(min(2000, self.steps))))
+        for name, size in (("q0", plant.nq), ("v0", plant.nv)):
+            if getattr(self, name) is not None:
+                set_(name, as_vector(name, getattr(self, name), size))
+        if not isinstance(self.gains, dict) or any(name not in CONTROLLERS or not isinstance(values, dict)
+                                                   for name, values in self.gains.items()):
+            raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}) to dicts of gains, got {self.gains!r}")
+        if not isinstance(self.description, str):
+            raise InputError(f"description must be a string, got {self.description!r}")
+
+    @staticmethod
+    def _plant_dynamics(name, plant) -> Dynamics:
+        if isinstance(plant, Plant):
+            return plant.dynamics
+        return instance(name, plant, Dynamics, "an adsmc Dynamics object, an adsmc Plant or None")
+
+    def _check_plant_change(self, plant: Dynamics) -> None:
+        change = self.plant_change
+        if change is None:
+            return
+        if not (isinstance(change, tuple) and len(change) == 2 and isinstance(change[1], (Dynamics, Plant))):
+            raise InputError(f"plant_change must be None or a (time [s], Dynamics or Plant) pair, got {change!r}")
+        when = number("plant_change time", change[0], NONNEGATIVE, "s")
+        if not 0 < when < self.duration:
+            raise InputError(f"plant_change time must be in (0, duration = {self.duration:g}) s, got {change[0]!r}")
+        later = self._plant_dynamics("plant_change plant", change[1])
+        if (later.nq, later.nv) != (plant.nq, plant.nv):
+            raise InputError(f"the changed plant has nq = {later.nq}, nv = {later.nv} but the robot has "
+                             f"nq = {plant.nq}, nv = {plant.nv}")
+        if self.mode != "sampled":
+            raise InputError("plant_change needs mode='sampled'")
+
+    # -- derived -----------------------------------------------------------------------
+    @property
+    def steps(self) -> int:
+        """Control periods in the run."""
+        return int(round(self.duration / self.dt))
+
+    def replace(self, **changes) -> "Scenario":
+        """A copy with ``changes`` applied, checked again.
+
+        Returns
+        -------
+        Scenario
+        """
+        return dataclasses.replace(self, **changes)
+
+    def controller(self, name: str, **gains) -> Controller:
+        """The controller ``name`` (``"adsmc"``, ``"smc"``, ``"ctc"``) on this scenario's
+        robot, with the paper's gains, then the scenario's (:attr:`gains`), then ``gains``.
+
+        Returns
+        -------
+        Controller
+
+        Raises
+        ------
+        InputError
+            Unknown controller name; GainError for a bad gain.
+        """
+        choice("controller", name, tuple(CONTROLLERS))
+        return CONTROLLERS[name](self.robot, **{**self.gains.get(name, {}), **gains})
+
+    def _new_plant(self, plant) -> Plant:
+        plant = self.robot if plant is None else plant
+        return plant if isinstance(plant, Plant) else RigidBodyPlant(plant, self.substeps)
+
+    def changed_plant(self, current: Plant) -> Plant:
+        """The plant of :attr:`plant_change`, started at ``current``'s state."""
+        later = self._new_plant(self.plant_change[1])
+        later.start(current.q, current.v, self.disturbance, self.friction)
+        return later
+
+    # -- running ---------------------------------------------------------------------------
+    def run(self, controller: Controller) -> Result:
+        """Run ``controller`` (reset first) on this scenario.
+
+        Returns
+        -------
+        Result
+            The recorded run.
+
+        Raises
+        ------
+        InputError
+            ``controller`` is not a Controller of a model of the robot's size.
+        SimulationError
+            The closed loop diverged or could not be integrated.
+        """
+        controller = instance("controller", controller, Controller, "an adsmc Controller")
+        model, robot = controller.dynamics, self.robot
+        if (model.nq, model.nv) != (robot.nq, robot.nv):
+            raise InputError(f"the controller's model has nq = {model.nq}, nv = {model.nv} but the robot has "
+                             f"nq = {robot.nq}, nv = {robot.nv}")
+        controller.reset()
+        plant = self._new_plant(self.plant)
+        q_ref, v_ref, _ = self.reference(0.0)
+        plant.start(q_ref if self.q0 is None else self.q0, v_ref if self.v0 is None else self.v0,
+                    self.disturbance, self.friction)
+        dynamics = plant.dynamics  # the plant at t = 0 names the run
+        run = loop.sampled if self.mode == "sampled" else loop.continuous
+        columns = run(self, controller, plant, self.torque_limit)
+        if not controller.has_observer:
+            columns.update(d_hat=None, d_true=None, gamma_hat=None)
+        neutral = dynamics.neutral()
+        if dynamics.nq == dynamics.nv:  # a vector space
+            q_d_offset = columns["q_d"] - neutral
+        else:
+            q_d_offset = np.array([dynamics.difference_unchecked(neutral, row) for row in columns["q_d"]])
+        return Result(
+            **columns,
+            q_d_offset=q_d_offset,
+            joint_names=tuple(dynamics.joint_names),
+            robot=dynamics.name,
+            controller=type(controller).__name__,
+            mode=self.mode,
+            dt=self.dt,
+            info={"steps": self.steps, "substeps": self.substeps, "record_every": self.record_every},
+        )

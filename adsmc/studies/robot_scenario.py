@@ -1,0 +1,64 @@
+"""A robot's default study, its robot file's ``[scenario]`` table, as a Scenario: a
+sinusoidal reference about ``home`` on every joint, and a plant that carries what the
+controllers' model does not know (payload, friction, torque limits). ``adsmc run`` runs
+it with each controller."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..sim.disturbances import Friction
+from ..sim.scenario import Scenario
+from ..sim.trajectories import Sinusoid
+
+__all__ = ["AMPLITUDE", "FREQUENCY", "home_sinusoid", "robot_scenario", "scenario_table"]
+
+AMPLITUDE, FREQUENCY = 0.3, 0.25  # [rad], [Hz]: the sinusoid when the robot file gives none
+DURATION = 10.0  # [s]
+
+
+def home_sinusoid(robot, amplitude=AMPLITUDE, frequency=FREQUENCY) -> Sinusoid:
+    """q_d(t) = home (+) amplitude sin(2 pi frequency t) on every joint (amplitude [rad],
+    frequency [Hz], each a number or one per joint)."""
+    return Sinusoid(robot.home, amplitude, frequency, robot=robot)
+
+
+def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Scenario:
+    """The Scenario of ``robot``'s robot file (its ``[scenario]`` table; defaults where it
+    has none): ``duration`` [s] overrides the file's.
+
+    Returns
+    -------
+    Scenario
+        Its :attr:`Scenario.description` says what the plant has that the model has not.
+    """
+    table = getattr(robot, "scenario", {})
+    reference = home_sinusoid(robot, table.get("amplitude", AMPLITUDE), table.get("frequency", FREQUENCY))
+    plant, notes = robot, []
+    if "payload_mass" in table:
+        plant = robot.with_payload(table["payload_mass"], table.get("payload_frame"))
+        notes.append(f"{table['payload_mass']:g} kg payload at {table.get('payload_frame', 'the last frame')}")
+    friction = None
+    if "viscous" in table or "coulomb" in table:
+        friction = Friction.of(plant, table.get("viscous", 0.0), table.get("coulomb", 0.0))
+        notes.append(f"friction viscous {table.get('viscous', 0.0)} N·m·s/rad, Coulomb {table.get('coulomb', 0.0)} N·m")
+    torque_limit = table.get("torque_limit")
+    if torque_limit is not None:
+        notes.append("torque limits " + ("from the URDF" if torque_limit == "urdf" else str(torque_limit)))
+    return Scenario(robot, reference, table.get("duration", DURATION) if duration is None else duration, plant=plant,
+                    friction=friction, torque_limit=torque_limit, dt=dt, description="; ".join(notes) or "nominal plant")
+
+
+def scenario_table(rows) -> str:
+    """One line per (controller, joint) of ``rows`` (pairs of name and Result): RMSE, max
+    error, settling time, RMS torque, torque variation per second."""
+    lines = [f"{'ctrl':<6} {'joint':<22} {'RMSE [rad]':>11} {'max |e|':>10} {'settling [s]':>13} {'RMS tau':>9} {'TV tau/s':>9}"]
+    for name, result in rows:
+        m = result.metrics()
+        for j, joint in enumerate(result.joint_names):
+            settle = m["settling_time"][j]
+            lines.append(
+                f"{name:<6} {joint:<22} {m['rmse'][j]:>11.4g} {m['max_error'][j]:>10.4g} "
+                f"{(f'{settle:.3g}' if np.isfinite(settle) else 'never'):>13} {m['rms_torque'][j]:>9.4g} {m['chattering'][j]:>9.4g}"
+            )
+    return "\n".join(lines)

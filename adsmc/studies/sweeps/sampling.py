@@ -1,0 +1,120 @@
+"""One sample of a study: its parameters drawn, its Scenario built from the base
+scenario, each controller run, one table row per controller.
+
+Determinism: sample i draws from ``numpy.random.default_rng([seed, i])`` and runs the
+same arithmetic wherever it runs, so the table depends only on the study and the seed,
+not on the executor or the number of workers.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from ...errors import StudyError
+from ...paper import MODELS as PAPER_MODELS
+from ...paper import PaperTwoDof, paper_disturbance, paper_model, paper_scenario, table1
+from ...robots import load_robot
+from ...sim.scenario import Scenario
+from ...sim.sensors import Sensor
+from ..robot_scenario import robot_scenario
+from .study import Study
+from .table import Columns
+
+__all__ = ["REDRAWS", "base_scenario", "columns", "draw", "run_sample", "sample_scenario"]
+
+#: draws of Table 1's parameters before a sample is given up as not positive definite
+REDRAWS = 1000
+
+
+@lru_cache(maxsize=4)
+def _base(robot: str, duration: float, dt: float) -> Scenario:
+    if robot in PAPER_MODELS:
+        return paper_scenario(paper_model(robot), duration, dt=dt)
+    return robot_scenario(load_robot(robot), duration, dt)
+
+
+def base_scenario(study: Study) -> Scenario:
+    """The study's base scenario (cached per process): the paper's for the paper models,
+    the robot file's ``[scenario]`` otherwise, with the study's duration and dt."""
+    return _base(study.robot, study.duration, study.dt)
+
+
+def columns(study: Study) -> Columns:
+    """The columns of the study's table."""
+    return Columns(study, base_scenario(study).robot)
+
+
+def _body_names(robot) -> list:
+    return list(robot.model.names[1:])
+
+
+def draw(study: Study, rng: np.random.Generator, base: Scenario) -> dict:
+    """The sampled parameters of one sample, by column name."""
+    values = {}
+    for name, spec in study.parameters.items():
+        if name == "table1":
+            values.update(_draw_table1(spec, rng, base.reference, study.duration))
+        elif name in ("mass", "inertia"):
+            for body in _body_names(base.robot):
+                values[f"{name}_{body}"] = float(rng.uniform(1 - spec, 1 + spec))
+        else:
+            values[name] = float(rng.uniform(*spec))
+    return values
+
+
+def _draw_table1(fraction: float, rng: np.random.Generator, reference, duration: float) -> dict:
+    nominal, half_width = table1()
+    q2 = reference.sample(np.linspace(0.0, duration, 2001))[0][:, 1]
+    grid = np.linspace(q2.min() - 0.2, q2.max() + 0.2, 401)  # the range q2 sweeps, and a margin for the error
+    for _ in range(REDRAWS):
+        a = rng.uniform(nominal - fraction * half_width, nominal + fraction * half_width)
+        model = PaperTwoDof(a, check_positive_definite=False)
+        if a[5] > 0 and all(model.mass_matrix([0.0, x])[0, 0] > 0 for x in grid):
+            return {f"a{i + 1}": float(x) for i, x in enumerate(a)}
+    raise StudyError(f"no draw of Table 1's ±{fraction:g} in {REDRAWS} gave a positive definite M over q2 in "
+                     f"[{grid[0]:.3g}, {grid[-1]:.3g}] rad")
+
+
+def _plant(study: Study, base: Scenario, values: dict):
+    if "table1" in study.parameters:
+        return PaperTwoDof([values[f"a{i}"] for i in range(1, 9)])
+    plant = base.robot if base.plant is None else base.plant
+    if "mass" in study.parameters or "inertia" in study.parameters:
+        bodies = _body_names(base.robot)
+        plant = plant.with_inertials([values.get(f"mass_{b}", 1.0) for b in bodies],
+                                     [values.get(f"inertia_{b}", 1.0) for b in bodies])
+    return plant
+
+
+def sample_scenario(study: Study, base: Scenario, values: dict, noise_seed: int) -> Scenario:
+    """The base scenario with the sample's plant, disturbances and sensor."""
+    plant = _plant(study, base, values)
+    changes = {"plant": plant, "sensor": Sensor(velocity="state", position_noise=values.get("position_noise", 0.0),
+                                                velocity_noise=values.get("velocity_noise", 0.0), seed=noise_seed)}
+    if study.paper:
+        changes["disturbance"] = paper_disturbance(plant, values.get("d1_scale", 1.0), values.get("d2_scale", 1.0),
+                                                   values.get("disturbance_frequency", 0.5))
+    return base.replace(**changes)
+
+
+def run_sample(study: Study, seed: int, index: int) -> list:
+    """The rows of sample ``index``: one per controller, with the sampled parameters,
+    every metric per joint, and ``error`` (empty, or why the run failed)."""
+    base, table = base_scenario(study), columns(study)
+    rng = np.random.default_rng([seed, index])
+    try:
+        values = draw(study, rng, base)
+        noise_seed = int(rng.integers(2**31))
+        scenario = sample_scenario(study, base, values, noise_seed)
+    except Exception as error:  # a sample that cannot be drawn is recorded, not fatal
+        return [table.row(index, name, {}, None, f"{type(error).__name__}: {error}") for name in study.controllers]
+    rows = []
+    for name in study.controllers:
+        gains = {key.partition(".")[2]: value for key, value in values.items() if key.partition(".")[0] == name}
+        try:
+            rows.append(table.row(index, name, values, scenario.run(scenario.controller(name, **gains)), ""))
+        except Exception as error:  # one failing run is recorded in its row
+            rows.append(table.row(index, name, values, None, f"{type(error).__name__}: {error}"))
+    return rows

@@ -1,0 +1,173 @@
+"""A study's definition: a base scenario (by robot) and the distributions of its
+parameters, data only (it can be read from a TOML file).
+
+The base scenario (:func:`adsmc.studies.sweeps.sampling.base_scenario`):
+
+* ``"PaperTwoDof"`` and ``"paper_2dof"``: the paper's study (:func:`adsmc.paper.paper_scenario`);
+* any other robot: its robot file's ``[scenario]`` (:func:`adsmc.studies.robot_scenario.robot_scenario`).
+
+The controllers' model is always the nominal robot; the sampled parameters change the
+plant, the disturbances, the sensor or the gains. Parameters, each sampled uniformly:
+
+``table1 = f``          PaperTwoDof's a1..a8 in a_i ± f w_i (Table 1's ± w; f = 1: the table),
+                        redrawn until M is positive definite over the scenario's q2 range
+``mass = x``            every body's mass times a factor in [1 - x, 1 + x] (URDF robots)
+``inertia = x``         every body's rotational inertia about its centre of mass, likewise
+``d1_scale = [lo, hi]``, ``d2_scale = [lo, hi]``   factors on the paper's d1, d2 (2-DOF)
+``disturbance_frequency = [lo, hi]``               w of the paper's disturbances [rad/s]
+``position_noise = [lo, hi]``, ``velocity_noise = [lo, hi]``   sensor noise σ [rad], [rad/s]
+``<controller>.<gain> = [lo, hi]``                 e.g. ``adsmc.delta``, ``smc.c``, ``ctc.kp``
+"""
+
+from __future__ import annotations
+
+import inspect
+import sys
+from dataclasses import dataclass, field
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from ...checks import FINITE, POSITIVE, Bound, number, numbers, text
+from ...checks import path as check_path
+from ...controllers import CONTROLLERS
+from ...errors import StudyError
+from ...paper import MODELS as PAPER_MODELS
+
+__all__ = ["FRACTIONS", "RANGES", "Study"]
+
+FRACTIONS = ("table1", "mass", "inertia")  # one number each
+RANGES = ("d1_scale", "d2_scale", "disturbance_frequency", "position_noise", "velocity_noise")
+_KEYS = ("robot", "parameters", "controllers", "duration", "dt")
+
+
+@dataclass(frozen=True)
+class Study:
+    """A base scenario and the distributions of its parameters (module doc).
+
+    Parameters
+    ----------
+    robot : str
+        ``"PaperTwoDof"``, a bundled name, a URDF or a robot file.
+    parameters : dict
+        Parameter name to its distribution (module doc).
+    controllers : tuple of str
+        Distinct names among adsmc, smc, ctc.
+    duration, dt : number
+        Length [s] and control period [s] of each run.
+
+    Raises
+    ------
+    StudyError
+        Any part of the definition is malformed (the message names it).
+    """
+
+    robot: str
+    parameters: dict = field(default_factory=dict)
+    controllers: tuple = ("adsmc", "smc")
+    duration: float = 10.0
+    dt: float = 1e-3
+
+    def __post_init__(self):
+        if not isinstance(self.robot, str) or not self.robot:
+            raise StudyError(f"study robot must be a robot name or path, got {self.robot!r}")
+        controllers = tuple(self.controllers) if isinstance(self.controllers, (list, tuple)) else ()
+        if not controllers or any(c not in CONTROLLERS for c in controllers) or len(set(controllers)) != len(controllers):
+            raise StudyError(f"study controllers must be distinct names among {', '.join(CONTROLLERS)}, got {list(controllers)}")
+        object.__setattr__(self, "controllers", controllers)
+        for name in ("duration", "dt"):
+            object.__setattr__(self, name, number(f"study {name}", getattr(self, name), POSITIVE, "s", StudyError))
+        if self.dt > self.duration:
+            raise StudyError(f"study dt must be <= duration = {self.duration:g} s, got {self.dt:g}")
+        if not isinstance(self.parameters, dict):
+            raise StudyError(f"study parameters must be a table of name = value, got {type(self.parameters).__name__}")
+        object.__setattr__(self, "parameters", {name: self._checked(name, value) for name, value in self.parameters.items()})
+
+    @property
+    def paper(self) -> bool:
+        """True for the paper's 2-DOF scenario."""
+        return self.robot in PAPER_MODELS
+
+    @classmethod
+    def default(cls, robot: str, **options) -> "Study":
+        """Table 1's ± for ``PaperTwoDof``; ±15 % on every mass and inertia (Table 1's
+        median relative ±) for ``paper_2dof``; ±10 % for any other robot.
+
+        Returns
+        -------
+        Study
+        """
+        if robot == "PaperTwoDof":
+            parameters = {"table1": 1.0}
+        else:
+            x = 0.15 if robot == "paper_2dof" else 0.1
+            parameters = {"mass": x, "inertia": x}
+        return cls(robot, parameters, **options)
+
+    @classmethod
+    def from_file(cls, path) -> "Study":
+        """A study from a TOML file (data only): ``robot`` (a path in it is relative to
+        the file), optional ``controllers``, ``duration``, ``dt`` and a ``[parameters]`` table.
+
+        Returns
+        -------
+        Study
+
+        Raises
+        ------
+        StudyError
+            The file does not exist, is not TOML, or holds a bad definition.
+        """
+        path = check_path("study file", path, StudyError)
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise StudyError(f"study file {path} does not exist") from None
+        except tomllib.TOMLDecodeError as error:
+            raise StudyError(f"study file {path} is not valid TOML: {error}") from None
+        unknown = set(data) - set(_KEYS)
+        if unknown:
+            raise StudyError(f"study file {path}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(_KEYS)})")
+        if "robot" not in data:
+            raise StudyError(f"study file {path}: missing key 'robot'")
+        robot = text(f"study file {path}: key 'robot'", data.pop("robot"), StudyError)
+        if robot != "PaperTwoDof" and (path.parent / robot).exists():
+            robot = str((path.parent / robot).resolve())  # paths are relative to the study file
+        return cls(robot, **data)
+
+    def describe(self) -> dict:
+        """The definition as plain data (the table's provenance)."""
+        return {"robot": self.robot, "parameters": self.parameters, "controllers": list(self.controllers),
+                "duration": self.duration, "dt": self.dt}
+
+    def _checked(self, name: str, value):
+        label = f"study parameter {name}"
+        if name in FRACTIONS:
+            if (name == "table1") != (self.robot == "PaperTwoDof"):
+                raise StudyError(f"{label} applies to " + ("PaperTwoDof only" if name == "table1" else "URDF robots, not PaperTwoDof"))
+            return number(label, value, Bound(0.0, 1.0 if name == "table1" else 0.99), error=StudyError)
+        controller, _, gain = name.partition(".")
+        if name not in RANGES and not (controller in CONTROLLERS and gain):
+            raise StudyError(f"unknown study parameter {name!r} (known: {', '.join(FRACTIONS + RANGES)}, <controller>.<gain>)")
+        if name in RANGES[:3] and not self.paper:
+            raise StudyError(f"{label} applies to the paper's 2-DOF scenario (PaperTwoDof, paper_2dof)")
+        low, high = numbers(f"{label} (a range [low, high])", value, 2, FINITE, error=StudyError)
+        if low > high:
+            raise StudyError(f"{label} must be a range [low, high] with low <= high, got {list(value)}")
+        if name in RANGES and low < 0:
+            raise StudyError(f"{label} must be >= 0, got {list(value)}")
+        if controller in CONTROLLERS:
+            if controller not in self.controllers:
+                raise StudyError(f"{label} is for {controller}, which the study does not run")
+            known = gain_names(controller)
+            if gain not in known:
+                raise StudyError(f"{label}: {controller} has no numeric gain {gain!r} (gains: {', '.join(known)})")
+        return [low, high]
+
+
+def gain_names(controller: str) -> tuple:
+    """The numeric keyword arguments of a controller's constructor (its gains)."""
+    parameters = inspect.signature(CONTROLLERS[controller]).parameters.values()
+    return tuple(p.name for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool))

@@ -1,0 +1,159 @@
+"""The package's layout shows its design: data flows one way through the subpackages
+(robots -> dynamics -> controllers -> sim -> paper -> studies, with plots and viz
+downstream of what they draw), no import cycle (lazy imports included), no module over
+400 lines, models that never parse files, and no reference to a document the repository
+does not have."""
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+import adsmc
+
+PACKAGE = Path(adsmc.__file__).resolve().parent
+ROOT = PACKAGE.parent
+
+#: each group may import from its own and the earlier groups only
+LAYERS = [
+    ("adsmc.errors",),
+    ("adsmc.checks",),
+    ("adsmc.io", "adsmc.interrupts"),
+    ("adsmc.dynamics",),
+    ("adsmc.robots",),
+    ("adsmc.controllers",),
+    ("adsmc.plots", "adsmc.viz"),
+    ("adsmc.sim",),
+    ("adsmc.paper",),
+    ("adsmc.studies",),
+    ("adsmc.cli",),
+]
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {module_name(path): path for path in PACKAGE.rglob("*.py")}
+
+
+def imports_of(name: str) -> set:
+    """The adsmc modules ``name`` imports, anywhere in its code (functions included)."""
+    path = MODULES[name]
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(anchor + ([base] if base else []))
+            found.add(base)
+            found.update(f"{base}.{alias.name}" for alias in node.names if f"{base}.{alias.name}" in MODULES)
+    return {target for target in found if target in MODULES and target != name}
+
+
+def edges_of(name: str) -> set:
+    """What importing ``name`` runs: each imported module and its packages' __init__,
+    except the packages ``name`` itself is inside (they are already being imported)."""
+    edges = set()
+    for target in imports_of(name):
+        parts = target.split(".")
+        for i in range(1, len(parts) + 1):
+            ancestor = ".".join(parts[:i])
+            if not (name == ancestor or name.startswith(ancestor + ".")):
+                edges.add(ancestor)
+    return edges
+
+
+def layer_of(name: str) -> int:
+    for index, group in enumerate(LAYERS):
+        if any(name == top or name.startswith(top + ".") for top in group):
+            return index
+    raise AssertionError(f"{name} is in no layer of tests/test_layout.py")
+
+
+def test_every_module_is_placed_in_a_layer():
+    for name in MODULES:
+        if name != "adsmc":
+            layer_of(name)
+
+
+@pytest.mark.parametrize("name", sorted(name for name in MODULES if name != "adsmc"))
+def test_data_flows_one_way(name):
+    upward = sorted(target for target in imports_of(name) if target != "adsmc" and layer_of(target) > layer_of(name))
+    assert not upward, f"{name} imports the later {upward}"
+
+
+def test_no_import_cycle_lazy_imports_included():
+    graph = {name: edges_of(name) for name in MODULES}
+    state, stack = {}, []
+
+    def visit(node):
+        state[node] = "open"
+        stack.append(node)
+        for target in sorted(graph[node]):
+            if state.get(target) == "open":
+                cycle = stack[stack.index(target):] + [target]
+                raise AssertionError("import cycle: " + " -> ".join(cycle))
+            if target not in state:
+                visit(target)
+        stack.pop()
+        state[node] = "done"
+
+    for name in sorted(graph):
+        if name not in state:
+            visit(name)
+
+
+def test_no_module_over_400_lines():
+    long = {name: n for name, path in MODULES.items() if (n := len(path.read_text(encoding="utf-8").splitlines())) > 400}
+    assert not long
+
+
+def test_models_never_parse_files():
+    readers = ("tomllib", "tomli", "xml", "json", "csv", "adsmc.robots")
+    for name in MODULES:
+        if name.startswith("adsmc.dynamics") or name in ("adsmc.paper.model", "adsmc.paper.tables"):
+            source = MODULES[name].read_text(encoding="utf-8")
+            imported = {alias.name for node in ast.walk(ast.parse(source)) if isinstance(node, ast.Import) for alias in node.names}
+            imported |= {node.module or "" for node in ast.walk(ast.parse(source)) if isinstance(node, ast.ImportFrom)}
+            assert not [m for m in imported if m.split(".")[0] in readers or m.startswith("..robots")], name
+            assert "open(" not in source and "read_text" not in source, name
+
+
+def test_every_public_name_is_importable_from_adsmc():
+    for name in adsmc.__all__:
+        assert getattr(adsmc, name) is not None
+    assert adsmc.__all__ == sorted(adsmc.__all__)
+
+
+def repository_text_files():
+    for path in ROOT.rglob("*"):
+        if path.is_file() and path.suffix in (".py", ".md", ".toml", ".urdf", ".txt", ".cfg") and not any(
+                part.startswith(".") or part in ("build", "dist", "__pycache__") for part in path.relative_to(ROOT).parts):
+            yield path
+
+
+def test_no_reference_to_a_document_the_repository_does_not_have():
+    pattern = re.compile(r"GUIDE|the issue'?s?\b|§")
+    found = [f"{path.relative_to(ROOT)}:{i}" for path in repository_text_files()
+             for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1)
+             if pattern.search(line) and path.name != "test_layout.py"]
+    assert not found
+
+
+def test_the_paper_notes_exist_with_every_section_cited():
+    """Every citation of docs/paper-notes.md names a section it has."""
+    notes = (ROOT / "docs" / "paper-notes.md").read_text(encoding="utf-8")
+    sections = {line.lstrip("#").strip() for line in notes.splitlines() if line.startswith("#")}
+    cited = set()
+    for path in repository_text_files():
+        text = re.sub(r"\s+", " ", path.read_text(encoding="utf-8"))
+        cited.update(re.findall(r'paper-notes\.md(?:\]\([^)]*\))?,? "([^"]+)"', text))
+    assert cited, "nothing cites docs/paper-notes.md by section"
+    assert cited <= sections, f"cited sections that do not exist: {sorted(cited - sections)}"
