@@ -78,6 +78,7 @@ class Bound:
         return f"in {left}{self.low:g}, {self.high:g}{right}"
 
 
+_FLOAT64 = np.dtype(np.float64)
 POSITIVE = Bound(0.0, low_open=True)
 NONNEGATIVE = Bound(0.0)
 FINITE = Bound()
@@ -161,15 +162,14 @@ def numbers(name: str, value, length: int | None = None, bound: Bound = FINITE, 
 def as_vector(name: str, value, size: int) -> np.ndarray:
     """``value`` as a finite float64 vector of length ``size``; a float64 array passes
     through as it is (the fast path of the hot loops)."""
-    array = value if type(value) is np.ndarray else None
-    if array is None or array.dtype.kind not in "iuf":
-        array = _reals(value) if not isinstance(value, np.ndarray) else None
-    if array is None or array.ndim == 0:
-        raise InputError(f"{name} must be a vector of {size} numbers, got {type(value).__name__} {shown(value)}")
+    if type(value) is np.ndarray and value.dtype is _FLOAT64:
+        array = value
+    else:
+        array = _reals(value)
+        if array is None or array.ndim == 0:
+            raise InputError(f"{name} must be a vector of {size} numbers, got {type(value).__name__} {shown(value)}")
     if array.shape != (size,):
         raise InputError(f"{name} must have shape ({size},), got shape {array.shape}")
-    if array.dtype != np.float64:
-        array = array.astype(np.float64)
     # A finite sum proves every entry finite; it is five times cheaper than np.isfinite
     # on short vectors, and the exact test runs only when the sum is not finite.
     if not math.isfinite(sum(array.tolist())) and not np.isfinite(array).all():

@@ -259,7 +259,8 @@ def test_bad_gains_are_refused_naming_the_gain(paper, kwargs, fragments):
         (2, [0.0], "v must have shape (2,), got shape (1,)"),
         (3, [np.inf, 0.0], "q_d must be finite, got [inf, 0.0] (non-finite at index [0])"),
         (5, [0.0, 0.0, 0.0], "a_d must have shape (2,), got shape (3,)"),
-        (0, np.nan, "t must be finite, got [nan] (non-finite at index [0])"),
+        (0, np.nan, "t must be a finite number [s], got nan"),
+        (0, True, "t must be a finite number [s], got True"),
     ],
 )
 def test_bad_measurements_are_refused_never_a_nan_torque(paper, index, bad, message):

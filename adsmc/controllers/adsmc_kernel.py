@@ -43,7 +43,7 @@ _options = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False)
 
 _advance = numba.njit(
     numba.float64(_vector, numba.float64, _vector, _vector, _vector, _vector, numba.float64, numba.float64,
-                  numba.float64, numba.float64), **_options)(adsmc_hold.advance)
+                  numba.float64, numba.float64), inline="always", **_options)(adsmc_hold.advance)
 
 
 @numba.njit(_vector(_vector, numba.int64, numba.int64), inline="always", **_options)

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..checks import as_vector, instance
+from ..checks import FINITE, as_vector, instance, number
 from ..dynamics.base import Dynamics
 from .limits import saturate
 
@@ -69,7 +69,7 @@ class Controller(ABC):
     def _checked(self, t, q, v, q_d, v_d, a_d) -> tuple:
         robot = self.dynamics
         return (
-            float(as_vector("t", [t], 1)[0]),
+            number("t", t, FINITE, "s"),
             as_vector("q", q, robot.nq),
             as_vector("v", v, robot.nv),
             as_vector("q_d", q_d, robot.nq),
