@@ -228,9 +228,10 @@ class ADSMC(Controller):
     # -- sampled form -----------------------------------------------------------------
     def compute(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
         """Torque (18) [N·m] at time ``t`` [s], after advancing (beta, gamma_hat) from the
-        previous call's time (module doc). Float64 vectors take the compiled step; anything
-        else (lists, other dtypes) is checked and converted, then takes the reference."""
-        if self._kernel is not None:
+        previous call's time (module doc). A float time and float64 vectors take the compiled
+        step; anything else (lists, other dtypes) is checked and converted, then takes the
+        reference."""
+        if self._kernel is not None and isinstance(t, float):  # an int or a bool takes the checked path
             try:
                 status = self._kernel(t, q, v, q_d, v_d, a_d, self._state.work)
             except TypeError:  # not float64 vectors: the checked path converts or refuses them
