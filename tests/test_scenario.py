@@ -1,0 +1,142 @@
+"""Scenarios (adsmc.sim.scenario) and the plant interface (adsmc.sim.plants): one checked
+task run for any controller; the paper's, a robot file's, a sweep sample's and each fault
+built in one place; a plant of one's own behind the same loop; the controller asked only
+through its declared contract."""
+
+import numpy as np
+import pytest
+
+import adsmc
+from adsmc.paper import paper_scenario, smc_f_half
+from adsmc.sim.plants import Plant
+from adsmc.studies.faults import FAULTS, fault_scenario
+from adsmc.studies.robot_scenario import home_sinusoid
+from adsmc.studies.sweeps import Study
+from adsmc.studies.sweeps.sampling import base_scenario
+
+
+def test_run_is_simulate_with_the_same_arguments(fixture_robot):
+    reference = adsmc.Sinusoid([0, 0], 0.3, 0.5)
+    scenario = adsmc.Scenario(fixture_robot, reference, 0.5, q0=[0.1, 0.0], sensor=adsmc.Sensor(delay=1))
+    direct = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 0.5, q0=[0.1, 0.0],
+                            sensor=adsmc.Sensor(delay=1))
+    controller = adsmc.ADSMC(fixture_robot)
+    for _ in range(2):  # run resets the controller: the same run twice
+        np.testing.assert_array_equal(scenario.run(controller).q, direct.q)
+
+
+def test_the_papers_scenario_is_the_papers_study():
+    paper = adsmc.PaperTwoDof()
+    scenario = paper_scenario(paper)
+    np.testing.assert_array_equal(scenario.q0, [0.05, 0.1])
+    np.testing.assert_array_equal(scenario.v0, [0.0, 0.0])
+    assert scenario.sensor.velocity == "state" and scenario.duration == 10.0
+    np.testing.assert_array_equal(scenario.gains["smc"]["f_half"], smc_f_half(paper, scenario.reference, 10.0))
+    q_d, _, _ = scenario.reference(1.0)
+    np.testing.assert_allclose(q_d, [np.sin(1.0)] * 2, rtol=1e-15)
+    # the sweep's base scenario is this one, not a copy assembled again
+    base = base_scenario(Study.default("PaperTwoDof", duration=10.0))
+    assert base.q0.tolist() == scenario.q0.tolist() and base.description == scenario.description
+    np.testing.assert_array_equal(base.gains["smc"]["f_half"], scenario.gains["smc"]["f_half"])
+
+
+def test_the_scenarios_gains_apply_then_the_callers(fixture_robot):
+    scenario = adsmc.Scenario(fixture_robot, adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.1, gains={"smc": {"f_half": 0.2, "c": 3.0}})
+    smc = scenario.controller("smc", c=6.0)
+    assert smc.f_half.tolist() == [0.2, 0.2] and smc.c.tolist() == [6.0, 6.0]
+    assert scenario.controller("adsmc").delta.tolist() == [15.0, 15.0]  # the paper's
+    with pytest.raises(adsmc.InputError, match="controller must be one of 'adsmc', 'smc', 'ctc', got 'pid'"):
+        scenario.controller("pid")
+    with pytest.raises(adsmc.GainError):
+        scenario.controller("adsmc", delta=-1.0)
+    with pytest.raises(adsmc.InputError, match="gains must map controller names"):
+        adsmc.Scenario(fixture_robot, adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.1, gains={"pid": {}})
+
+
+def test_replace_checks_again(fixture_robot):
+    scenario = adsmc.Scenario(fixture_robot, adsmc.Sinusoid([0, 0], 0.1, 0.5), 1.0)
+    assert scenario.replace(duration=2.0).steps == 2000
+    with pytest.raises(adsmc.InputError, match=r"dt must be <= duration = 1 s, got 2"):
+        scenario.replace(dt=2.0)
+    with pytest.raises(AttributeError):
+        scenario.duration = 3.0  # frozen: a checked task stays checked
+
+
+def test_a_robot_files_scenario_says_what_the_plant_has(ur5):
+    scenario = adsmc.robot_scenario(ur5)
+    assert scenario.description.startswith("2 kg payload at tool0; friction viscous 1.0")
+    assert scenario.plant is not ur5 and scenario.plant.name == "ur5 + 2 kg at tool0"
+    np.testing.assert_array_equal(scenario.torque_limit, [150, 150, 150, 28, 28, 28])
+    assert scenario.duration == 10.0 and adsmc.robot_scenario(ur5, 0.5).duration == 0.5
+
+
+@pytest.mark.parametrize("fault", FAULTS)
+def test_each_fault_is_a_scenario_of_the_nominal_task(fixture_robot, fault):
+    scenario = fault_scenario(fixture_robot, fault)
+    assert scenario.plant is fixture_robot and scenario.description == FAULTS[fault]
+    np.testing.assert_array_equal(scenario.reference(0.7)[0], home_sinusoid(fixture_robot)(0.7)[0])
+    np.testing.assert_allclose(home_sinusoid(fixture_robot)(1.0)[0], fixture_robot.home + 0.3, rtol=1e-15)  # 0.25 Hz
+    assert (scenario.robot is fixture_robot) == (fault != "model_error")
+
+
+class EulerPlant(Plant):
+    """A plant of one's own: explicit Euler in ``steps`` sub-steps, without disturbances."""
+
+    def __init__(self, dynamics, steps):
+        self.dynamics, self.steps = dynamics, steps
+
+    def acceleration_at(self, t, q, v, tau):
+        return self.dynamics.forward_dynamics(q, v, tau)
+
+    def step(self, t, tau, dt):
+        first = self.acceleration(t, tau)
+        q, v, h = self.q, self.v, dt / self.steps
+        for _ in range(self.steps):
+            q, v = self.dynamics.integrate(q, h * v), v + h * self.dynamics.forward_dynamics(q, v, tau)
+        self.q, self.v = q, v
+        return first
+
+
+def test_a_plant_of_ones_own_runs_behind_the_same_loop(fixture_robot):
+    """Euler's error is first order in its step: 10 and 20 sub-steps per period stay close
+    to RK4, the finer twice as close."""
+    reference = adsmc.Sinusoid([0, 0], 0.3, 0.5)
+    rk4 = adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), reference, 1.0, q0=[0.1, -0.1])
+    gaps = []
+    for steps in (10, 20):
+        euler = adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), reference, 1.0, q0=[0.1, -0.1],
+                               plant=EulerPlant(fixture_robot, steps))
+        assert euler.robot == "paper_2dof" and euler.t.size == rk4.t.size
+        gaps.append(np.abs(euler.q - rk4.q).max())
+    assert 0 < gaps[1] < gaps[0] < 1e-3
+    assert 1.6 < gaps[0] / gaps[1] < 2.4
+    with pytest.raises(adsmc.InputError, match="substeps applies to a plant given as a Dynamics"):
+        adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), reference, 1.0, plant=EulerPlant(fixture_robot, 1),
+                       substeps=2)
+    with pytest.raises(adsmc.InputError, match="mode='continuous' needs a plant with a continuous-time form"):
+        adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), reference, 1.0, plant=EulerPlant(fixture_robot, 1),
+                       mode="continuous")
+
+
+class Observing(adsmc.ComputedTorque):
+    """A controller declaring an observer: its estimates are recorded."""
+
+    has_observer = True
+    d_hat = np.array([1.0, 2.0])
+    gamma_hat = 0.5
+
+
+class Undeclared(adsmc.ComputedTorque):
+    """Attributes that look like an observer's, not declared: nothing is recorded."""
+
+    d_hat = np.array([1.0, 2.0])
+    gamma_hat = 0.5
+
+
+def test_the_loop_asks_the_controller_only_through_its_declared_contract(fixture_robot):
+    reference = adsmc.Sinusoid([0, 0], 0.3, 0.5)
+    observing = adsmc.simulate(fixture_robot, Observing(fixture_robot), reference, 0.1)
+    assert np.all(observing.d_hat == [1.0, 2.0]) and np.all(observing.gamma_hat == 0.5)
+    assert observing.d_true is not None
+    undeclared = adsmc.simulate(fixture_robot, Undeclared(fixture_robot), reference, 0.1)
+    assert undeclared.d_hat is None and undeclared.gamma_hat is None and undeclared.d_true is None
