@@ -1,16 +1,44 @@
-"""Shared fixtures: the bundled robots, a tree-shaped test URDF and the fixture's a_hat."""
+"""Shared fixtures: the bundled robots, a tree-shaped test URDF and the fixture's a_hat;
+and the command line run in this process (quick) or as the installed console script
+(a real subprocess, marked slow where it is used)."""
 
+import contextlib
+import io
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import adsmc
-from adsmc.robots import bundled_dir
-from adsmc.robots import read_robot_file
+from adsmc.cli import main
+from adsmc.robots import bundled_dir, read_robot_file
 
 DATA = Path(__file__).parent / "data"
 TREE_URDF = DATA / "tree_arm.urdf"
+ADSMC = Path(sys.executable).with_name("adsmc")  # the console script of this environment
+
+
+def run_cli(*args, cwd=None) -> subprocess.CompletedProcess:
+    """``adsmc ARGS`` in this process: its exit status, standard output and error."""
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        os.chdir(cwd or here)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main([str(arg) for arg in args])
+            except SystemExit as leaving:  # argparse's errors
+                code = leaving.code
+    finally:
+        os.chdir(here)
+    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
+
+
+def run_script(*args, cwd=None) -> subprocess.CompletedProcess:
+    """``adsmc ARGS`` as a subprocess of the installed console script."""
+    return subprocess.run([str(ADSMC), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=300)
 
 
 @pytest.fixture(scope="session")

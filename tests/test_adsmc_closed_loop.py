@@ -1,6 +1,6 @@
 """ADSMC's observer in closed loop, through its continuous-time form: the nominal model as
-plant plus a known injected lumped disturbance D(t), controller and plant integrated
-together by fixed-step RK4 (a minimal loop until the simulator exists).
+plant plus a known injected lumped disturbance D(t) (a matched d2), controller and plant
+integrated together by ``simulate(mode="continuous")``.
 
 Properties from the paper's proof: alpha' = D - D_hat (from (8)-(10)); D_hat -> D; and
 V1 = alpha^T alpha / 2 + (gamma - gamma_hat)^2 / (2 epsilon) of eq. (20) does not
@@ -14,43 +14,17 @@ import adsmc
 
 DT, DURATION = 2e-4, 1.5
 DELTA, EPSILON = 15.0, 10.0
-
-
-def reference(t):
-    omega = 2 * np.pi * 0.5
-    return 0.3 * np.sin(omega * t) * np.ones(2), 0.3 * omega * np.cos(omega * t) * np.ones(2), -0.3 * omega**2 * np.sin(omega * t) * np.ones(2)
+REFERENCE = adsmc.Sinusoid([0.0, 0.0], 0.3, 0.5)
 
 
 def closed_loop(robot, controller, disturbance):
-    """RK4 on (q, v, controller state) with v' = M^-1 (tau - n) + D(t); returns the
-    samples t, q, v, x, D, D_hat (robot with nq == nv)."""
-    n = robot.nv
-
-    def rhs(t, z):
-        q, v, x = z[:n], z[n : 2 * n], z[2 * n :]
-        out = controller.evaluate(t, x, q, v, *reference(t))
-        return np.concatenate([v, robot.forward_dynamics(q, v, out.tau) + disturbance(t), out.dx]), out.d_hat
-
-    q_d, v_d, _ = reference(0.0)
-    z = np.concatenate([q_d, v_d, controller.initial_state()])
-    rows = []
-    for k in range(int(round(DURATION / DT)) + 1):
-        t = k * DT
-        k1, d_hat = rhs(t, z)
-        rows.append((t, z.copy(), disturbance(t), d_hat))
-        k2 = rhs(t + DT / 2, z + DT / 2 * k1)[0]
-        k3 = rhs(t + DT / 2, z + DT / 2 * k2)[0]
-        k4 = rhs(t + DT, z + DT * k3)[0]
-        z = z + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    t, z, D, D_hat = (np.array(column) for column in zip(*rows))
-    return t, z[:, :n], z[:, n : 2 * n], z[:, 2 * n :], D, D_hat
-
-
-def alpha_of(robot, t, q, v, x):
-    """alpha = e + de - beta (9), recomputed from the recorded states."""
-    rows = [reference(s) for s in t]
-    q_d, v_d = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
-    return (q - q_d) + (v - v_d) - x[:, : robot.nv]
+    """The run under the lumped disturbance ``disturbance(t)``: samples t, alpha (from
+    (10): D_hat / (delta + gamma_hat)), gamma_hat, D, D_hat."""
+    result = adsmc.simulate(robot, controller, REFERENCE, DURATION, dt=DT, mode="continuous", rtol=1e-10, atol=1e-12,
+                            disturbance=adsmc.Disturbance(d2=lambda t, q, v: disturbance(t)))
+    np.testing.assert_array_equal(result.d_true, [disturbance(t) for t in result.t])  # the recorded D is the injected one
+    alpha = result.d_hat / (DELTA + result.gamma_hat[:, None])
+    return result.t, alpha, result.gamma_hat, result.d_true, result.d_hat
 
 
 CONSTANT = np.array([0.4, -0.25])  # [rad/s^2]
@@ -58,31 +32,26 @@ AMPLITUDE, OMEGA = np.array([0.5, 0.3]), 3.0  # sinusoidal D: amplitude [rad/s^2
 
 
 @pytest.fixture(scope="module")
-def constant_run(request):
-    robot = adsmc.load_robot("paper_2dof")
+def constant_run(fixture_robot):
     # start with alpha(0) = 2 D / delta along D, so that (4) holds from t = 0 with a finite gamma
-    controller = adsmc.ADSMC(robot, beta0=-2 * CONSTANT / DELTA)
-    return robot, controller, closed_loop(robot, controller, lambda t: CONSTANT)
+    return closed_loop(fixture_robot, adsmc.ADSMC(fixture_robot, beta0=-2 * CONSTANT / DELTA), lambda t: CONSTANT)
 
 
 @pytest.fixture(scope="module")
-def sinusoid_run():
-    robot = adsmc.load_robot("paper_2dof")
-    controller = adsmc.ADSMC(robot)
-    return robot, controller, closed_loop(robot, controller, lambda t: AMPLITUDE * np.sin(OMEGA * t))
+def sinusoid_run(fixture_robot):
+    return closed_loop(fixture_robot, adsmc.ADSMC(fixture_robot), lambda t: AMPLITUDE * np.sin(OMEGA * t))
 
 
 @pytest.mark.parametrize("run", ["constant_run", "sinusoid_run"])
 def test_alpha_dot_is_d_minus_d_hat(request, run):
-    robot, _, (t, q, v, x, D, D_hat) = request.getfixturevalue(run)
-    alpha = alpha_of(robot, t, q, v, x)
+    _, alpha, _, D, D_hat = request.getfixturevalue(run)
     alpha_dot = (alpha[2:] - alpha[:-2]) / (2 * DT)  # central difference, error O(DT^2)
     np.testing.assert_allclose(alpha_dot, (D - D_hat)[1:-1], atol=1e-5)
-    np.testing.assert_allclose(D_hat, (DELTA + x[:, -1:]) * alpha, rtol=1e-12)  # (10)
+    assert np.abs(D - D_hat).max() > 100 * 1e-5  # the tolerance is far below what is compared
 
 
 def test_d_hat_converges_to_a_constant_disturbance(constant_run):
-    _, _, (t, _, _, _, D, D_hat) = constant_run
+    t, _, _, D, D_hat = constant_run
     late = t >= 1.0
     size = np.linalg.norm(CONSTANT)
     # D - D_hat = alpha': a transient of rate >= delta, then the slow drift of alpha ~ D / (delta +
@@ -96,21 +65,19 @@ def test_d_hat_converges_to_a_constant_disturbance(constant_run):
 
 
 def test_d_hat_follows_a_sinusoidal_disturbance_within_its_rate_over_delta(sinusoid_run):
-    _, _, (t, _, _, x, D, D_hat) = sinusoid_run
+    t, _, gamma_hat, D, D_hat = sinusoid_run
     late = t >= 1.0
     # D - D_hat = alpha' is a first-order filter error of bandwidth delta + gamma_hat >= delta
     bound = AMPLITUDE * OMEGA / DELTA
     error = np.abs(D - D_hat)[late].max(axis=0)
     assert np.all(error <= bound), (error, bound)
-    assert np.all(error >= 0.5 * bound / (1 + x[-1, -1] / DELTA))  # and the bound is not loose
+    assert np.all(error >= 0.5 * bound / (1 + gamma_hat[-1] / DELTA))  # and the bound is not loose
 
 
 def test_v1_of_eq20_does_not_increase_under_assumption_4(constant_run):
-    robot, _, (t, q, v, x, D, _) = constant_run
-    alpha = alpha_of(robot, t, q, v, x)
+    t, alpha, gamma_hat, D, _ = constant_run
     norm_alpha = np.linalg.norm(alpha, axis=1)
     gamma = (np.linalg.norm(D, axis=1) / norm_alpha).max()  # the least gamma satisfying (4) on this run
-    gamma_hat = x[:, -1]
     V1 = 0.5 * norm_alpha**2 + (gamma - gamma_hat) ** 2 / (2 * EPSILON)
     assert np.diff(V1).max() <= 1e-12 * V1[0]
     # (22): V1' <= -delta ||alpha||^2, integrated by the trapezoidal rule

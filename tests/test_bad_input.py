@@ -8,9 +8,6 @@ references, simulate, the viewer, and the command line. Study definitions: test_
 """
 
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,15 +15,12 @@ import pytest
 import adsmc
 from adsmc.robots import read_robot_file
 
-from conftest import TREE_URDF
+from conftest import TREE_URDF, run_cli, run_script
 from test_adsmc import random_reference
 
 INERTIAL = '<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>'
 LIMIT = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
 VALID = 'name = "r"\ndescription = "a robot"\n[model]\nurdf = "r.urdf"\n'
-ADSMC = Path(sys.executable).with_name("adsmc")  # the console script of this environment
-
-
 def write(tmp_path, name, text):
     path = tmp_path / name
     path.write_text(text)
@@ -35,10 +29,6 @@ def write(tmp_path, name, text):
 
 def write_robot_file(tmp_path, text):
     return write(tmp_path, "r.toml", text)
-
-
-def run(*args, cwd=None):
-    return subprocess.run([str(ADSMC), *args], capture_output=True, text=True, cwd=cwd, timeout=120)
 
 
 @pytest.fixture
@@ -427,12 +417,23 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
 )
 def test_bad_command_lines_print_one_line_and_exit_2(args, message, tmp_path):
     """Our own messages are asserted whole; argparse's up to its version-dependent tail."""
-    result = run(*args, cwd=tmp_path)
+    result = run_cli(*args, cwd=tmp_path)
     assert result.returncode == 2
     assert result.stderr.startswith(message) and result.stderr.count("\n") == 1
     if not message.startswith(("adsmc: error: argument command", "adsmc: error: unrecognized", "adsmc: error: the following",
                                "adsmc: error: argument --controller")):
         assert result.stderr == message + "\n"
+    assert "Traceback" not in result.stdout + result.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("args", [["robots", "ur55"], ["frobnicate"], ["paper", "--duration", "abc"],
+                                  ["run", "paper_2dof", "--html", "/nonexistent-dir/a.html"]])
+def test_the_console_script_prints_one_line_and_exits_2(args, tmp_path):
+    """The installed command itself: one line on stderr, status 2, no traceback."""
+    result = run_script(*args, cwd=tmp_path)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and result.stderr.startswith("adsmc: error: ")
+    assert result.stderr == run_cli(*args, cwd=tmp_path).stderr
     assert "Traceback" not in result.stdout + result.stderr
 
 

@@ -8,15 +8,16 @@ import pytest
 
 from adsmc.studies.faults import FAULTS, GAMMA_MAX, fault_run, task_torque
 
-#: worst |e| after 1 s [rad] each fault may leave, with gamma_max set (README: measured)
+#: worst |e| after 1 s [rad] each fault may leave on each robot, with gamma_max set: 3 times
+#: the values measured by `python -m adsmc.studies.faults` (the README's table)
 ERROR_BOUND = {
-    "nominal": 1e-5,  # measured: fixture 1.9e-7, UR5 3.1e-6
-    "noise": 5e-4,  # 1.1e-4, 1.2e-4
-    "quantization": 3e-3,  # 7.1e-4, 1.0e-3
-    "delay": 2e-3,  # 4.7e-4, 4.8e-4
-    "model_error": 5e-3,  # 9.3e-4, 1.3e-3
-    "payload_change": 1e-2,  # 2.4e-3, 3.5e-3
-    "ten_minutes": 1e-5,  # 1.9e-7, 3.1e-6
+    "nominal": {"paper_2dof": 5.5e-7, "ur5": 9.3e-6},  # measured 1.86e-7, 3.13e-6
+    "noise": {"paper_2dof": 3.3e-4, "ur5": 3.6e-4},  # 1.13e-4, 1.21e-4
+    "quantization": {"paper_2dof": 2.1e-3, "ur5": 3.0e-3},  # 7.07e-4, 1.03e-3
+    "delay": {"paper_2dof": 1.4e-3, "ur5": 1.4e-3},  # 4.72e-4, 4.78e-4
+    "model_error": {"paper_2dof": 2.7e-3, "ur5": 3.9e-3},  # 9.31e-4, 1.3e-3
+    "payload_change": {"paper_2dof": 7.1e-3, "ur5": 1.0e-2},  # 2.38e-3, 3.45e-3
+    "ten_minutes": {"paper_2dof": 5.5e-7, "ur5": 9.3e-6},  # 1.86e-7, 3.13e-6
 }
 
 
@@ -39,7 +40,7 @@ def test_the_controller_survives_the_fault(request, robot_name, fault):
         assert np.all(np.abs(result.tau) <= 0.5 * task_torque(robot) * (1 + 1e-12))
         assert late.max() > 0.1
     else:
-        assert late.max() < ERROR_BOUND[fault]
+        assert late.max() < ERROR_BOUND[fault][robot.name]
 
 
 @pytest.mark.parametrize("robot_name", ["fixture_robot", "ur5"])

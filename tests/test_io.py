@@ -77,6 +77,7 @@ def outputs_in(folder: Path) -> list[Path]:
 # after 2, 4 and 6 of the 9 outputs the next one is 0.6-1 s away (measured; a run's PNG, HTML
 # and the JSON come 2-60 ms apart), so the signal lands before it unless this test is held off
 # the CPU that long
+@pytest.mark.slow
 @pytest.mark.parametrize("written", [0, 2, 4, 6])
 def test_an_interrupted_adsmc_paper_leaves_only_whole_files(tmp_path, signum, written):
     """Interrupted as soon as it has written ``written`` of its 9 outputs (0: before the

@@ -126,10 +126,20 @@ def test_models_never_parse_files():
             assert "open(" not in source and "read_text" not in source, name
 
 
+#: the public names of the release before this layout: each is still importable from adsmc
+EARLIER_NAMES = (
+    "ADSMC AdsmcError ClassicSMC ComputedTorque Controller Disturbance Dynamics Friction GainError InputError "
+    "MissingDependencyError ModelError MultiSine NotPositiveDefiniteError OutputError PaperTwoDof Quintic Reference "
+    "Result RobotDynamics RobotFileError RobotNotFoundError Sensor SimulationError Sinusoid Spline Study StudyError "
+    "SweepResult TrajectoryError UnknownRobotError bundled_robots load_robot paper_disturbance simulate sweep"
+).split()
+
+
 def test_every_public_name_is_importable_from_adsmc():
     for name in adsmc.__all__:
         assert getattr(adsmc, name) is not None
     assert adsmc.__all__ == sorted(adsmc.__all__)
+    assert set(EARLIER_NAMES) <= set(adsmc.__all__)
 
 
 def repository_text_files():

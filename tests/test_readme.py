@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 
@@ -16,6 +18,7 @@ def block_after(marker: str) -> str:
     return match.group(1)
 
 
+@pytest.mark.slow
 def test_snippet_prints_what_the_readme_shows(tmp_path):
     result = subprocess.run([sys.executable, "-c", block_after("snippet")], cwd=tmp_path, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr

@@ -1,4 +1,4 @@
-"""Monte Carlo studies (adsmc.sweep): the same table on any executor, failures recorded,
+"""Monte Carlo studies (adsmc.studies.sweeps): the same table on any executor, failures recorded,
 interrupted studies resumed, sampled parameters physically valid, bad studies refused."""
 
 import re
@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 import adsmc
+from adsmc.paper import table1
 from adsmc.studies.sweeps import Study, dask_executor, sweep
 from adsmc.studies.sweeps.sampling import base_scenario, draw, sample_scenario
-from adsmc.paper import table1
+
+from conftest import run_cli
 
 SMALL = Study.default("PaperTwoDof", duration=0.5)
 
@@ -61,6 +63,7 @@ sweep(Study.default("PaperTwoDof", duration=1.0), 40, seed=5, out=sys.argv[1], w
 """
 
 
+@pytest.mark.slow
 def test_an_interrupted_study_resumes_to_the_uninterrupted_table(tmp_path):
     partial = tmp_path / "partial.csv"
     owner = subprocess.Popen([sys.executable, "-c", INTERRUPTED, str(partial)], stderr=subprocess.PIPE, text=True)
@@ -170,13 +173,12 @@ def test_a_study_file_is_data_and_checked(tmp_path):
 
 def test_the_command_prints_the_summary_and_refuses_bad_values(tmp_path):
     out = tmp_path / "s.csv"
-    command = [sys.executable, "-m", "adsmc.cli", "sweep", "PaperTwoDof", "--samples", "2", "--duration", "0.3",
-               "--workers", "1", "--out", str(out)]
-    result = subprocess.run(command, capture_output=True, text=True)
+    command = ["sweep", "PaperTwoDof", "--samples", "2", "--duration", "0.3", "--workers", "1", "--out", out]
+    result = run_cli(*command)
     assert result.returncode == 0, result.stderr
     assert "ADSMC below SMC on base_yaw: 100.0 % of 2 samples" in result.stdout
     assert out.read_text().startswith("# adsmc sweep ")
     for bad, message in ((["--samples", "0"], "argument --samples: expected an integer >= 1, got '0'"),
                          (["--controllers", "adsmc,pid"], "study controllers must be distinct names among adsmc, smc, ctc")):
-        result = subprocess.run(command + bad, capture_output=True, text=True)
+        result = run_cli(*command, *bad)
         assert result.returncode == 2 and len(result.stderr.splitlines()) == 1 and message in result.stderr

@@ -20,6 +20,8 @@ import adsmc
 import adsmc.viz
 from adsmc.viz.scene import RobotScene, frames_of
 
+from conftest import run_cli
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs Debian's chromium)")
 
@@ -78,6 +80,7 @@ def render(browser, path: Path, t: float) -> np.ndarray:
     return image
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ur5", "paper_2dof"])
 def test_the_exported_page_draws_the_robot_and_moves_it(browser, runs, name):
     page = open_page(browser, runs[name], 1.0)
@@ -95,6 +98,7 @@ def test_the_exported_page_draws_the_robot_and_moves_it(browser, runs, name):
     assert differing(at_start, at_peak) > 0.005
 
 
+@pytest.mark.slow
 def test_the_same_file_renders_the_same_image(browser, runs):
     first, second = (render(browser, runs["ur5"], 1.0) for _ in range(2))
     assert differing(first, second) < 0.001
@@ -107,6 +111,7 @@ def test_the_same_run_exports_the_same_bytes(fixture_robot, tmp_path):
     assert first == second  # meshcat's random UUIDs are renumbered
 
 
+@pytest.mark.slow
 def test_the_page_fetches_nothing_and_references_no_web_resource(browser, runs):
     requests = []
     open_page(browser, runs["ur5"], 0.0, requests).close()
@@ -166,6 +171,7 @@ def gone_within(pid: int, seconds: float = 10.0) -> bool:
     return not alive(pid)
 
 
+@pytest.mark.slow
 def test_the_live_server_listens_on_loopback_and_the_browser_receives_the_robot(browser, ur5):
     reference = adsmc.Sinusoid(ur5.home, 0.5, 0.25, robot=ur5)
     frames = frames_of(ur5, adsmc.simulate(ur5, adsmc.ComputedTorque(ur5), reference, 1.0))
@@ -223,6 +229,7 @@ def exit_code(owner: subprocess.Popen, tmp_path, seconds: float = 30.0) -> int:
         pytest.fail(f"still running {seconds:g} s after it was asked to stop:\n{(tmp_path / 'stderr.txt').read_text()}")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wait", [False, True], ids=["playing", "waiting for a browser"])
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL])
 def test_no_server_outlives_the_process_that_started_it(signum, wait, tmp_path):
@@ -257,13 +264,13 @@ def test_a_robot_without_geometry_or_of_another_size_is_refused(ur5, fixture_rob
 
 
 def test_run_writes_one_page_per_controller(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "adsmc.cli", "run", "paper_2dof", "--duration", "0.5", "--controller", "all",
-                             "--html", str(tmp_path / "arm.html")], capture_output=True, text=True)
+    result = run_cli("run", "paper_2dof", "--duration", "0.5", "--controller", "all", "--html", tmp_path / "arm.html")
     assert result.returncode == 0, result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["arm_adsmc.html", "arm_ctc.html", "arm_smc.html"]
     assert "<title>ClassicSMC on paper_2dof</title>" in (tmp_path / "arm_smc.html").read_text()
 
 
+@pytest.mark.slow
 def test_run_view_serves_the_robot_live_until_sigterm(browser):
     command = [sys.executable, "-m", "adsmc.cli", "run", "paper_2dof", "--duration", "1", "--controller", "adsmc", "--view"]
     owner = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
@@ -299,6 +306,7 @@ def test_run_view_serves_the_robot_live_until_sigterm(browser):
         owner.wait()
 
 
+@pytest.mark.slow
 def test_a_server_that_dies_during_playback_is_an_error_not_a_hang(tmp_path):
     owner = start_show(tmp_path)
     try:
