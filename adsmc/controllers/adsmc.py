@@ -169,6 +169,7 @@ class ADSMC(Controller):
         """The state array (:mod:`adsmc.controllers.adsmc_state`) with the gains filled in;
         the state attributes are views into it. numba loads only for the compiled backend."""
         self._state = state = State(self.dynamics.nv, self.dynamics.nq)
+        self._work = state.work  # the array the compiled step reads, one lookup away
         state["epsilon"], state["leakage"] = self.epsilon, self.leakage
         state["gamma_max"] = math.inf if self.gamma_max is None else self.gamma_max
         state["sign"] = float(self.switching == "sign")
@@ -233,7 +234,7 @@ class ADSMC(Controller):
         reference."""
         if self._kernel is not None and isinstance(t, float):  # an int or a bool takes the checked path
             try:
-                status = self._kernel(t, q, v, q_d, v_d, a_d, self._state.work)
+                status = self._kernel(t, q, v, q_d, v_d, a_d, self._work)
             except TypeError:  # not float64 vectors: the checked path converts or refuses them
                 status = None
             if status == 0:  # adsmc_kernel.OK: the torque will be finite (adsmc_kernel.SAFE)
