@@ -167,3 +167,31 @@ def test_the_paper_notes_exist_with_every_section_cited():
         cited.update(re.findall(r'paper-notes\.md(?:\]\([^)]*\))?,? "([^"]+)"', text))
     assert cited, "nothing cites docs/paper-notes.md by section"
     assert cited <= sections, f"cited sections that do not exist: {sorted(cited - sections)}"
+
+
+def public_callables():
+    import adsmc.viz
+
+    yield from (adsmc.load_robot, adsmc.bundled_robots, adsmc.simulate, adsmc.sweep, adsmc.paper_scenario,
+                adsmc.robot_scenario, adsmc.paper_disturbance, adsmc.viz.export_html)
+    yield from (adsmc.Scenario.run, adsmc.Scenario.controller, adsmc.Result.metrics, adsmc.Study.from_file,
+                adsmc.Controller.compute, adsmc.Controller.evaluate, adsmc.ADSMC.compute, adsmc.Reference.sample,
+                adsmc.RobotDynamics.with_payload, adsmc.RobotDynamics.with_inertials, adsmc.PaperTwoDof.m11)
+    yield from (getattr(adsmc.Dynamics, name) for name in ("mass_matrix", "nonlinear_effects", "gravity", "coriolis_matrix",
+                                                            "inverse_dynamics", "forward_dynamics", "difference", "integrate"))
+
+
+@pytest.mark.parametrize("function", list(public_callables()), ids=lambda f: f.__qualname__)
+def test_the_public_api_documents_what_it_returns(function):
+    import inspect
+
+    doc = inspect.getdoc(function)
+    assert "Returns\n-------" in doc, function.__qualname__
+
+
+@pytest.mark.parametrize("kind", ["ADSMC", "ClassicSMC", "ComputedTorque", "PaperTwoDof", "Scenario", "Sensor", "Study",
+                                  "Sinusoid", "RigidBodyPlant"])
+def test_the_public_classes_document_what_they_refuse(kind):
+    import inspect
+
+    assert "Raises\n------" in inspect.getdoc(getattr(adsmc, kind)), kind

@@ -231,7 +231,20 @@ class ADSMC(Controller):
         """Torque (18) [N·m] at time ``t`` [s], after advancing (beta, gamma_hat) from the
         previous call's time (module doc). A float time and float64 vectors take the compiled
         step; anything else (lists, other dtypes) is checked and converted, then takes the
-        reference."""
+        reference.
+
+        Returns
+        -------
+        numpy.ndarray
+            The (saturated) joint torque [N·m], shape (nv,).
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        AdsmcError
+            ``t`` is earlier than the previous call's, or the torque is not finite.
+        """
         if self._kernel is not None and isinstance(t, float):  # an int or a bool takes the checked path
             try:
                 status = self._kernel(t, q, v, q_d, v_d, a_d, self._work)

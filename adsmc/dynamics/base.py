@@ -50,26 +50,92 @@ class Dynamics(ABC):
     # -- dynamics ----------------------------------------------------------------------
     @abstractmethod
     def mass_matrix(self, q) -> np.ndarray:
-        """Joint-space inertia matrix M(q), symmetric, shape (nv, nv) [kg·m^2, kg]."""
+        """Joint-space inertia matrix M(q).
+
+        Returns
+        -------
+        numpy.ndarray
+            Symmetric, shape (nv, nv) [kg·m^2, kg].
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        """
 
     @abstractmethod
     def nonlinear_effects(self, q, v) -> np.ndarray:
-        """n(q, v) = C(q, v) v + G(q), shape (nv,) [N·m]."""
+        """Nonlinear effects n(q, v) = C(q, v) v + G(q).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nv,) [N·m].
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        """
 
     @abstractmethod
     def gravity(self, q) -> np.ndarray:
-        """Generalized gravity G(q), shape (nv,) [N·m]."""
+        """Generalized gravity G(q).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nv,) [N·m].
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        """
 
     @abstractmethod
     def coriolis_matrix(self, q, v) -> np.ndarray:
-        """A Coriolis matrix C(q, v) with C v = n(q, v) - G(q), shape (nv, nv)."""
+        """A Coriolis matrix C(q, v), with C v = n(q, v) - G(q) and dM/dt - 2C skew-symmetric.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nv, nv) [N·m·s].
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        """
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
-        """tau = M(q) a + n(q, v) [N·m]."""
+        """Inverse dynamics, tau = M(q) a + n(q, v) (Pinocchio's RNEA for a URDF).
+
+        Returns
+        -------
+        numpy.ndarray
+            The joint torque, shape (nv,) [N·m].
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        """
         return self.inverse_dynamics_unchecked(self._q(q), self._v(v), self._v(a, "a"))
 
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
-        """a = M(q)^-1 (tau - n(q, v)) [rad/s^2]."""
+        """Forward dynamics, a = M(q)^-1 (tau - n(q, v)) (Pinocchio's ABA for a URDF).
+
+        Returns
+        -------
+        numpy.ndarray
+            The joint acceleration, shape (nv,) [rad/s^2, m/s^2].
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        """
         return self.forward_dynamics_unchecked(self._q(q), self._v(v), self._v(tau, "tau"))
 
     # -- hot-loop variants: no argument checks (callers have checked) -----------------
@@ -88,10 +154,28 @@ class Dynamics(ABC):
     # -- configuration space ---------------------------------------------------------
     @abstractmethod
     def neutral(self) -> np.ndarray:
-        """The neutral configuration (all joint angles zero), shape (nq,)."""
+        """The neutral configuration (all joint angles zero).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nq,).
+        """
 
     def difference(self, q0, q1) -> np.ndarray:
-        """Tangent vector that moves q0 to q1 in unit time, q1 (-) q0, shape (nv,)."""
+        """The tangent vector that moves q0 to q1 in unit time, q1 (-) q0 (on the circle
+        for a continuous joint).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nv,).
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        """
         return self.difference_unchecked(self._q(q0, "q0"), self._q(q1, "q1"))
 
     def tangent_layout(self) -> np.ndarray | None:
@@ -108,7 +192,18 @@ class Dynamics(ABC):
 
     @abstractmethod
     def integrate(self, q, v) -> np.ndarray:
-        """Configuration reached from q moving with velocity v for unit time, q (+) v."""
+        """The configuration reached from q moving with velocity v for unit time, q (+) v.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nq,).
+
+        Raises
+        ------
+        InputError
+            An argument has the wrong shape or is not finite.
+        """
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name!r}: nq={self.nq}, nv={self.nv}>"

@@ -103,7 +103,17 @@ class RobotDynamics(Dynamics):
 
     def with_payload(self, mass: float, frame: str | None = None, radius: float = 0.02) -> "RobotDynamics":
         """A copy of this robot carrying a solid sphere of ``mass`` [kg] and ``radius`` [m]
-        centred on ``frame`` (default: the model's last frame, the end effector)."""
+        centred on ``frame`` (default: the model's last frame, the end effector).
+
+        Returns
+        -------
+        RobotDynamics
+
+        Raises
+        ------
+        InputError
+            ``mass`` or ``radius`` is not a number > 0, or the frame is not in the model.
+        """
         mass, radius = number("payload mass", mass, POSITIVE, "kg"), number("payload radius", radius, POSITIVE, "m")
         model = pin.Model(self.model)
         name = self.last_frame if frame is None else frame
@@ -120,7 +130,17 @@ class RobotDynamics(Dynamics):
         has its mass scaled by ``mass_factors[i]`` and its rotational inertia about its
         centre of mass by ``inertia_factors[i]`` (each > 0; the centre of mass stays).
         Scaling by positive numbers keeps every body physically consistent: mass > 0, the
-        inertia positive definite and within the triangle inequalities."""
+        inertia positive definite and within the triangle inequalities.
+
+        Returns
+        -------
+        RobotDynamics
+
+        Raises
+        ------
+        InputError
+            A factor is not > 0, or the robot has a joint of more than one degree of freedom.
+        """
         factors = [per_joint(name, value, self.nv) for name, value in
                    (("mass_factors", mass_factors), ("inertia_factors", inertia_factors))]
         if len(self.model.joints) - 1 != self.nv:
@@ -145,7 +165,13 @@ class RobotDynamics(Dynamics):
     def random_configuration(self, rng=None) -> np.ndarray:
         """A configuration drawn uniformly within the position limits (clipped to ±pi for
         revolute joints, whose limits are often ±2pi); continuous joints get a uniform
-        angle. ``rng``: a seed or ``numpy.random.Generator``."""
+        angle. ``rng``: a seed or ``numpy.random.Generator``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nq,).
+        """
         rng = np.random.default_rng(rng)
         low, high = np.full(self.nv, -np.pi), np.full(self.nv, np.pi)
         for joint in self.model.joints[1:]:

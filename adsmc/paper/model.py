@@ -97,7 +97,13 @@ class PaperTwoDof(Dynamics):
         return m11, dm11
 
     def m11(self, q2: float) -> float:
-        """m11(q2) of this form [kg·m^2]."""
+        """m11(q2) of this form.
+
+        Returns
+        -------
+        float
+            [kg·m^2]; negative where eq. (28) is not positive definite.
+        """
         return self._m11_and_derivative(float(q2), self._mass_swapped)[0]
 
     def _checked_m11(self, q2: float) -> float:
@@ -115,7 +121,17 @@ class PaperTwoDof(Dynamics):
         return self._m11_and_derivative(q2, self._coriolis_swapped)[1]
 
     def is_positive_definite(self, q) -> bool:
-        """Whether M(q) is positive definite."""
+        """Whether M(q) is positive definite.
+
+        Returns
+        -------
+        bool
+
+        Raises
+        ------
+        InputError
+            ``q`` is not 2 finite numbers.
+        """
         q = self._q(q)
         return bool(self.m11(q[1]) > 0 and self.a[5] > 0)
 

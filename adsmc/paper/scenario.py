@@ -67,6 +67,11 @@ def paper_scenario(model, duration: float = DURATION, plant=None, dt: float = 1e
     Scenario
         q_d = (sin t, sin t), q(0) = (0.05, 0.1), v(0) = 0, the paper's d1 and d2, sensor
         v = x2, and classic SMC's f_half in :attr:`Scenario.gains`.
+
+    Raises
+    ------
+    InputError
+        ``model`` is not a 2-DOF Dynamics, or a bad ``duration`` or ``dt``.
     """
     reference = paper_reference()
     return Scenario(

@@ -23,7 +23,13 @@ __all__ = ["bundled_robots", "load_robot"]
 
 
 def bundled_robots() -> tuple[str, ...]:
-    """Names of the robots that ship with adsmc (one ``robots/*.toml`` each)."""
+    """Names of the robots that ship with adsmc (one ``robots/*.toml`` each).
+
+    Returns
+    -------
+    tuple of str
+        Sorted.
+    """
     return tuple(sorted(path.stem for path in bundled_dir("robots").glob("*.toml")))
 
 

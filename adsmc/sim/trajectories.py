@@ -48,7 +48,13 @@ class Reference(ABC):
         """(dq, dq', dq'') at times ``t`` (shape (N,)), each of shape (N, nv)."""
 
     def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q_d, v_d, a_d) at every time in ``times`` [s]: shapes (N, nq), (N, nv), (N, nv)."""
+        """(q_d, v_d, a_d) at every time in ``times`` [s].
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Shapes (N, nq), (N, nv), (N, nv) [rad, rad/s, rad/s^2].
+        """
         times = np.atleast_1d(np.asarray(times, dtype=float))
         dq, v, a = self._offset(times)
         if self.robot is None or self.robot.nq == self.robot.nv:  # a vector space
@@ -63,7 +69,13 @@ class Reference(ABC):
 
     def check_limits(self, robot, times) -> None:
         """Refuse the reference if q_d leaves a joint's position limits at any of ``times``
-        (continuous joints have none)."""
+        (continuous joints have none).
+
+        Raises
+        ------
+        TrajectoryError
+            Naming the joint, its limits, the time and q_d there.
+        """
         layout = robot.tangent_layout()
         q_d = self.sample(times)[0]
         times = np.atleast_1d(times)
@@ -84,8 +96,20 @@ class Reference(ABC):
 class Sinusoid(Reference):
     """``q_d(t) = center (+) amplitude sin(2 pi frequency t + phase)``.
 
-    center : configuration [rad, m] (length nq); amplitude [rad, m], frequency [Hz] and
-    phase [rad] a number or one per joint.
+    Parameters
+    ----------
+    center : vector
+        Configuration [rad, m] (length nq).
+    amplitude, frequency, phase : number or one per joint
+        [rad, m], [Hz] (>= 0) and [rad].
+    robot : Dynamics, optional
+        Needed for continuous joints (nq != nv): the offset is applied on the circle.
+
+    Raises
+    ------
+    TrajectoryError
+        An argument is malformed (the message names it), or, with ``robot``, the
+        reference's size is not the robot's.
     """
 
     def __init__(self, center, amplitude, frequency, phase=0.0, robot=None):
@@ -105,7 +129,14 @@ class Sinusoid(Reference):
 
 class MultiSine(Reference):
     """A sum of sinusoids about ``center``: ``components`` is a list of
-    ``(amplitude, frequency, phase)`` triples, each entry a number or one per joint."""
+    ``(amplitude, frequency, phase)`` triples, each entry a number or one per joint.
+
+    Raises
+    ------
+    TrajectoryError
+        An argument is malformed (the message names it), or, with ``robot``, the
+        reference's size is not the robot's.
+    """
 
     def __init__(self, center, components, robot=None):
         self.origin = _configuration("center", center)
@@ -123,7 +154,14 @@ class MultiSine(Reference):
 class Quintic(Reference):
     """Point to point from ``start`` to ``goal`` (configurations) in ``duration`` [s] with
     zero velocity and acceleration at both ends (the minimum-jerk quintic); holds ``goal``
-    afterwards and ``start`` before t = 0."""
+    afterwards and ``start`` before t = 0.
+
+    Raises
+    ------
+    TrajectoryError
+        An argument is malformed (the message names it), or, with ``robot``, the
+        reference's size is not the robot's.
+    """
 
     def __init__(self, start, goal, duration, robot=None):
         self.origin = _configuration("start", start)
@@ -146,7 +184,14 @@ class Quintic(Reference):
 class Spline(Reference):
     """A C2 cubic spline (scipy ``CubicSpline``, clamped: zero velocity at both ends)
     through ``waypoints`` (configurations, one row each) at increasing ``times`` [s];
-    holds the end points outside [times[0], times[-1]]."""
+    holds the end points outside [times[0], times[-1]].
+
+    Raises
+    ------
+    TrajectoryError
+        An argument is malformed (the message names it), or, with ``robot``, the
+        reference's size is not the robot's.
+    """
 
     def __init__(self, times, waypoints, robot=None):
         times = np.asarray(times, dtype=float)

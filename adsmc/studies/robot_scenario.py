@@ -31,6 +31,12 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Sc
     -------
     Scenario
         Its :attr:`Scenario.description` says what the plant has that the model has not.
+
+    Raises
+    ------
+    InputError
+        The table's values do not fit the robot (a per-joint list of another length, an
+        unknown payload frame), or the reference leaves the joint limits (TrajectoryError).
     """
     table = getattr(robot, "scenario", {})
     reference = home_sinusoid(robot, table.get("amplitude", AMPLITUDE), table.get("frequency", FREQUENCY))

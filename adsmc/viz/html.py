@@ -93,6 +93,19 @@ def export_html(robot, result, path, fps: float = 30.0, ghost: bool = True, end_
     autoplay : start playing on load (then two renders may differ); default paused at t = 0.
     loop : repeat the animation.
     title : the page's title (default "<controller> on <robot>").
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Raises
+    ------
+    InputError
+        A bad option, a robot without a URDF or of another size than the run, a mesh that
+        cannot be read.
+    OutputError
+        ``path`` cannot be written (checked before the work).
     """
     check_flags(ghost=ghost, end_effector_path=end_effector_path, autoplay=autoplay, loop=loop)
     frames = frames_of(robot, result, fps)

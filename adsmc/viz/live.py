@@ -46,6 +46,11 @@ class Viewer:
 
     ``url`` is the page to open; ``visualizer`` the ``meshcat.Visualizer`` client;
     ``process`` the server process.
+
+    Raises
+    ------
+    ViewerError
+        The server did not start within :data:`START_TIMEOUT` seconds.
     """
 
     def __init__(self):
@@ -143,6 +148,13 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     ``speed`` times real time, ``fps`` frames per second, once or (``loop``) until
     Ctrl-C. The server stops on return, Ctrl-C and SIGTERM; Ctrl-C then returns
     normally, SIGTERM raises ``SystemExit(128 + SIGTERM)``.
+
+    Raises
+    ------
+    InputError
+        A bad option, or a robot without a URDF or of another size than the run.
+    ViewerError
+        The meshcat server did not start, or stopped answering.
     """
     speed = number("speed", speed, POSITIVE)
     check_flags(loop=loop, ghost=ghost, end_effector_path=end_effector_path, open_browser=open_browser, wait=wait)
