@@ -1,5 +1,8 @@
 """The compiled ADSMC step (adsmc.controllers.adsmc_kernel) against the numpy reference."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -91,3 +94,32 @@ def test_the_compiled_backend_is_the_default_where_it_applies(fixture_robot):
 @pytest.fixture
 def paper():
     return adsmc.PaperTwoDof()
+
+
+NUMPY_ONLY = """
+import sys, numpy as np, adsmc
+robot = adsmc.load_robot("paper_2dof")
+controller = adsmc.ADSMC(robot, backend="numpy")
+for k in range(3):
+    controller.compute(k * 1e-3, *np.zeros((5, 2)))
+print("numba" in sys.modules)
+"""
+
+
+@pytest.mark.slow
+def test_the_numpy_reference_imports_no_numba():
+    """A fresh process running the reference backend never loads numba."""
+    out = subprocess.run([sys.executable, "-c", NUMPY_ONLY], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
+
+
+def test_the_state_layout_is_declared_once():
+    """The kernel's offsets are derived from adsmc_state's two tuples, and a view of the
+    controller is the block the kernel writes."""
+    from adsmc.controllers import adsmc_kernel, adsmc_state
+
+    assert adsmc_kernel._BETA == adsmc_state.BLOCKS.index("beta") and adsmc_kernel._GAMMA == adsmc_state.SCALARS.index("gamma")
+    controller = adsmc.ADSMC(adsmc.PaperTwoDof(), beta0=[0.25, -0.5], gamma0=0.75)
+    start = adsmc_state.block_start("beta", 2)
+    assert controller._state.work[start: start + 2].tolist() == [0.25, -0.5]
+    assert controller._state.work[adsmc_state.SCALARS.index("gamma")] == 0.75

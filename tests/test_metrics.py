@@ -41,7 +41,10 @@ def test_settling_never_and_absolute_bands():
     assert result.metrics(band={"absolute": 0.6})["settling_time"].tolist() == [0.0, 0.0]
     with pytest.raises(adsmc.InputError) as caught:
         result.metrics(band=1.5)
-    assert str(caught.value) == "band must be a fraction in (0, 1) of the reference's peak |q_d|, got 1.5"
+    assert str(caught.value) == "band (a fraction of the reference's peak |q_d|) must be a number in (0, 1), got 1.5"
+    for bad in (True, "0.04", {"absolute": -1.0}, {"relative": 0.1}):
+        with pytest.raises(adsmc.InputError, match="^band"):
+            result.metrics(band=bad)
 
 
 def test_figure_of_a_run_has_the_papers_panels(tmp_path, fixture_robot):

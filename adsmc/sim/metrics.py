@@ -17,9 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import Bound, number, per_joint
 from ..errors import InputError
 
 __all__ = ["metrics", "settling_time"]
+
+FRACTION = Bound(0.0, 1.0, low_open=True, high_open=True)
 
 
 def settling_time(t: np.ndarray, error: np.ndarray, band: np.ndarray) -> np.ndarray:
@@ -40,13 +43,10 @@ def _band(result, band) -> np.ndarray:
     if isinstance(band, dict):
         if set(band) != {"absolute"}:
             raise InputError(f"band must be a fraction of the peak reference or {{'absolute': values}}, got {band!r}")
-        values = np.broadcast_to(np.asarray(band["absolute"], dtype=float), (result.e.shape[1],))
+        values = per_joint("band['absolute']", band["absolute"], result.e.shape[1], unit="rad")
     else:
-        if not (isinstance(band, (int, float)) and 0 < band < 1):
-            raise InputError(f"band must be a fraction in (0, 1) of the reference's peak |q_d|, got {band!r}")
-        peak = np.abs(result.q_d_offset).max(axis=0)
-        values = band * peak
-    if not np.all(np.isfinite(values) & (values > 0)):
+        values = number("band (a fraction of the reference's peak |q_d|)", band, FRACTION) * np.abs(result.q_d_offset).max(axis=0)
+    if not np.all(values > 0):
         raise InputError(f"the settling band must be > 0 on every joint, got {values.tolist()}")
     return values
 

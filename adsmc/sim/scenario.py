@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, instance, integer, number
+from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, instance, integer, number, text
 from ..controllers import CONTROLLERS
 from ..controllers.base import Controller
 from ..controllers.limits import torque_limits
@@ -148,8 +148,7 @@ class Scenario:
         if not isinstance(self.gains, dict) or any(name not in CONTROLLERS or not isinstance(values, dict)
                                                    for name, values in self.gains.items()):
             raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}) to dicts of gains, got {self.gains!r}")
-        if not isinstance(self.description, str):
-            raise InputError(f"description must be a string, got {self.description!r}")
+        text("description", self.description)
 
     @staticmethod
     def _plant_dynamics(name, plant) -> Dynamics:

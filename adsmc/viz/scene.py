@@ -22,7 +22,7 @@ import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import loadMesh
 
-from ..checks import Bound, flag, number
+from ..checks import Bound, flag, instance, number
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError
 
@@ -102,8 +102,7 @@ class Frames:
 
 def frames_of(robot: RobotDynamics, result, fps: float = 30.0) -> Frames:
     """The run ``result`` of ``robot``, one sample per display frame (the nearest recorded one)."""
-    if not isinstance(robot, RobotDynamics):
-        raise InputError(f"robot must be an adsmc RobotDynamics (adsmc.load_robot), got {type(robot).__name__}")
+    instance("robot", robot, RobotDynamics, "an adsmc RobotDynamics (adsmc.load_robot)")
     if robot.urdf_path is None:
         raise InputError(f"robot {robot.name!r} has no URDF, so no geometry to show")
     for name in ("t", "q", "q_d"):
