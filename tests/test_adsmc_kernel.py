@@ -1,7 +1,9 @@
 """The compiled ADSMC step (adsmc.controllers.adsmc_kernel) against the numpy reference."""
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -113,13 +115,50 @@ def test_the_numpy_reference_imports_no_numba():
     assert out.strip() == "False"
 
 
-def test_the_state_layout_is_declared_once():
-    """The kernel's offsets are derived from adsmc_state's two tuples, and a view of the
-    controller is the block the kernel writes."""
-    from adsmc.controllers import adsmc_kernel, adsmc_state
+def test_the_compiled_step_writes_where_the_controller_reads():
+    """The kernel and the controller share adsmc_state's one layout: what the compiled step
+    writes (alpha of (9), its observer time) is what the controller's views show."""
+    from adsmc.controllers import adsmc_state
 
-    assert adsmc_kernel._BETA == adsmc_state.BLOCKS.index("beta") and adsmc_kernel._GAMMA == adsmc_state.SCALARS.index("gamma")
-    controller = adsmc.ADSMC(adsmc.PaperTwoDof(), beta0=[0.25, -0.5], gamma0=0.75)
-    start = adsmc_state.block_start("beta", 2)
-    assert controller._state.work[start: start + 2].tolist() == [0.25, -0.5]
-    assert controller._state.work[adsmc_state.SCALARS.index("gamma")] == 0.75
+    controller = adsmc.ADSMC(adsmc.PaperTwoDof(), beta0=[0.25, -0.5], gamma0=0.75, backend="numba")
+    q, v, q_d, v_d, a_d = np.array([[0.3, 0.1], [1.0, -2.0], [0.1, 0.2], [0.5, 0.5], [0.0, 0.0]])
+    controller.compute(0.125, q, v, q_d, v_d, a_d)
+    np.testing.assert_allclose(controller.alpha, (q - q_d) + (v - v_d) - [0.25, -0.5], rtol=1e-15)
+    assert controller._state["last_t"] == 0.125 and controller.gamma_hat == 0.75
+    start = adsmc_state.block_start("d_hat", 2)
+    np.testing.assert_array_equal(controller._state.work[start: start + 2], controller.d_hat)
+
+
+GAMMA_AFTER_STEPS = """
+import numpy as np, adsmc
+paper, rng = adsmc.PaperTwoDof(), np.random.default_rng(1)
+calls = [rng.uniform(-0.5, 0.5, (5, 2)) for _ in range(20)]
+for backend in ("numba", "numpy"):
+    controller = adsmc.ADSMC(paper, backend=backend)
+    for k, call in enumerate(calls):
+        controller.compute(k * 1e-3, *call)
+    print(repr(controller.gamma_hat))
+"""
+
+
+@pytest.mark.slow
+def test_a_changed_observer_update_is_compiled_anew_despite_the_cache(tmp_path):
+    """numba's cache follows adsmc_kernel.py only; editing the observer update it compiles
+    in (adsmc_hold.py) must not leave a stale step behind."""
+    import shutil
+
+    package = tmp_path / "adsmc"
+    shutil.copytree(Path(adsmc.__file__).parent, package, ignore=shutil.ignore_patterns("__pycache__"))
+
+    def gammas():
+        run = subprocess.run([sys.executable, "-c", GAMMA_AFTER_STEPS], capture_output=True, text=True, check=True, cwd=tmp_path,
+                             env={**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache")})
+        return [float(x) for x in run.stdout.split()]
+
+    first = gammas()  # compiles and caches
+    assert first[0] == pytest.approx(first[1], rel=1e-12)
+    hold = package / "controllers" / "adsmc_hold.py"
+    hold.write_text(hold.read_text().replace("+ epsilon * integral", "+ 2.0 * epsilon * integral"))
+    second = gammas()
+    assert second[0] == pytest.approx(second[1], rel=1e-12)  # the compiled step has the edit too
+    assert second[1] > first[1] * 1.1

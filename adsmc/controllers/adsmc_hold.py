@@ -24,7 +24,8 @@ __all__ = ["advance"]
 def advance(beta, gamma, y, u, alpha, delta, epsilon, leakage, gamma_max, dt):
     """Advance the observer over ``dt`` [s] > 0 from the held ``y``, ``u`` and the last
     ``alpha`` (arrays of nv values): writes the new beta into ``beta`` and returns the
-    new gamma_hat (projected onto [0, gamma_max]). ``delta`` per joint; ``gamma``,
+    new gamma_hat, capped at gamma_max (it cannot fall below 0: it decays towards 0 at
+    most, by the leakage). ``delta`` per joint; ``gamma``,
     ``epsilon``, ``leakage``, ``gamma_max`` numbers."""
 
     def weighted_integral(rate):

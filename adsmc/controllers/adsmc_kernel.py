@@ -12,16 +12,21 @@ changing nothing, if any fails (the caller then raises the precise error). It re
 finite and needs no check, and :data:`CHECK_TORQUE` otherwise.
 
 Compiled once per installation (numba's on-disk cache, next to this file or in the user's
-cache folder), then loaded in well under a second.
+cache folder), then loaded in well under a second. numba's cache follows this file's
+source only, while the compiled step also holds the layout and the observer update of
+two other files: a fingerprint of those is compiled in too, and where the cache holds
+code compiled from other versions of them the step is compiled again at import.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numba
 
-from . import adsmc_hold
+from . import adsmc_hold, adsmc_state
 from .adsmc_state import BLOCKS, SCALARS
 
 __all__ = ["CHECK_TORQUE", "OK", "clip", "step"]
@@ -37,6 +42,9 @@ _N, _NQ, _EPSILON, _LEAKAGE, _GAMMA_MAX, _SIGN, _LAST_T, _STARTED, _GAMMA = (
     BLOCKS.index(name) for name in ("delta", "h", "K", "c", "boundary", "q_index", "kind", "beta", "y", "u", "alpha",
                                     "d_hat", "s", "sigma", "a_cmd"))
 _FIRST_BLOCK = len(SCALARS)
+#: a fingerprint of the sources compiled into the step besides this file's
+SOURCES = int.from_bytes(hashlib.sha256(b"".join(Path(module.__file__).read_bytes() for module in (adsmc_state, adsmc_hold)))
+                         .digest()[:7], "little")
 
 _vector = numba.float64[::1]
 _options = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False)
@@ -63,6 +71,8 @@ def _switch(x, boundary, sign):
 def step(t, q, v, q_d, v_d, a_d, work):
     n = int(work[_N])
     nq = int(work[_NQ])
+    if work.shape[0] != _FIRST_BLOCK + len(BLOCKS) * n:  # not the array of adsmc_state's layout
+        return BAD_INPUT
     if q.shape[0] != nq or q_d.shape[0] != nq or v.shape[0] != n or v_d.shape[0] != n or a_d.shape[0] != n:
         return BAD_INPUT
     total = 0.0
@@ -127,3 +137,15 @@ def clip(tau, limit):
             tau[i] = -limit[i]
             clipped = True
     return clipped
+
+
+@numba.njit(numba.int64(), **_options)
+def compiled_from():
+    """The :data:`SOURCES` fingerprint this module's compiled code was built with."""
+    return SOURCES
+
+
+if compiled_from() != SOURCES:  # the on-disk cache holds a step built from other sources
+    for _function in (compiled_from, step):
+        _function.recompile()
+

@@ -8,9 +8,9 @@ the model's tangent layout (:meth:`adsmc.Dynamics.tangent_layout`), the observer
 the values held from the previous call, and the last call's alpha, D_hat, s, sigma and
 commanded acceleration. Offsets anywhere else are derived from these two tuples.
 
-The compiled step freezes the offsets when it is compiled, and numba's on-disk cache
-follows the kernel's source file only: after editing this layout, touch
-``adsmc_kernel.py`` (or clear its ``__pycache__``) so that the step is compiled anew.
+The compiled step freezes the offsets when it is compiled; it also compiles in a
+fingerprint of this file, so that a change here compiles it anew (see
+:mod:`adsmc.controllers.adsmc_kernel`).
 """
 
 from __future__ import annotations
