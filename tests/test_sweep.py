@@ -112,6 +112,17 @@ def test_resuming_another_study_is_refused(tmp_path):
     assert resumed.csv() == out.read_text()  # a numpy seed is the same seed
 
 
+
+def test_a_table_whose_provenance_wrote_whole_numbers_as_ints_resumes(tmp_path):
+    """Earlier releases wrote ``"duration": 1`` for a study file's ``duration = 1``; it is the
+    same study as ``1.0``."""
+    out, study = tmp_path / "s.csv", Study.default("PaperTwoDof", duration=1)
+    written = sweep(study, 1, out=out, workers=1, progress=False, plot=False)
+    assert '"duration": 1.0' in out.read_text()
+    out.write_text(out.read_text().replace('"duration": 1.0', '"duration": 1'), encoding="utf-8")
+    assert sweep(study, 1, out=out, workers=1, progress=False, plot=False).csv() == written.csv()
+
+
 def test_table1_draws_stay_in_range_and_positive_definite():
     nominal, half_width = table1()
     base = base_scenario(SMALL)

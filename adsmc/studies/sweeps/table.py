@@ -107,7 +107,11 @@ def read_finished(path: Path, study: Study, seed: int) -> dict:
     """Rows of the samples a previous run of the same study finished, by sample."""
     text = path.read_text(encoding="utf-8")
     first, _, body = text.partition("\n")
-    if first != HEADER + provenance(study, seed):
+    try:  # compared as data: a table written with duration = 2 is the study of duration 2.0
+        same = first.startswith(HEADER) and json.loads(first[len(HEADER):]) == json.loads(provenance(study, seed))
+    except ValueError:
+        same = False
+    if not same:
         raise StudyError(f"{path} holds another study or seed; choose another output or remove it")
     finished = {}
     for row in csv.DictReader(io.StringIO(body)):
