@@ -53,6 +53,20 @@ def test_the_scenarios_gains_apply_then_the_callers(fixture_robot):
         adsmc.Scenario(fixture_robot, adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.1, gains={"pid": {}})
 
 
+def test_replace_works_out_what_depends_on_the_plant_again(tree_robot):
+    scenario = adsmc.Scenario(tree_robot, adsmc.Sinusoid(tree_robot.neutral(), 0.1, 0.5, robot=tree_robot), 0.1,
+                              friction="urdf", torque_limit="urdf")
+    np.testing.assert_array_equal(scenario.plant_friction.viscous, tree_robot.damping)
+    other = tree_robot.with_payload(1.0)
+    other.damping[:], other.effort_limit[:] = 2 * tree_robot.damping, 3 * tree_robot.effort_limit
+    moved = scenario.replace(plant=other)
+    assert moved.friction == moved.torque_limit == "urdf"
+    np.testing.assert_array_equal(moved.plant_friction.viscous, other.damping)
+    np.testing.assert_array_equal(moved.actuator_limits, other.effort_limit)
+    with pytest.raises(adsmc.InputError, match="friction has 6 joints, the robot nv = 4"):
+        scenario.replace(friction=adsmc.Friction.of(adsmc.load_robot("ur5"), 1.0))
+
+
 def test_replace_checks_again(fixture_robot):
     scenario = adsmc.Scenario(fixture_robot, adsmc.Sinusoid([0, 0], 0.1, 0.5), 1.0)
     assert scenario.replace(duration=2.0).steps == 2000
@@ -66,7 +80,7 @@ def test_a_robot_files_scenario_says_what_the_plant_has(ur5):
     scenario = adsmc.robot_scenario(ur5)
     assert scenario.description.startswith("2 kg payload at tool0; friction viscous 1.0")
     assert scenario.plant is not ur5 and scenario.plant.name == "ur5 + 2 kg at tool0"
-    np.testing.assert_array_equal(scenario.torque_limit, [150, 150, 150, 28, 28, 28])
+    np.testing.assert_array_equal(scenario.actuator_limits, [150, 150, 150, 28, 28, 28])
     assert scenario.duration == 10.0 and adsmc.robot_scenario(ur5, 0.5).duration == 0.5
 
 

@@ -127,11 +127,14 @@ class Scenario:
         set_("sensor", instance("sensor", Sensor() if self.sensor is None else self.sensor, Sensor, "an adsmc Sensor or None"))
         if self.mode == "continuous" and not self.sensor.ideal:
             raise InputError("sensor noise, quantization and delay need mode='sampled'")
-        if self.friction == "urdf":
-            set_("friction", Friction.from_urdf(plant))
-        if self.friction is not None and not isinstance(self.friction, Friction):
+        # what depends on the plant is worked out from it here, and again by replace()
+        friction = Friction.from_urdf(plant) if isinstance(self.friction, str) and self.friction == "urdf" else self.friction
+        if friction is not None and not isinstance(friction, Friction):
             raise InputError(f"friction must be None, 'urdf' or an adsmc Friction, got {self.friction!r}")
-        set_("torque_limit", torque_limits(plant, self.torque_limit))
+        if friction is not None and friction.viscous.shape != (plant.nv,):
+            raise InputError(f"friction has {friction.viscous.size} joints, the robot nv = {plant.nv}")
+        set_("_friction", friction)
+        set_("_actuator_limits", torque_limits(plant, self.torque_limit))
         set_("substeps", integer("substeps", self.substeps, 1))
         if self.substeps != 1 and isinstance(self.plant, Plant):
             raise InputError("substeps applies to a plant given as a Dynamics; a Plant object sets its own stepping")
@@ -178,8 +181,25 @@ class Scenario:
         """Control periods in the run."""
         return int(round(self.duration / self.dt))
 
+    @property
+    def actuator_limits(self) -> np.ndarray | None:
+        """The per-joint torque bounds [N·m] the plant's actuators clip to (``torque_limit``
+        worked out for the plant), or None."""
+        return self._actuator_limits
+
+    @property
+    def plant_friction(self) -> Friction | None:
+        """The plant's joint friction (``friction`` worked out for the plant), or None."""
+        return self._friction
+
     def replace(self, **changes) -> "Scenario":
-        """A copy with ``changes`` applied, checked again.
+        """A copy with ``changes`` applied, checked again; what depends on the plant
+        (``"urdf"`` friction and torque limits) is worked out again for the new one.
+
+        What a builder derived from its arguments stays as it was built: the paper's d2,
+        scaled by its plant's mass matrix, and classic SMC's f_half, the bound of d2 over
+        its duration. For another plant or duration build it again
+        (``paper_scenario(model, duration, plant=...)``), or replace those too.
 
         Returns
         -------
@@ -210,7 +230,7 @@ class Scenario:
     def changed_plant(self, current: Plant) -> Plant:
         """The plant of :attr:`plant_change`, started at ``current``'s state."""
         later = self._new_plant(self.plant_change[1])
-        later.start(current.q, current.v, self.disturbance, self.friction)
+        later.start(current.q, current.v, self.disturbance, self._friction)
         return later
 
     # -- running ---------------------------------------------------------------------------
@@ -238,10 +258,10 @@ class Scenario:
         plant = self._new_plant(self.plant)
         q_ref, v_ref, _ = self.reference(0.0)
         plant.start(q_ref if self.q0 is None else self.q0, v_ref if self.v0 is None else self.v0,
-                    self.disturbance, self.friction)
+                    self.disturbance, self._friction)
         dynamics = plant.dynamics  # the plant at t = 0 names the run
         run = loop.sampled if self.mode == "sampled" else loop.continuous
-        columns = run(self, controller, plant, self.torque_limit)
+        columns = run(self, controller, plant, self._actuator_limits)
         if not controller.has_observer:
             columns.update(d_hat=None, d_true=None, gamma_hat=None)
         neutral = dynamics.neutral()
