@@ -8,6 +8,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from .checks import path as check_path
 from .errors import OutputError
 
 __all__ = ["check_writable", "json_ready", "write_atomic"]
@@ -30,7 +31,8 @@ def json_ready(value):
 def check_writable(path: str | Path) -> None:
     """Refuse, before any work is done, an output path whose folder does not exist or
     cannot be written."""
-    folder = Path(path).parent
+    path = check_path("output", path, OutputError)
+    folder = path.parent
     if not folder.is_dir():
         raise OutputError(f"cannot write {path}: No such file or directory ({folder})")
     if not os.access(folder, os.W_OK):
@@ -46,7 +48,7 @@ def _umask() -> int:
 def write_atomic(path: str | Path, content: str | bytes) -> Path:
     """Write ``content`` to ``path`` through a temporary file in the same folder and a
     rename, so an interrupted write leaves either the old file or the new one."""
-    path = Path(path)
+    path = check_path("output", path, OutputError)
     data = content.encode("utf-8") if isinstance(content, str) else content
     try:
         descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")

@@ -295,7 +295,7 @@ def test_a_controller_of_something_that_is_not_a_model_is_refused():
         (lambda: adsmc.Sinusoid([0, np.nan], 1.0, 1.0), "center must be finite, got [0.0, nan] (non-finite at index [1])"),
         (lambda: adsmc.Sinusoid([0, 0], 1.0, -1.0), "frequency must be a number >= 0 [Hz] or 2 of them (one per joint), got -1.0"),
         (lambda: adsmc.Quintic([0, 0], [1, 1], 0.0), "duration must be a number > 0 [s], got 0.0"),
-        (lambda: adsmc.Spline([0.0, 0.0], [[0, 0], [1, 1]]), "Spline times must be finite and strictly increasing, got [0.0, 0.0]"),
+        (lambda: adsmc.Spline([0.0, 0.0], [[0, 0], [1, 1]]), "Spline times must be strictly increasing, got [0.0, 0.0]"),
         (lambda: adsmc.MultiSine([0, 0], []), "MultiSine needs at least one (amplitude, frequency, phase) component"),
     ],
 )
@@ -435,6 +435,54 @@ def test_the_console_script_prints_one_line_and_exits_2(args, tmp_path):
     assert result.returncode == 2 and result.stderr.count("\n") == 1 and result.stderr.startswith("adsmc: error: ")
     assert result.stderr == run_cli(*args, cwd=tmp_path).stderr
     assert "Traceback" not in result.stdout + result.stderr
+
+
+def escaped_cases(tmp_path):
+    """Inputs that once escaped as a builtin error from deep inside numpy, Boost or the
+    file system, each now refused up front."""
+    robot, paper = adsmc.load_robot("paper_2dof"), adsmc.PaperTwoDof()
+    result = adsmc.simulate(paper, adsmc.ComputedTorque(paper), adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.05)
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe\x00robot")
+    scenario = adsmc.Scenario(paper, adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.05)
+    return {
+        "ragged center": (lambda: adsmc.Sinusoid([[1, 2], [3]], 0.1, 1.0), adsmc.TrajectoryError, "center must be a configuration"),
+        "ragged spline": (lambda: adsmc.Spline([0, 1], [[0, 0], [1]]), adsmc.InputError, "Spline waypoint 1 must have shape (2,)"),
+        "text spline times": (lambda: adsmc.Spline(["a", 1], [[0, 0], [1, 1]]), adsmc.TrajectoryError, "Spline times [s] must be"),
+        "metrics after text": (lambda: result.metrics(after="x"), adsmc.InputError, "after must be a finite number [s], got 'x'"),
+        "study file a folder": (lambda: adsmc.Study.from_file(tmp_path), adsmc.StudyError, "cannot be read"),
+        "study file binary": (lambda: adsmc.Study.from_file(binary), adsmc.StudyError, "is not valid TOML"),
+        "study parameter name": (lambda: adsmc.Study("PaperTwoDof", {1: 0.5}), adsmc.StudyError, "names must be strings, got 1"),
+        "scenario gain unknown": (lambda: adsmc.Scenario(paper, adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.05, gains={"smc": {"nope": 1}}),
+                                  adsmc.GainError, "smc has no gain 'nope'"),
+        "controller gain unknown": (lambda: scenario.controller("adsmc", gain=1.0), adsmc.GainError, "adsmc has no gain 'gain'"),
+        "paper disturbance of nothing": (lambda: adsmc.paper_disturbance(None), adsmc.InputError, "must be an adsmc Dynamics object"),
+        "payload frame number": (lambda: robot.with_payload(1.0, 3), adsmc.InputError, "payload frame must be a string, got 3"),
+        "sweep out number": (lambda: adsmc.sweep(adsmc.Study.default("PaperTwoDof", duration=0.1), 1, out=3), adsmc.InputError,
+                             "out must be a path"),
+        "html out number": (lambda: adsmc.viz.export_html(robot, adsmc.simulate(robot, adsmc.ComputedTorque(robot),
+                            adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.05), 3), adsmc.OutputError, "output must be a path"),
+        "sweep progress text": (lambda: adsmc.sweep(adsmc.Study.default("PaperTwoDof", duration=0.1), 1, progress="no"),
+                                adsmc.InputError, "progress must be True or False, got 'no'"),
+        "sweep checkpoint text": (lambda: adsmc.sweep(adsmc.Study.default("PaperTwoDof", duration=0.1), 1, checkpoint="x"),
+                                  adsmc.InputError, "checkpoint must be a number >= 0 [s], got 'x'"),
+        "friction of another robot": (lambda: scenario.replace(friction=adsmc.Friction.of(adsmc.load_robot("ur5"), 1.0)),
+                                      adsmc.InputError, "friction has 6 joints, the robot nv = 2"),
+    }
+
+
+@pytest.mark.parametrize("case", ["ragged center", "ragged spline", "text spline times", "metrics after text",
+                                  "study file a folder", "study file binary", "study parameter name", "scenario gain unknown",
+                                  "controller gain unknown", "paper disturbance of nothing", "payload frame number",
+                                  "sweep out number", "html out number", "sweep progress text", "sweep checkpoint text",
+                                  "friction of another robot"])
+def test_what_once_escaped_as_a_builtin_error_is_refused_up_front(tmp_path, case):
+    import adsmc.viz  # noqa: F401  (the viewer's case)
+
+    make, error, fragment = escaped_cases(tmp_path)[case]
+    with pytest.raises(error) as caught:
+        make()
+    assert fragment in str(caught.value) and isinstance(caught.value, adsmc.AdsmcError)
 
 
 def test_every_error_class_is_an_adsmc_error_and_a_builtin():

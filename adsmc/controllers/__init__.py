@@ -1,13 +1,21 @@
 """Controllers: the paper's ADSMC, its classic SMC baseline (30), computed torque; each a
 :class:`Controller` (:mod:`adsmc.controllers.base`), one module each."""
 
+import inspect
+
 from .adsmc import ADSMC
 from .base import Controller, Evaluation
 from .computed_torque import ComputedTorque
 from .smc import ClassicSMC
 
-__all__ = ["ADSMC", "CONTROLLERS", "ClassicSMC", "ComputedTorque", "Controller", "Evaluation"]
+__all__ = ["ADSMC", "CONTROLLERS", "ClassicSMC", "ComputedTorque", "Controller", "Evaluation", "gain_names"]
 
 #: the controllers by their short names (the command line's and the studies'), each with
 #: the paper's gains by default
 CONTROLLERS = {"adsmc": ADSMC, "smc": ClassicSMC, "ctc": ComputedTorque}
+
+
+def gain_names(controller: type) -> tuple:
+    """The numeric keyword arguments of a controller class's constructor: its gains."""
+    parameters = inspect.signature(controller).parameters.values()
+    return tuple(p.name for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool))

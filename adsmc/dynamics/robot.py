@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..checks import POSITIVE, number, per_joint
+from ..checks import POSITIVE, number, per_joint, text
 from ..errors import InputError
 from .base import Dynamics
 
@@ -116,7 +116,7 @@ class RobotDynamics(Dynamics):
         """
         mass, radius = number("payload mass", mass, POSITIVE, "kg"), number("payload radius", radius, POSITIVE, "m")
         model = pin.Model(self.model)
-        name = self.last_frame if frame is None else frame
+        name = self.last_frame if frame is None else text("payload frame", frame)
         if not model.existFrame(name):
             known = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
             raise InputError(f"payload frame {name!r} is not in {self.name!r} (body frames: {known})")

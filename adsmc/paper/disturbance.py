@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from ..checks import NONNEGATIVE, number
+from ..checks import NONNEGATIVE, instance, number
+from ..dynamics.base import Dynamics
 from ..errors import InputError
 from ..sim.disturbances import Disturbance
 
@@ -38,6 +39,7 @@ def paper_disturbance(plant, d1_scale: float = 1.0, d2_scale: float = 1.0, frequ
     InputError
         A factor or the frequency is negative or not a number, or the plant is not 2-DOF.
     """
+    instance("paper_disturbance plant", plant, Dynamics, "an adsmc Dynamics object (a 2-DOF robot)")
     d1_scale = number("paper_disturbance d1_scale", d1_scale, NONNEGATIVE)
     d2_scale = number("paper_disturbance d2_scale", d2_scale, NONNEGATIVE)
     w = number("paper_disturbance frequency", frequency, NONNEGATIVE, "rad/s")

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checks import Bound, number, per_joint
+from ..checks import FINITE, Bound, number, per_joint
 from ..errors import InputError
 
 __all__ = ["metrics", "settling_time"]
@@ -53,6 +53,7 @@ def _band(result, band) -> np.ndarray:
 
 def metrics(result, band=0.04, after: float = 0.0) -> dict:
     """Dict of per-joint arrays; see the module doc."""
+    after = number("after", after, FINITE, "s")
     keep = result.t >= after
     if not keep.any():
         raise InputError(f"after = {after} s leaves no sample of a run of {result.t[-1]:g} s")

@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, instance, integer, number, text
-from ..controllers import CONTROLLERS
+from ..controllers import CONTROLLERS, gain_names
 from ..controllers.base import Controller
 from ..controllers.limits import torque_limits
 from ..dynamics.base import Dynamics
-from ..errors import InputError
+from ..errors import GainError, InputError
 from . import loop
 from .disturbances import Disturbance, Friction
 from .plants import Plant, RigidBodyPlant
@@ -151,6 +151,8 @@ class Scenario:
         if not isinstance(self.gains, dict) or any(name not in CONTROLLERS or not isinstance(values, dict)
                                                    for name, values in self.gains.items()):
             raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}) to dicts of gains, got {self.gains!r}")
+        for name, values in self.gains.items():
+            self._check_gain_names(name, values)
         text("description", self.description)
 
     @staticmethod
@@ -221,7 +223,14 @@ class Scenario:
             Unknown controller name; GainError for a bad gain.
         """
         choice("controller", name, tuple(CONTROLLERS))
+        self._check_gain_names(name, gains)
         return CONTROLLERS[name](self.robot, **{**self.gains.get(name, {}), **gains})
+
+    @staticmethod
+    def _check_gain_names(name: str, gains: dict) -> None:
+        unknown = sorted(set(gains) - set(gain_names(CONTROLLERS[name])), key=str)
+        if unknown:
+            raise GainError(f"{name} has no gain {unknown[0]!r} (gains: {', '.join(gain_names(CONTROLLERS[name]))})")
 
     def _new_plant(self, plant) -> Plant:
         plant = self.robot if plant is None else plant

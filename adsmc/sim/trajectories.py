@@ -16,7 +16,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ..checks import FINITE, NONNEGATIVE, POSITIVE, as_vector, number, per_joint
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, as_vector, number, numbers, per_joint, shown
 from ..errors import TrajectoryError
 
 __all__ = ["MultiSine", "Quintic", "Reference", "Sinusoid", "Spline"]
@@ -24,7 +24,13 @@ __all__ = ["MultiSine", "Quintic", "Reference", "Sinusoid", "Spline"]
 
 def _configuration(name: str, value) -> np.ndarray:
     """A configuration of any length (its robot, when one is given, checks the length)."""
-    return as_vector(name, value, 0 if isinstance(value, (str, bytes)) else np.size(value))
+    try:
+        size = None if isinstance(value, (str, bytes)) else np.size(value)
+    except ValueError:  # a ragged nested list
+        size = None
+    if size is None:
+        raise TrajectoryError(f"{name} must be a configuration (a vector of numbers), got {shown(value)}")
+    return as_vector(name, value, size)
 
 
 class Reference(ABC):
@@ -194,16 +200,16 @@ class Spline(Reference):
     """
 
     def __init__(self, times, waypoints, robot=None):
-        times = np.asarray(times, dtype=float)
-        waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
+        times = np.array(numbers("Spline times [s]", times, error=TrajectoryError))
+        rows = list(waypoints) if isinstance(waypoints, (list, tuple, np.ndarray)) else [waypoints]
+        first = _configuration("Spline waypoint 0", rows[0]) if rows else np.zeros(0)
+        waypoints = np.array([first] + [as_vector(f"Spline waypoint {i}", row, first.size) for i, row in enumerate(rows[1:], 1)])
         if times.ndim != 1 or times.size < 2 or times.size != waypoints.shape[0]:
             raise TrajectoryError(
                 f"Spline needs at least 2 times and one waypoint per time, got {times.size} times and {waypoints.shape[0]} waypoints"
             )
-        if not (np.all(np.isfinite(times)) and np.all(np.diff(times) > 0)):
-            raise TrajectoryError(f"Spline times must be finite and strictly increasing, got {times.tolist()}")
-        if not np.all(np.isfinite(waypoints)):
-            raise TrajectoryError("Spline waypoints must be finite")
+        if not np.all(np.diff(times) > 0):
+            raise TrajectoryError(f"Spline times must be strictly increasing, got {times.tolist()}")
         self.origin = waypoints[0].copy()
         offsets = waypoints - self.origin if robot is None else np.array([robot.difference(self.origin, w) for w in waypoints])
         self.nv = offsets.shape[1]

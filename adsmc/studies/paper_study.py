@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import POSITIVE, flag, number
+from ..checks import path as check_path
 from ..io import check_writable, json_ready, write_atomic
 from ..paper import CHOICES, MODELS, TABLE2, paper_model, paper_scenario
 from ..paper.scenario import DURATION
@@ -84,8 +86,21 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
                     html: bool = True, echo=print) -> dict:
     """Run the study, print the table and our choices, write into ``out_dir`` the figures
     and one offline HTML playback per run (eq. (28) runs drawn on the fixture's geometry,
-    the same arm) and, with ``json_path``, every printed number. Returns the JSON document."""
-    out_dir = Path(out_dir)
+    the same arm) and, with ``json_path``, every printed number.
+
+    Returns
+    -------
+    dict
+        The JSON document.
+
+    Raises
+    ------
+    InputError
+        A bad argument; OutputError for an output that cannot be written (checked first).
+    """
+    out_dir = check_path("out_dir", out_dir)
+    figures, html = flag("figures", figures), flag("html", html)
+    duration = number("duration", duration, POSITIVE, "s")
     if json_path is not None:
         check_writable(json_path)
     if figures or html:

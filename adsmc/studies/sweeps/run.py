@@ -10,9 +10,9 @@ import sys
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
-from pathlib import Path
 
-from ...checks import instance, integer
+from ...checks import NONNEGATIVE, flag, instance, integer, number
+from ...checks import path as check_path
 from ...errors import AdsmcError, InputError, MissingDependencyError
 from ...interrupts import sigterm_as_exit
 from ...io import check_writable, write_atomic
@@ -90,10 +90,12 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     samples, seed = integer("samples", samples, 1), integer("seed", seed, 0)
     if workers is not None:
         integer("workers", workers, 1)
+    progress, plot = flag("progress", progress), flag("plot", plot)
+    checkpoint = number("checkpoint", checkpoint, NONNEGATIVE, "s")
     layout = columns(study)
     by_sample = {}
     if out is not None:
-        out = Path(out)
+        out = check_path("out", out)
         check_writable(out)
         if out.exists():
             by_sample = read_finished(out, study, seed)  # all of them: rewriting the file loses none

@@ -21,7 +21,6 @@ plant, the disturbances, the sensor or the gains. Parameters, each sampled unifo
 
 from __future__ import annotations
 
-import inspect
 import sys
 from dataclasses import dataclass, field
 
@@ -32,7 +31,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from ...checks import FINITE, POSITIVE, Bound, number, numbers, text
 from ...checks import path as check_path
-from ...controllers import CONTROLLERS
+from ...controllers import CONTROLLERS, gain_names
 from ...errors import StudyError
 from ...paper import MODELS as PAPER_MODELS
 
@@ -125,8 +124,10 @@ class Study:
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise StudyError(f"study file {path} does not exist") from None
-        except tomllib.TOMLDecodeError as error:
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
             raise StudyError(f"study file {path} is not valid TOML: {error}") from None
+        except OSError as error:
+            raise StudyError(f"study file {path} cannot be read: {error.strerror}") from None
         unknown = set(data) - set(_KEYS)
         if unknown:
             raise StudyError(f"study file {path}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(_KEYS)})")
@@ -142,7 +143,9 @@ class Study:
         return {"robot": self.robot, "parameters": self.parameters, "controllers": list(self.controllers),
                 "duration": self.duration, "dt": self.dt}
 
-    def _checked(self, name: str, value):
+    def _checked(self, name, value):
+        if not isinstance(name, str):
+            raise StudyError(f"study parameter names must be strings, got {name!r}")
         label = f"study parameter {name}"
         if name in FRACTIONS:
             if (name == "table1") != (self.robot == "PaperTwoDof"):
@@ -161,13 +164,8 @@ class Study:
         if controller in CONTROLLERS:
             if controller not in self.controllers:
                 raise StudyError(f"{label} is for {controller}, which the study does not run")
-            known = gain_names(controller)
+            known = gain_names(CONTROLLERS[controller])
             if gain not in known:
                 raise StudyError(f"{label}: {controller} has no numeric gain {gain!r} (gains: {', '.join(known)})")
         return [low, high]
 
-
-def gain_names(controller: str) -> tuple:
-    """The numeric keyword arguments of a controller's constructor (its gains)."""
-    parameters = inspect.signature(CONTROLLERS[controller]).parameters.values()
-    return tuple(p.name for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool))
