@@ -103,8 +103,11 @@ def shown(value) -> str:
 
 
 def real(value) -> float | None:
-    """``value`` as a float if it is a real number (int or float, numpy's included; not a
-    bool, a string or a complex), else None. Non-finite floats are returned as they are."""
+    """``value`` as a float if it is a real number (int or float, numpy's included, or a 0-d
+    array of one; not a bool, a string or a complex), else None. Non-finite floats are
+    returned as they are."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        value = value.item()
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         return None
     try:
@@ -137,13 +140,16 @@ def number(name: str, value, bound: Bound = POSITIVE, unit: str = "", error=Inpu
     return x
 
 
-def per_joint(name: str, value, size: int, bound: Bound = POSITIVE, unit: str = "", error=InputError) -> np.ndarray:
+def per_joint(name: str, value, size: int | None, bound: Bound = POSITIVE, unit: str = "", error=InputError) -> np.ndarray:
     """``value`` -- one number, or ``size`` numbers, each within ``bound`` -- as a float64
-    vector of length ``size`` (a number is broadcast to every joint)."""
+    vector of length ``size`` (a number is broadcast to every joint). ``size`` None: the
+    robot is not known yet (a robot file); a number, or a list of them of any length."""
     x = real(value)
-    values = np.full(size, x) if x is not None else _reals(value)
-    if values is None or values.shape != (size,) or not all(bound.contains(v) for v in values.tolist()):
-        raise error(f"{name} must be {expected_number(bound, unit)} or {size} of them (one per joint), got {shown(value)}")
+    values = np.full(size or 1, x) if x is not None else _reals(value)
+    fits = values is not None and values.ndim == 1 and values.size >= 1 and (size is None or values.size == size)
+    if not fits or not all(bound.contains(v) for v in values.tolist()):
+        count = "a list" if size is None else str(size)
+        raise error(f"{name} must be {expected_number(bound, unit)} or {count} of them (one per joint), got {shown(value)}")
     return values
 
 

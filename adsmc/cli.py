@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -135,9 +134,18 @@ def _integer(minimum: int):
     return _argument(int, lambda x: checks.integer("value", x, minimum), f"an integer >= {minimum}")
 
 
+def _figures_to_files() -> None:
+    """The command line draws figures into files, on any machine: no window, no display."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
 def _paper(args) -> int:
     from .studies.paper_study import run_paper_study
 
+    if not args.no_figures:
+        _figures_to_files()
     run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html)
     if args.json:
         print(f"wrote {args.json}")
@@ -153,11 +161,12 @@ def _run(args) -> int:
     scenario = robot_scenario(robot, args.duration)
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant = scenario.description
-    print(f"{robot.name}: {scenario.duration:g} s; the plant has what the controllers' model does not: {plant}")
+    print(f"{robot.name}: {rows[0][1].t[-1]:g} s; the plant has what the controllers' model does not: {plant}")
     print(scenario_table(rows))
     if args.out:
         from .plots import save_figure
 
+        _figures_to_files()
         Path(args.out).mkdir(parents=True, exist_ok=True)
         for name, result in rows:
             save_figure(result.plot(), Path(args.out) / f"{robot.name}_{name}.png")
@@ -192,6 +201,7 @@ def _write_pages(robot, rows, path) -> None:
 def _sweep(args) -> int:
     from .studies.sweeps import Study, dask_executor, summary_table, sweep
 
+    _figures_to_files()
     if args.study:
         if args.duration is not None or args.controllers is not None:
             raise StudyError("--study sets the duration and the controllers; drop --duration and --controllers")
@@ -253,7 +263,6 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files here, on any machine: no window
     args = _parser().parse_args(argv)
     try:
         with sigterm_as_exit():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop

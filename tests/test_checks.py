@@ -148,3 +148,13 @@ def test_bools_and_strings_are_refused_by_every_entry_point_alike(make):
     """A bool or a string of digits is not a number anywhere (it once was for some)."""
     with pytest.raises(adsmc.InputError):
         make()
+
+
+def test_a_0d_array_is_a_number_and_a_seed_may_be_none():
+    """As before the one validation module: numpy's 0-d arrays of reals are numbers; a
+    sensor's seed None draws fresh entropy."""
+    assert number("dt", np.array(0.5)) == 0.5
+    np.testing.assert_array_equal(adsmc.ADSMC(adsmc.PaperTwoDof(), delta=np.array(15.0)).delta, [15.0, 15.0])
+    assert adsmc.Sensor(seed=None).seed is None
+    with pytest.raises(adsmc.InputError):
+        number("dt", np.array(True))

@@ -1,8 +1,8 @@
-"""The package's layout shows its design: data flows one way through the subpackages
-(robots -> dynamics -> controllers -> sim -> paper -> studies, with plots and viz
-downstream of what they draw), no import cycle (lazy imports included), no module over
-400 lines, models that never parse files, and no reference to a document the repository
-does not have."""
+"""The package's layout shows its design: imports follow the flow of a run through the
+subpackages (dynamics -> robots -> controllers -> sim -> paper -> studies -> cli; plots
+and viz draw what they are given and import nothing of sim or studies, so they sit low
+in the order), no import cycle (lazy imports included), no module over 400 lines, models
+that never parse files, and no reference to a document the repository does not have."""
 
 import ast
 import re
@@ -39,12 +39,15 @@ def module_name(path: Path) -> str:
 MODULES = {module_name(path): path for path in PACKAGE.rglob("*.py")}
 
 
-def imports_of(name: str) -> set:
-    """The adsmc modules ``name`` imports, anywhere in its code (functions included)."""
+def resolved_imports(name: str, source: str | None = None) -> set:
+    """Every module ``name`` (its ``source``, by default its file's) imports, anywhere in
+    its code (functions included), relative imports resolved: ``from ..robots import
+    load`` gives adsmc.robots and adsmc.robots.load."""
     path = MODULES[name]
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    source = path.read_text(encoding="utf-8") if source is None else source
+    for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -53,8 +56,13 @@ def imports_of(name: str) -> set:
                 anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join(anchor + ([base] if base else []))
             found.add(base)
-            found.update(f"{base}.{alias.name}" for alias in node.names if f"{base}.{alias.name}" in MODULES)
-    return {target for target in found if target in MODULES and target != name}
+            found.update(f"{base}.{alias.name}" for alias in node.names)
+    return found
+
+
+def imports_of(name: str) -> set:
+    """The adsmc modules ``name`` imports."""
+    return {target for target in resolved_imports(name) if target in MODULES and target != name}
 
 
 def edges_of(name: str) -> set:
@@ -115,15 +123,31 @@ def test_no_module_over_400_lines():
     assert not long
 
 
+READERS = ("tomllib", "tomli", "xml", "json", "csv", "pickle", "adsmc.robots", "adsmc.io")
+
+
+def file_access(name: str, source: str | None = None) -> list:
+    """What in module ``name`` reads files: imports of readers, robot loading or output,
+    and calls that open files."""
+    source = MODULES[name].read_text(encoding="utf-8") if source is None else source
+    found = [m for m in resolved_imports(name, source) if any(m == r or m.startswith(r + ".") for r in READERS)]
+    return found + re.findall(r"\bopen\(|read_text|read_bytes|loadtxt|np\.load\b|genfromtxt", source)
+
+
 def test_models_never_parse_files():
-    readers = ("tomllib", "tomli", "xml", "json", "csv", "adsmc.robots")
-    for name in MODULES:
-        if name.startswith("adsmc.dynamics") or name in ("adsmc.paper.model", "adsmc.paper.tables"):
-            source = MODULES[name].read_text(encoding="utf-8")
-            imported = {alias.name for node in ast.walk(ast.parse(source)) if isinstance(node, ast.Import) for alias in node.names}
-            imported |= {node.module or "" for node in ast.walk(ast.parse(source)) if isinstance(node, ast.ImportFrom)}
-            assert not [m for m in imported if m.split(".")[0] in readers or m.startswith("..robots")], name
-            assert "open(" not in source and "read_text" not in source, name
+    """The dynamics and the paper's model import no file reader, no robot loading and no
+    output module, and open nothing themselves."""
+    models = [name for name in MODULES if name.startswith("adsmc.dynamics") or name in ("adsmc.paper.model", "adsmc.paper.tables")]
+    assert len(models) == 5
+    for name in models:
+        assert not file_access(name), name
+
+
+@pytest.mark.parametrize("source", ["from ..robots.robot_file import read_robot_file\n", "from .. import robots\n",
+                                    "import tomllib\n", "text = path.read_text()\n"])
+def test_the_model_check_sees_each_way_of_reading_a_file(source):
+    """The check above is not blind to the way the paper's model once read its Table 1."""
+    assert file_access("adsmc.paper.model", source)
 
 
 #: the public names of the release before this layout: each is still importable from adsmc

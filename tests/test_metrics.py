@@ -1,4 +1,4 @@
-"""Metrics (adsmc.metrics) and the paper's figures (adsmc.plots) on hand-made results."""
+"""Metrics (adsmc.sim.metrics) and the paper's figures (adsmc.plots) on hand-made results."""
 
 import numpy as np
 import pytest

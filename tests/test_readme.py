@@ -25,6 +25,7 @@ def test_snippet_prints_what_the_readme_shows(tmp_path):
     assert result.stdout == block_after("snippet-output")
 
 
+@pytest.mark.slow
 def test_ci_runs_the_readme_commands():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     function = re.search(r"^readme_command\(\) \{.*?^\}", ci, flags=re.S | re.M).group(0)

@@ -1,4 +1,4 @@
-"""Robot files (adsmc.robot_file): the schema, and errors that name the key."""
+"""Robot files (adsmc.robots.robot_file): the schema, and errors that name the key."""
 
 from pathlib import Path
 

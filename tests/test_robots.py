@@ -1,4 +1,4 @@
-"""Loading robots (adsmc.robots): bundled names, robot files, URDFs, and every bad case."""
+"""Loading robots (adsmc.robots.load): bundled names, robot files, URDFs, and every bad case."""
 
 import shutil
 

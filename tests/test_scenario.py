@@ -10,7 +10,6 @@ import adsmc
 from adsmc.paper import paper_scenario, smc_f_half
 from adsmc.sim.plants import Plant
 from adsmc.studies.faults import FAULTS, fault_scenario
-from adsmc.studies.robot_scenario import home_sinusoid
 from adsmc.studies.sweeps import Study
 from adsmc.studies.sweeps.sampling import base_scenario
 
@@ -34,10 +33,26 @@ def test_the_papers_scenario_is_the_papers_study():
     np.testing.assert_array_equal(scenario.gains["smc"]["f_half"], smc_f_half(paper, scenario.reference, 10.0))
     q_d, _, _ = scenario.reference(1.0)
     np.testing.assert_allclose(q_d, [np.sin(1.0)] * 2, rtol=1e-15)
-    # the sweep's base scenario is this one, not a copy assembled again
-    base = base_scenario(Study.default("PaperTwoDof", duration=10.0))
-    assert base.q0.tolist() == scenario.q0.tolist() and base.description == scenario.description
-    np.testing.assert_array_equal(base.gains["smc"]["f_half"], scenario.gains["smc"]["f_half"])
+
+
+
+def test_the_sweeps_base_scenario_is_built_by_the_papers_builder(monkeypatch):
+    """Not a copy assembled again: the sweep's base scenario is what paper_scenario returns."""
+    from adsmc.studies.sweeps import sampling
+
+    built = []
+
+    def recording(*args, **kwargs):
+        built.append(paper_scenario(*args, **kwargs))
+        return built[-1]
+
+    monkeypatch.setattr(sampling, "paper_scenario", recording)
+    sampling._base.cache_clear()
+    try:
+        assert base_scenario(Study.default("PaperTwoDof", duration=3.0)) is built[0]
+        assert base_scenario(Study.default("paper_2dof", duration=3.0)) is built[1]
+    finally:
+        sampling._base.cache_clear()
 
 
 def test_the_scenarios_gains_apply_then_the_callers(fixture_robot):
@@ -88,8 +103,7 @@ def test_a_robot_files_scenario_says_what_the_plant_has(ur5):
 def test_each_fault_is_a_scenario_of_the_nominal_task(fixture_robot, fault):
     scenario = fault_scenario(fixture_robot, fault)
     assert scenario.plant is fixture_robot and scenario.description == FAULTS[fault]
-    np.testing.assert_array_equal(scenario.reference(0.7)[0], home_sinusoid(fixture_robot)(0.7)[0])
-    np.testing.assert_allclose(home_sinusoid(fixture_robot)(1.0)[0], fixture_robot.home + 0.3, rtol=1e-15)  # 0.25 Hz
+    np.testing.assert_allclose(scenario.reference(1.0)[0], fixture_robot.home + 0.3, rtol=1e-15)  # 0.3 rad at 0.25 Hz
     assert (scenario.robot is fixture_robot) == (fault != "model_error")
 
 
@@ -154,3 +168,16 @@ def test_the_loop_asks_the_controller_only_through_its_declared_contract(fixture
     assert observing.d_true is not None
     undeclared = adsmc.simulate(fixture_robot, Undeclared(fixture_robot), reference, 0.1)
     assert undeclared.d_hat is None and undeclared.gamma_hat is None and undeclared.d_true is None
+
+
+class Silent(adsmc.ADSMC):
+    """Declares an observer, and its continuous-time form gives no estimate."""
+
+    def _evaluate(self, t, x, q, v, q_d, v_d, a_d):
+        out = super()._evaluate(t, x, q, v, q_d, v_d, a_d)
+        return out._replace(d_hat=None, gamma_hat=None)
+
+
+def test_a_declared_observer_must_give_its_estimates_in_continuous_time(fixture_robot):
+    with pytest.raises(adsmc.InputError, match="Silent declares an observer .* gives no d_hat and gamma_hat"):
+        adsmc.simulate(fixture_robot, Silent(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.01, mode="continuous")

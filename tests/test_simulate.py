@@ -1,4 +1,4 @@
-"""Closed-loop simulation (adsmc.simulate): the paper scenario, both modes, sensors,
+"""Closed-loop simulation (adsmc.simulate, adsmc.sim.loop): the paper scenario, both modes, sensors,
 actuators, friction, payload, divergence, decimation and bad arguments."""
 
 import subprocess

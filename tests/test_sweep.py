@@ -193,3 +193,8 @@ def test_the_command_prints_the_summary_and_refuses_bad_values(tmp_path):
                          (["--controllers", "adsmc,pid"], "study controllers must be distinct names among adsmc, smc, ctc")):
         result = run_cli(*command, *bad)
         assert result.returncode == 2 and len(result.stderr.splitlines()) == 1 and message in result.stderr
+
+
+def test_a_table_knows_its_joints_from_its_columns(on_processes):
+    rebuilt = adsmc.SweepResult(on_processes.study, on_processes.seed, on_processes.columns, on_processes.rows)
+    assert rebuilt.joint_names == on_processes.joint_names == ("base_yaw", "elbow")

@@ -1,4 +1,4 @@
-"""References (adsmc.trajectories): exact derivatives, continuous joints, limit checks."""
+"""References (adsmc.sim.trajectories): exact derivatives, continuous joints, limit checks."""
 
 import numpy as np
 import pytest

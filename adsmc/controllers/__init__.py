@@ -8,14 +8,20 @@ from .base import Controller, Evaluation
 from .computed_torque import ComputedTorque
 from .smc import ClassicSMC
 
-__all__ = ["ADSMC", "CONTROLLERS", "ClassicSMC", "ComputedTorque", "Controller", "Evaluation", "gain_names"]
+__all__ = ["ADSMC", "CONTROLLERS", "ClassicSMC", "ComputedTorque", "Controller", "Evaluation", "default_gains", "gain_names"]
 
 #: the controllers by their short names (the command line's and the studies'), each with
 #: the paper's gains by default
 CONTROLLERS = {"adsmc": ADSMC, "smc": ClassicSMC, "ctc": ComputedTorque}
 
 
-def gain_names(controller: type) -> tuple:
-    """The numeric keyword arguments of a controller class's constructor: its gains."""
+def default_gains(controller: type) -> dict:
+    """The numeric keyword arguments of a controller class's constructor -- its gains --
+    with their defaults (the paper's values)."""
     parameters = inspect.signature(controller).parameters.values()
-    return tuple(p.name for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool))
+    return {p.name: p.default for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool)}
+
+
+def gain_names(controller: type) -> tuple:
+    """The names of :func:`default_gains`."""
+    return tuple(default_gains(controller))

@@ -11,10 +11,14 @@ from ..dynamics.base import Dynamics
 from ..errors import InputError
 from ..sim.disturbances import Disturbance
 
-__all__ = ["paper_disturbance"]
+__all__ = ["D1_AMPLITUDE", "D2_AMPLITUDE", "FREQUENCY", "paper_disturbance"]
+
+D1_AMPLITUDE = (0.1, 0.05)  # [rad/s]: d1 = D1_AMPLITUDE cos(wt)
+D2_AMPLITUDE = 0.01  # [N·m]: d2 = (D2_AMPLITUDE sin(wt) / m11, D2_AMPLITUDE cos(wt) / m22)
+FREQUENCY = 0.5  # w [rad/s]
 
 
-def paper_disturbance(plant, d1_scale: float = 1.0, d2_scale: float = 1.0, frequency: float = 0.5) -> Disturbance:
+def paper_disturbance(plant, d1_scale: float = 1.0, d2_scale: float = 1.0, frequency: float = FREQUENCY) -> Disturbance:
     """The paper's disturbances for a 2-DOF ``plant``.
 
     d1 = (0.1 cos wt, 0.05 cos wt) [rad/s] (mismatched) and
@@ -45,10 +49,10 @@ def paper_disturbance(plant, d1_scale: float = 1.0, d2_scale: float = 1.0, frequ
     w = number("paper_disturbance frequency", frequency, NONNEGATIVE, "rad/s")
     if plant.nv != 2:
         raise InputError(f"the paper's disturbances are for a 2-DOF robot; {plant.name!r} has nv = {plant.nv}")
-    a1, a2 = 0.1 * d1_scale, 0.01 * d2_scale
+    a1, a2 = np.array(D1_AMPLITUDE) * d1_scale, D2_AMPLITUDE * d2_scale
 
     def d1(t, q, v):
-        return np.array([a1 * math.cos(w * t), 0.5 * a1 * math.cos(w * t)])
+        return a1 * math.cos(w * t)
 
     def d2(t, q, v):
         M = plant.mass_matrix(q)

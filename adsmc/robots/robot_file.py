@@ -40,7 +40,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-from ..checks import FINITE, NONNEGATIVE, POSITIVE, choice, number, numbers, per_joint, text
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, number, numbers, per_joint, text
 from ..checks import path as check_path
 from ..errors import RobotFileError, RobotNotFoundError
 
@@ -70,16 +70,16 @@ def _per_joint(bound, unit):
     when the scenario is built)."""
 
     def check(name, value):
-        per_joint(name, value, len(value) if isinstance(value, list) else 1, bound, unit, RobotFileError)
+        per_joint(name, value, None, bound, unit, RobotFileError)
         return value
 
     return check
 
 
 def _torque_limit(name, value):
-    if isinstance(value, str):
-        return choice(name, value, ("urdf",), RobotFileError)
-    return _numbers(bound=POSITIVE, unit="N m")(name, value)
+    if isinstance(value, str) and value != "urdf":
+        raise RobotFileError(f'{name} must be "urdf" or a list of numbers > 0 [N m], got {value!r}')
+    return value if value == "urdf" else _numbers(bound=POSITIVE, unit="N m")(name, value)
 
 
 # key -> (check(name, value) -> value, required); a nested dict is a table

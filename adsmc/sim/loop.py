@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..controllers.limits import saturate
-from ..errors import AdsmcError, SimulationError
+from ..errors import AdsmcError, InputError, SimulationError
 
 __all__ = ["DIVERGED", "continuous", "sampled"]
 
@@ -142,6 +142,9 @@ def continuous(scenario, controller, plant, limit) -> dict:
         record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau
         record.q_d[i], record.v_d[i], record.e[i] = q_d, v_d, dynamics.difference_unchecked(q_d, q)
         if controller.has_observer:
+            if out.d_hat is None or out.gamma_hat is None:
+                raise InputError(f"{type(controller).__name__} declares an observer (has_observer) but its evaluate() "
+                                 "gives no d_hat and gamma_hat")
             record.d_hat[i], record.gamma_hat[i] = out.d_hat, out.gamma_hat
             record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, None if v_m is v else (q, v_m))
     return record.columns()

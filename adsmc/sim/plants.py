@@ -106,7 +106,7 @@ class RigidBodyPlant(Plant):
     continuous = True
 
     def __init__(self, dynamics: Dynamics, substeps: int = 1):
-        self.dynamics = instance("plant", dynamics, Dynamics, "an adsmc Dynamics object or None")
+        self.dynamics = instance("plant", dynamics, Dynamics, "an adsmc Dynamics object")
         self.substeps = integer("substeps", substeps, 1)
         from . import rk4_kernel  # numba loads only when a simulation runs
 

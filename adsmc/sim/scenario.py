@@ -109,7 +109,7 @@ class Scenario:
         def set_(name, value):
             object.__setattr__(self, name, value)
 
-        robot = instance("dynamics", self.robot, Dynamics, "an adsmc Dynamics object")
+        robot = instance("robot", self.robot, Dynamics, "an adsmc Dynamics object")
         plant = robot if self.plant is None else self._plant_dynamics("plant", self.plant)
         if (plant.nq, plant.nv) != (robot.nq, robot.nv):
             raise InputError(f"plant has nq = {plant.nq}, nv = {plant.nv} but the robot has nq = {robot.nq}, nv = {robot.nv}")

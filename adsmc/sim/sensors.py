@@ -29,8 +29,8 @@ class Sensor:
         Encoder resolution: positions rounded to 2 pi / 2**bits [rad], 1 to 52; None for exact.
     delay : int
         Measurement delay in samples (sampled mode), >= 0.
-    seed : int
-        Seed of the noise generator, >= 0.
+    seed : int or None
+        Seed of the noise generator, >= 0; None draws fresh entropy (runs then differ).
 
     Raises
     ------
@@ -43,7 +43,7 @@ class Sensor:
     velocity_noise: float = 0.0
     bits_per_turn: int | None = None
     delay: int = 0
-    seed: int = 0
+    seed: int | None = 0
 
     def __post_init__(self):
         choice("sensor velocity", self.velocity, VELOCITY_MODELS)
@@ -52,7 +52,8 @@ class Sensor:
         if self.bits_per_turn is not None:
             object.__setattr__(self, "bits_per_turn", integer("sensor bits_per_turn", self.bits_per_turn, 1, 52))
         object.__setattr__(self, "delay", integer("sensor delay (samples)", self.delay, 0))
-        object.__setattr__(self, "seed", integer("sensor seed", self.seed, 0))
+        if self.seed is not None:
+            object.__setattr__(self, "seed", integer("sensor seed", self.seed, 0))
 
     @property
     def ideal(self) -> bool:

@@ -3,6 +3,8 @@ the arguments and run once (:mod:`adsmc.sim.loop` has the loop itself)."""
 
 from __future__ import annotations
 
+from ..checks import instance
+from ..dynamics.base import Dynamics
 from .result import Result
 from .scenario import Scenario
 
@@ -61,6 +63,7 @@ def simulate(
     SimulationError
         The closed loop diverged or could not be integrated.
     """
+    instance("dynamics", dynamics, Dynamics, "an adsmc Dynamics object")
     scenario = Scenario(dynamics, reference, duration, q0=q0, v0=v0, plant=plant, disturbance=disturbance, dt=dt,
                         mode=mode, sensor=sensor, friction=friction, torque_limit=torque_limit, substeps=substeps,
                         record_every=record_every, rtol=rtol, atol=atol, plant_change=plant_change)

@@ -113,8 +113,9 @@ class Sinusoid(Reference):
 
     Raises
     ------
-    TrajectoryError
-        An argument is malformed (the message names it), or, with ``robot``, the
+    InputError
+        An argument is malformed (the message names it; a TrajectoryError, which is an
+        InputError, for the reference's own parameters), or, with ``robot``, the
         reference's size is not the robot's.
     """
 
@@ -139,8 +140,9 @@ class MultiSine(Reference):
 
     Raises
     ------
-    TrajectoryError
-        An argument is malformed (the message names it), or, with ``robot``, the
+    InputError
+        An argument is malformed (the message names it; a TrajectoryError, which is an
+        InputError, for the reference's own parameters), or, with ``robot``, the
         reference's size is not the robot's.
     """
 
@@ -164,8 +166,9 @@ class Quintic(Reference):
 
     Raises
     ------
-    TrajectoryError
-        An argument is malformed (the message names it), or, with ``robot``, the
+    InputError
+        An argument is malformed (the message names it; a TrajectoryError, which is an
+        InputError, for the reference's own parameters), or, with ``robot``, the
         reference's size is not the robot's.
     """
 
@@ -194,8 +197,9 @@ class Spline(Reference):
 
     Raises
     ------
-    TrajectoryError
-        An argument is malformed (the message names it), or, with ``robot``, the
+    InputError
+        An argument is malformed (the message names it; a TrajectoryError, which is an
+        InputError, for the reference's own parameters), or, with ``robot``, the
         reference's size is not the robot's.
     """
 

@@ -16,7 +16,10 @@ import numpy as np
 from ..checks import POSITIVE, flag, number
 from ..checks import path as check_path
 from ..io import check_writable, json_ready, write_atomic
+from ..controllers import CONTROLLERS as CONTROLLER_CLASSES
+from ..controllers import default_gains
 from ..paper import CHOICES, MODELS, TABLE2, paper_model, paper_scenario
+from ..paper.disturbance import D1_AMPLITUDE
 from ..paper.scenario import DURATION
 
 __all__ = ["paper_runs", "paper_table", "run_paper_study"]
@@ -51,12 +54,12 @@ def _row(model: str, controller: str, result) -> dict:
 
 
 def _estimate_of_steady_error(controller: str) -> list[float]:
-    """The steady error under d1 = (0.1, 0.05) cos 0.5t with v = x2, as an RMS: d1 / c
-    for SMC, d1 / (1 + h / Delta) for ADSMC (docs/paper-notes.md, "Classic SMC keeps a
-    steady error under d1")."""
-    d1 = np.array([0.1, 0.05])
-    gain = 4.0 if controller == "smc" else 1 + 2.0 / 0.01
-    return (d1 / gain / math.sqrt(2)).tolist()
+    """The steady error under the paper's d1 = (0.1, 0.05) cos 0.5t with v = x2, as an
+    RMS: d1 / c for SMC, d1 / (1 + h / Delta) for ADSMC, with the paper's gains
+    (docs/paper-notes.md, "Classic SMC keeps a steady error under d1")."""
+    gains = default_gains(CONTROLLER_CLASSES[controller])
+    gain = gains["c"] if controller == "smc" else 1 + gains["h"] / gains["boundary"]
+    return (np.array(D1_AMPLITUDE) / gain / math.sqrt(2)).tolist()
 
 
 def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
@@ -78,7 +81,7 @@ def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
                 f"{row['mse'][j]:>11.3g} {row['rmse_transient'][j]:>10.4g} {row['rmse_steady'][j]:>11.4g} {estimate[j]:>9.3g}"
             )
     lines.append("estimate: steady RMS error from d1 alone: d1/(c sqrt 2) for SMC, d1/((1 + h/Delta) sqrt 2) for ADSMC "
-                 "(docs/paper-notes.md)")
+                 '(docs/paper-notes.md, "Classic SMC keeps a steady error under d1")')
     return "\n".join(lines)
 
 

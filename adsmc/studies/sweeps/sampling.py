@@ -104,12 +104,13 @@ def run_sample(study: Study, seed: int, index: int) -> list:
     every metric per joint, and ``error`` (empty, or why the run failed)."""
     base, table = base_scenario(study), columns(study)
     rng = np.random.default_rng([seed, index])
+    values = {}
     try:
         values = draw(study, rng, base)
         noise_seed = int(rng.integers(2**31))
         scenario = sample_scenario(study, base, values, noise_seed)
-    except Exception as error:  # a sample that cannot be drawn is recorded, not fatal
-        return [table.row(index, name, {}, None, f"{type(error).__name__}: {error}") for name in study.controllers]
+    except Exception as error:  # a sample that cannot be drawn or built is recorded, not fatal
+        return [table.row(index, name, values, None, f"{type(error).__name__}: {error}") for name in study.controllers]
     rows = []
     for name in study.controllers:
         gains = {key.partition(".")[2]: value for key, value in values.items() if key.partition(".")[0] == name}

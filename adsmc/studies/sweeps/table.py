@@ -59,13 +59,18 @@ def provenance(study: Study, seed: int) -> str:
 @dataclass
 class SweepResult:
     """The table of a study: one row (a dict) per (sample, controller), sorted;
-    ``columns`` their names, ``joint_names`` the robot's joints."""
+    ``columns`` their names, ``joint_names`` the robot's joints (by default read off the
+    ``rmse_<joint>`` columns)."""
 
     study: Study
     seed: int
     columns: list
     rows: list
-    joint_names: tuple
+    joint_names: tuple = ()
+
+    def __post_init__(self):
+        if not self.joint_names:
+            self.joint_names = tuple(name[len("rmse_"):] for name in self.columns if name.startswith("rmse_"))
 
     def column(self, name: str, controller: str | None = None) -> np.ndarray:
         """The values of column ``name`` (float), for one controller or all rows."""
