@@ -19,7 +19,8 @@ REFERENCE = adsmc.Sinusoid([0.0, 0.0], 0.3, 0.5)
 
 def closed_loop(robot, controller, disturbance):
     """The run under the lumped disturbance ``disturbance(t)``: samples t, alpha (from
-    (10): D_hat / (delta + gamma_hat)), gamma_hat, D, D_hat."""
+    (10): D_hat / (delta + gamma_hat)), gamma_hat, D, D_hat. (10) itself, against alpha of
+    (9) computed by hand, is checked in test_continuous_form_derivatives_by_hand.)"""
     result = adsmc.simulate(robot, controller, REFERENCE, DURATION, dt=DT, mode="continuous", rtol=1e-10, atol=1e-12,
                             disturbance=adsmc.Disturbance(d2=lambda t, q, v: disturbance(t)))
     np.testing.assert_array_equal(result.d_true, [disturbance(t) for t in result.t])  # the recorded D is the injected one
