@@ -147,7 +147,7 @@ class Scenario:
         reference.check_limits(plant, np.linspace(0.0, self.duration, 1 + int(min(2000, self.steps))))
         for name, size in (("q0", plant.nq), ("v0", plant.nv)):
             if getattr(self, name) is not None:
-                set_(name, as_vector(name, getattr(self, name), size))
+                set_(name, as_vector(name, getattr(self, name), size).copy())  # the caller keeps its array
         if not isinstance(self.gains, dict) or any(name not in CONTROLLERS or not isinstance(values, dict)
                                                    for name, values in self.gains.items()):
             raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}) to dicts of gains, got {self.gains!r}")
