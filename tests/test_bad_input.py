@@ -79,13 +79,14 @@ def bad_urdf_cases(tmp_path):
             write(tmp_path, "text.urdf", robot.format('<link name="b">' + INERTIAL.replace('ixx="0.1"', 'ixx="abc"')
                   + "</link>" + joint.format(n="j1", t="revolute", p="a", c="b"))),
             adsmc.ModelError,
-            "{path}: link 'b': <inertia ixx=\"abc\"> must be 1 finite number",
+            "{path}: link 'b': <inertia ixx='abc'> must be 1 finite number as urdfdom reads them ([+-]digits[.digits][e[+-]digits])",
         ),
         "bad axis": (
             write(tmp_path, "axis.urdf", robot.format(f'<link name="b">{INERTIAL}</link>'
                   + joint.format(n="j1", t="revolute", p="a", c="b").replace('xyz="0 0 1"', 'xyz="0 1"'))),
             adsmc.ModelError,
-            "{path}: joint 'j1': <axis xyz=\"0 1\"> must be 3 finite numbers",
+            "{path}: joint 'j1': <axis xyz='0 1'> must be 3 finite numbers as urdfdom reads them ([+-]digits[.digits][e[+-]digits], "
+            "separated by spaces)",
         ),
     }
 

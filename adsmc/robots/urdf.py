@@ -1,9 +1,21 @@
 """Checks of a URDF before and after Pinocchio reads it, so that a broken or unusable
 one gets a message that names the file and the fault instead of a parser trace or,
-worse, silently wrong dynamics."""
+worse, silently wrong dynamics.
+
+Numbers are read by urdfdom's own grammar (:func:`urdfdom_numbers`): where urdfdom cannot
+read a number it only logs an error and drops the element (a link then loads without
+its mass), so any number it would not read exactly is refused here. Bodies must be
+physical: mass >= 0, the rotational inertia positive semi-definite with principal
+moments satisfying the triangle inequality (each at most the sum of the other two),
+both within :data:`INERTIA_TOLERANCE` of the trace; a body without mass has none; joint
+limits with lower <= upper and effort, velocity >= 0. ``<mimic>`` joints are refused:
+Pinocchio would make them independent joints.
+"""
 
 from __future__ import annotations
 
+import math
+import re
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -12,7 +24,13 @@ import numpy as np
 from ..dynamics.robot import RobotDynamics
 from ..errors import ModelError, RobotNotFoundError
 
-__all__ = ["check_mass_matrix", "check_urdf"]
+__all__ = ["INERTIA_TOLERANCE", "check_mass_matrix", "check_urdf", "urdfdom_numbers"]
+
+#: relative tolerance of the inertia checks, of the tensor's trace (plus 1e-12 kg·m^2)
+INERTIA_TOLERANCE = 1e-6
+#: a number as urdfdom reads it: C++'s ``istream >> double`` in the classic locale, which
+#: skips leading white space, and then nothing may follow
+_NUMBER = re.compile(r"[ \t\n\v\f\r]*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 _FLOATING = ("floating", "planar")
@@ -43,7 +61,7 @@ def check_urdf(urdf: Path) -> None:
     if not text.strip():
         raise ModelError(f"{urdf}: empty file (expected a URDF <robot> document)")
     try:
-        root = ElementTree.fromstring(text)
+        root = ElementTree.fromstring(_keeping_attribute_whitespace(text))
     except ElementTree.ParseError as error:
         raise ModelError(f"{urdf}: malformed XML: {error}") from None
     if root.tag != "robot":
@@ -55,6 +73,8 @@ def check_urdf(urdf: Path) -> None:
                     for attribute, count in attributes.items():
                         _check_numbers(urdf, tag, owner, element, attribute, count)
     joints = root.findall("joint")
+    _check_bodies(urdf, root)
+    _check_joints(urdf, joints)
     for joint in joints:
         kind = joint.get("type")
         if kind in _FLOATING:
@@ -70,6 +90,33 @@ def check_urdf(urdf: Path) -> None:
         )
 
 
+_TAG, _QUOTED = re.compile(r"<[^>]*>"), re.compile(r"\"[^\"]*\"|'[^']*'")
+_ESCAPED = {"\t": "&#9;", "\n": "&#10;", "\r": "&#13;"}
+
+
+def _keeping_attribute_whitespace(text: str) -> str:
+    """``text`` with tabs and line breaks inside attribute values written as character
+    references: an XML parser turns literal ones into spaces, urdfdom's parser keeps them
+    (and then refuses a number with a tab inside), so the checks must see them."""
+
+    def quoted(match):
+        return re.sub(r"[\t\n\r]", lambda c: _ESCAPED[c.group()], match.group())
+
+    return _TAG.sub(lambda tag: _QUOTED.sub(quoted, tag.group()), text)
+
+
+def urdfdom_numbers(text: str, count: int) -> list[float] | None:
+    """The ``count`` numbers urdfdom reads from an attribute's ``text``, or None where it
+    would read none and drop the element. One number is the whole text; a vector is split
+    at spaces (only: a tab inside is an error), empty pieces skipped. A number too large
+    for a double is refused, as C++ refuses it."""
+    pieces = [text] if count == 1 else [piece for piece in text.split(" ") if piece]
+    if len(pieces) != count or not all(_NUMBER.fullmatch(piece) for piece in pieces):
+        return None
+    values = [float(piece) for piece in pieces]
+    return values if all(math.isfinite(x) for x in values) else None
+
+
 def _check_numbers(urdf, tag, owner, element, attribute, count) -> None:
     text = element.get(attribute)
     if text is None:
@@ -78,15 +125,59 @@ def _check_numbers(urdf, tag, owner, element, attribute, count) -> None:
                 f"{urdf}: {tag} {owner.get('name')!r}: <{element.tag}> lacks attribute {attribute!r}"
             )
         return
-    try:
-        numbers = [float(x) for x in text.split()]
-    except ValueError:
-        numbers = []
-    if len(numbers) != count or not all(np.isfinite(numbers)):
+    if urdfdom_numbers(text, count) is None:
         raise ModelError(
-            f"{urdf}: {tag} {owner.get('name')!r}: <{element.tag} {attribute}=\"{text}\"> must be "
-            f"{count} finite number{'s' if count > 1 else ''}"
+            f"{urdf}: {tag} {owner.get('name')!r}: <{element.tag} {attribute}={text!r}> must be {count} finite "
+            f"number{'s' if count > 1 else ''} as urdfdom reads them ([+-]digits[.digits][e[+-]digits]"
+            f"{', separated by spaces' if count > 1 else ''})"
         )
+
+
+def _number(element, attribute, default=0.0) -> float:
+    text = element.get(attribute) if element is not None else None
+    return default if text is None else urdfdom_numbers(text, 1)[0]
+
+
+def _check_bodies(urdf, root) -> None:
+    """Every link's mass and inertia physical (module doc)."""
+    for link in root.findall("link"):
+        inertial, name = link.find("inertial"), link.get("name")
+        if inertial is None or inertial.find("mass") is None or inertial.find("inertia") is None:
+            continue
+        mass, inertia = _number(inertial.find("mass"), "value"), inertial.find("inertia")
+        ixx, ixy, ixz, iyy, iyz, izz = (_number(inertia, key) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+        moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+        tolerance = INERTIA_TOLERANCE * abs(ixx + iyy + izz) + 1e-12
+        shown = "[" + ", ".join(f"{x:.6g}" for x in moments) + "] kg·m²"
+        if mass < 0:
+            raise ModelError(f"{urdf}: link {name!r}: mass {mass:g} kg is negative (a body's mass is >= 0)")
+        if mass == 0 and np.abs(moments).max() > 1e-12:
+            raise ModelError(f"{urdf}: link {name!r}: mass 0 with a rotational inertia {shown} (a body without mass has none)")
+        if moments[0] < -tolerance:
+            raise ModelError(f"{urdf}: link {name!r}: the inertia is not positive semi-definite: principal moments {shown} "
+                             f"(tolerance {tolerance:.2g})")
+        if moments[2] > moments[0] + moments[1] + tolerance:
+            raise ModelError(f"{urdf}: link {name!r}: the principal moments {shown} break the triangle inequality "
+                             f"({moments[2]:.6g} > {moments[0]:.6g} + {moments[1]:.6g}): no rigid body has this inertia")
+
+
+def _check_joints(urdf, joints) -> None:
+    """Joint limits that mean something, and no mimic joint."""
+    for joint in joints:
+        name, limit, mimic = joint.get("name"), joint.find("limit"), joint.find("mimic")
+        if mimic is not None:
+            raise ModelError(
+                f"{urdf}: joint {name!r} mimics joint {mimic.get('joint')!r}; adsmc does not model mimic joints (Pinocchio "
+                f"would make it an independent joint): remove its <mimic> element to control it as one, or fix it"
+            )
+        if limit is None:
+            continue
+        for attribute in ("effort", "velocity"):
+            if _number(limit, attribute) < 0:
+                raise ModelError(f"{urdf}: joint {name!r}: <limit {attribute}={limit.get(attribute)!r}> must be >= 0")
+        lower, upper = _number(limit, "lower"), _number(limit, "upper")
+        if joint.get("type") in ("revolute", "prismatic") and lower > upper:
+            raise ModelError(f"{urdf}: joint {name!r}: its lower limit {lower:g} is above its upper limit {upper:g}")
 
 
 def check_mass_matrix(robot: RobotDynamics) -> None:
