@@ -76,7 +76,8 @@ def test_any_spelling_is_read_as_urdfdom_reads_it(spelling):
     if value is None or value[0] >= 1e-300:  # a mass or ixx of 0 cannot be told from a dropped one
         assert agree("mass", spelling, 1)
         assert agree("ixx", spelling, 1)
-    assert agree("effort", spelling, 1)
+    if value is None or value[0] >= 0:  # Pinocchio keeps no negative effort limit (adsmc refuses one)
+        assert agree("effort", spelling, 1)
 
 
 def test_a_number_urdfdom_would_drop_is_refused_by_name(tmp_path):
