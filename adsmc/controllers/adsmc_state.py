@@ -23,9 +23,13 @@ SCALARS = ("n", "nq", "epsilon", "leakage", "gamma_max", "sign", "last_t", "star
 BLOCKS = ("delta", "h", "K", "c", "boundary", "q_index", "kind", "beta", "y", "u", "alpha", "d_hat", "s", "sigma", "a_cmd")
 
 
+_SCALAR = {name: i for i, name in enumerate(SCALARS)}
+_BLOCK = {name: i for i, name in enumerate(BLOCKS)}
+
+
 def block_start(name: str, n: int) -> int:
     """Index in the array of the first value of block ``name`` for nv = ``n``."""
-    return len(SCALARS) + BLOCKS.index(name) * n
+    return len(SCALARS) + _BLOCK[name] * n
 
 
 class State:
@@ -41,7 +45,7 @@ class State:
         return self._blocks[name]
 
     def __getitem__(self, name: str) -> float:
-        return float(self.work[SCALARS.index(name)])
+        return float(self.work[_SCALAR[name]])
 
     def __setitem__(self, name: str, value: float) -> None:
-        self.work[SCALARS.index(name)] = value
+        self.work[_SCALAR[name]] = value

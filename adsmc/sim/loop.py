@@ -49,12 +49,12 @@ def _check(kernel, t, q, v) -> None:
         )
 
 
-def sampled(scenario, controller, plant, limit) -> dict:
-    """The sampled loop of ``scenario``; ``limit``: the actuators' torque bounds or None.
-    Returns the recorded columns."""
+def sampled(scenario, controller, plant) -> dict:
+    """The sampled loop of ``scenario``. Returns the recorded columns."""
     from . import rk4_kernel as kernel  # numba loads only when a simulation runs
 
     model, sensor, reference, dt = controller.dynamics, scenario.sensor, scenario.reference, scenario.dt
+    limit = scenario.actuator_limits
     steps, observer = scenario.steps, controller.has_observer
     exact = sensor.ideal and sensor.velocity == "state"  # the controller sees (q, v) itself
     record = _Record(steps, scenario.record_every, plant.dynamics.nq, plant.dynamics.nv)
@@ -102,14 +102,14 @@ def _measure(sensor, plant, t, rng, delayed):
     return q_m, v_m
 
 
-def continuous(scenario, controller, plant, limit) -> dict:
+def continuous(scenario, controller, plant) -> dict:
     """Controller and plant integrated together; state z = (dq, v, x) with q = q0 (+) dq.
     Returns the recorded columns."""
     from scipy.integrate import solve_ivp  # imported here: scipy.integrate takes 0.4 s to load
 
     from . import rk4_kernel as kernel
 
-    dynamics, model, reference = plant.dynamics, controller.dynamics, scenario.reference
+    dynamics, model, reference, limit = plant.dynamics, controller.dynamics, scenario.reference, scenario.actuator_limits
     nv, q0 = dynamics.nv, plant.q
     derivative_sensor = scenario.sensor.velocity == "derivative"
 

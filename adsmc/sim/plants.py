@@ -86,10 +86,14 @@ class Plant(ABC):
         where the plant's acceleration is ``a``: d1 + a - M^-1 (tau - n) of the model at
         the ``measured`` state (default (q, v)) [rad/s^2]. It is the lumped disturbance
         ADSMC's observer estimates (docs/paper-notes.md, "The controller")."""
-        q_m, v_m = (q, v) if measured is None else measured
-        lumped = a - model.forward_dynamics_unchecked(q_m, v_m, tau)
+        lumped = self._unpredicted_acceleration(model, t, q, v, tau, a, measured)
         d1 = self.d1(t, q, v)
         return lumped if d1 is None else lumped + d1
+
+    def _unpredicted_acceleration(self, model: Dynamics, t: float, q, v, tau, a, measured) -> np.ndarray:
+        """a - M^-1 (tau - n) of ``model`` at the measured state."""
+        q_m, v_m = (q, v) if measured is None else measured
+        return a - model.forward_dynamics_unchecked(q_m, v_m, tau)
 
 
 class RigidBodyPlant(Plant):
@@ -119,7 +123,7 @@ class RigidBodyPlant(Plant):
     def start(self, q0, v0, disturbance, friction) -> None:
         super().start(q0, v0, disturbance, friction)
         # the right-hand side of (2), specialised once: a step calls each part several times
-        self._velocity = self._plain_velocity if disturbance.d1 is None else self._disturbed_velocity
+        self._velocity = self._plain_velocity if disturbance.d1 is None else super().velocity_at
         plain = friction is None and disturbance.d2 is None
         self._acceleration = self._plain_acceleration if plain else self._full_acceleration
 
@@ -140,14 +144,13 @@ class RigidBodyPlant(Plant):
         self.q, self.v = q, v
         return first
 
-    def lumped_disturbance(self, model, t, q, v, tau, a, measured=None) -> np.ndarray:
+    def _unpredicted_acceleration(self, model, t, q, v, tau, a, measured) -> np.ndarray:
         if measured is not None or model is not self.dynamics or self.friction is not None:
-            return super().lumped_disturbance(model, t, q, v, tau, a, measured)
+            return super()._unpredicted_acceleration(model, t, q, v, tau, a, measured)
         # the model is the plant, measured exactly, no friction: M^-1 (tau - n) is the
-        # plant's own, and the lumped disturbance is d1 + d2 (no forward dynamics needed)
-        d1, d2 = self.d1(t, q, v), self.d2(t, q, v)
-        lumped = np.zeros(self.dynamics.nv) if d2 is None else d2
-        return lumped if d1 is None else lumped + d1
+        # plant's own, and what it fails to predict is d2 (no forward dynamics needed)
+        d2 = self.d2(t, q, v)
+        return np.zeros(self.dynamics.nv) if d2 is None else d2
 
     # -- the right-hand side of (2) ---------------------------------------------------
     def _full_acceleration(self, t, q, v, tau) -> np.ndarray:
@@ -159,9 +162,6 @@ class RigidBodyPlant(Plant):
 
     def _plain_acceleration(self, t, q, v, tau) -> np.ndarray:
         return self.dynamics.forward_dynamics_unchecked(q, v, tau)
-
-    def _disturbed_velocity(self, t, q, v) -> np.ndarray:
-        return v + self.d1(t, q, v)
 
     @staticmethod
     def _plain_velocity(t, q, v) -> np.ndarray:

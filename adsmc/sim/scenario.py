@@ -270,7 +270,7 @@ class Scenario:
                     self.disturbance, self._friction)
         dynamics = plant.dynamics  # the plant at t = 0 names the run
         run = loop.sampled if self.mode == "sampled" else loop.continuous
-        columns = run(self, controller, plant, self._actuator_limits)
+        columns = run(self, controller, plant)
         if not controller.has_observer:
             columns.update(d_hat=None, d_true=None, gamma_hat=None)
         neutral = dynamics.neutral()
