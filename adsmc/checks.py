@@ -221,7 +221,10 @@ def path(name: str, value, error=InputError) -> Path:
         value = os.fspath(value)
     if not isinstance(value, str) or not value or "\0" in value:
         raise error(f"{name} must be a path (a non-empty string without NUL bytes), got {shown(value)}")
-    return Path(value).expanduser()
+    try:
+        return Path(value).expanduser()
+    except RuntimeError:  # ~user of a user this machine does not know
+        raise error(f"{name} must be a path whose ~user is a known user, got {shown(value)}") from None
 
 
 def instance(name: str, value, kind: type, what: str, error=InputError):

@@ -2,7 +2,7 @@
 
 Every error adsmc raises derives from :class:`AdsmcError` and also from the builtin that
 matches it (``ValueError``, ``FileNotFoundError``, ``LookupError``, ``OSError``,
-``RuntimeError``, ``ImportError``), so callers may catch
+``RuntimeError``, ``ImportError``, ``MemoryError``), so callers may catch
 either. Messages say what was expected and what was given.
 """
 
@@ -17,6 +17,7 @@ __all__ = [
     "NotPositiveDefiniteError",
     "OutputError",
     "RobotFileError",
+    "ResourceError",
     "RobotNotFoundError",
     "SimulationError",
     "StudyError",
@@ -55,6 +56,10 @@ class NotPositiveDefiniteError(AdsmcError, ValueError):
 
 class OutputError(AdsmcError, OSError):
     """An output file cannot be written."""
+
+
+class ResourceError(AdsmcError, MemoryError):
+    """Work needs more than the machine has (memory, cores) and is refused before it starts."""
 
 
 class RobotFileError(AdsmcError, ValueError):

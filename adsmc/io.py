@@ -1,17 +1,43 @@
-"""Output files: written atomically (a reader never sees a half-written file), checked
-before the work that fills them, and JSON-ready values."""
+"""Files: inputs read only when they are regular files, outputs checked before the work
+that fills them, written atomically (a reader never sees a half-written file), never onto
+one another or onto an input, and JSON-ready values.
+
+An input is read if it is a regular file (a symlink to one included); a FIFO or device,
+which could block or never end, is refused, and so is a path the system cannot follow
+(a symlink loop, a name too long), each with a message naming the path.
+
+An output path names a regular file or nothing yet. A symlink is followed: the file
+written is its target, and the link stays. A directory, FIFO, device or socket at the
+path is refused before any work. Rewriting a file keeps its permission bits. Each write
+goes through a temporary ``.<name>.<random>.<pid>.tmp`` beside the target and a rename;
+one left behind by a killed process (its pid no longer runs) is removed by the next write
+to the same file.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import math
 import os
+import stat
+import sys
 import tempfile
 from pathlib import Path
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
 
 from .checks import path as check_path
 from .errors import OutputError
 
-__all__ = ["check_writable", "json_ready", "write_atomic"]
+__all__ = ["check_distinct", "check_writable", "exclusive", "json_ready", "read_input", "read_toml", "write_atomic"]
+
+_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+_TEMPORARY_PREFIX_LENGTH = 100  # of the target's name in a temporary's: names stay within NAME_MAX
 
 
 def json_ready(value):
@@ -28,15 +54,129 @@ def json_ready(value):
     return value
 
 
-def check_writable(path: str | Path) -> None:
-    """Refuse, before any work is done, an output path whose folder does not exist or
-    cannot be written."""
+def _refused(path, reason: str) -> OutputError:
+    return OutputError(f"cannot write {path}: {reason}")
+
+
+def _target(path: Path) -> tuple[Path, os.stat_result | None]:
+    """The file ``path`` names once symlinks are followed, and its status (None if it
+    does not exist yet)."""
+    try:
+        return Path(os.path.realpath(path, strict=True)), os.stat(path)
+    except FileNotFoundError:  # nothing there yet, or a symlink to nothing yet
+        pass
+    except OSError as error:
+        reason = "a symlink loop" if error.errno == errno.ELOOP else error.strerror
+        raise _refused(path, reason) from None
+    try:
+        return Path(os.path.realpath(path)), None
+    except OSError as error:  # pragma: no cover - realpath without strict raises rarely
+        raise _refused(path, error.strerror) from None
+
+
+def _kind(status: os.stat_result) -> str:
+    return next((kind for test, kind in _KINDS if test(status.st_mode)), "not a regular file")
+
+
+def read_input(path: Path, what: str, error, missing=None) -> bytes:
+    """The bytes of the input file ``path`` (module doc); ``what`` names it in messages.
+
+    Raises
+    ------
+    missing
+        (default ``error``) Nothing is at the path: "<what> not found: <path>".
+    error
+        Something else is, or it cannot be read; the message says why.
+    """
+    try:
+        status = os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        raise (missing or error)(f"{what} not found: {path}") from None
+    except OSError as failure:
+        reason = "a symlink loop" if failure.errno == errno.ELOOP else failure.strerror
+        raise error(f"{what} {path} cannot be read: {reason}") from None
+    if not stat.S_ISREG(status.st_mode):
+        raise error(f"{what} {path} is {_kind(status)}, not a regular file")
+    try:
+        return Path(path).read_bytes()
+    except OSError as failure:
+        raise error(f"{what} {path} cannot be read: {failure.strerror}") from None
+
+
+def read_toml(path: Path, data: bytes, error) -> dict:
+    """The TOML document ``data`` read from ``path``, data only.
+
+    Raises
+    ------
+    error
+        It is not UTF-8, not TOML, or nested too deeply for the reader (the message
+        names the file, and the line where the reader says).
+    """
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as failure:
+        line = 1 + data[: failure.start].count(b"\n")
+        raise error(f"{path}: not valid TOML: line {line} is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as failure:
+        raise error(f"{path}: not valid TOML: {failure}") from None
+    except RecursionError:
+        raise error(f"{path}: not valid TOML here: arrays or tables nested too deeply to read") from None
+
+
+def check_writable(path: str | Path) -> Path:
+    """The file an output ``path`` will write (symlinks followed), refused before any
+    work when it cannot be written: its folder is missing or read-only, or something
+    other than a regular file is there (module doc).
+
+    Returns
+    -------
+    Path
+        The target file.
+
+    Raises
+    ------
+    OutputError
+        The path cannot be written; the message says why.
+    """
     path = check_path("output", path, OutputError)
-    folder = path.parent
+    target, status = _target(path)
+    if status is not None and not stat.S_ISREG(status.st_mode):
+        raise _refused(path, f"it is {_kind(status)}, not a regular file")
+    folder = target.parent
     if not folder.is_dir():
-        raise OutputError(f"cannot write {path}: No such file or directory ({folder})")
-    if not os.access(folder, os.W_OK):
-        raise OutputError(f"cannot write {path}: Permission denied ({folder})")
+        raise _refused(path, f"No such file or directory ({folder})")
+    if not os.access(folder, os.W_OK) or (status is not None and not os.access(target, os.W_OK)):
+        raise _refused(path, f"Permission denied ({target if status is not None else folder})")
+    return target
+
+
+def _identity(path: Path):
+    try:
+        status = os.stat(path)
+        return ("file", status.st_dev, status.st_ino)  # hard links and symlinks are one file
+    except OSError:
+        return ("path", os.path.normcase(os.path.realpath(path)))
+
+
+def check_distinct(outputs: dict, inputs: dict | None = None) -> None:
+    """Refuse a command whose outputs (label to path) coincide with one another or with
+    one of its inputs (label to path), before any work: a derived output such as the
+    ``.png`` of a table would overwrite the table, or the robot file it was made from.
+
+    Raises
+    ------
+    OutputError
+        Two of them are one file; the message names both.
+    """
+    seen = {}
+    for label, path in list((inputs or {}).items()) + list(outputs.items()):
+        if path is None:
+            continue
+        key = _identity(Path(path))
+        if key in seen:
+            first, first_path = seen[key]
+            raise OutputError(f"{label} {path} would overwrite {first} {first_path}; choose another output path")
+        seen[key] = (label, path)
 
 
 def _umask() -> int:
@@ -45,23 +185,117 @@ def _umask() -> int:
     return mask
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _temporary_prefix(target: Path) -> str:
+    return f".{target.name[:_TEMPORARY_PREFIX_LENGTH]}."
+
+
+def _remove_stale_temporaries(target: Path) -> None:
+    """Remove the temporaries of ``target`` that processes no longer running left."""
+    prefix = _temporary_prefix(target)
+    try:
+        entries = list(os.scandir(target.parent))
+    except OSError:
+        return
+    for entry in entries:
+        name = entry.name
+        if not (name.startswith(prefix) and name.endswith(".tmp")):
+            continue
+        pid = name[: -len(".tmp")].rpartition(".")[2]
+        if pid.isdecimal() and pid.isascii() and not _alive(int(pid)):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+
+
 def write_atomic(path: str | Path, content: str | bytes) -> Path:
-    """Write ``content`` to ``path`` through a temporary file in the same folder and a
-    rename, so an interrupted write leaves either the old file or the new one."""
+    """Write ``content`` to the file ``path`` names (module doc): through a temporary
+    file in the same folder and a rename, so an interrupted write leaves either the old
+    file or the new one.
+
+    Returns
+    -------
+    Path
+        ``path`` as given (``~`` expanded).
+
+    Raises
+    ------
+    OutputError
+        The path cannot be written (:func:`check_writable`) or the write failed.
+    """
     path = check_path("output", path, OutputError)
+    target = check_writable(path)
     data = content.encode("utf-8") if isinstance(content, str) else content
     try:
-        descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        mode = stat.S_IMODE(os.stat(target).st_mode)
+    except FileNotFoundError:
+        mode = 0o666 & ~_umask()  # mkstemp makes 0600; a new file gets the usual mode
+    _remove_stale_temporaries(target)
+    try:
+        descriptor, temporary = tempfile.mkstemp(dir=target.parent, prefix=_temporary_prefix(target),
+                                                 suffix=f".{os.getpid()}.tmp")
     except OSError as error:
-        raise OutputError(f"cannot write {path}: {error.strerror} ({path.parent})") from None
+        raise _refused(path, f"{error.strerror} ({target.parent})") from None
     try:
         with os.fdopen(descriptor, "wb") as stream:
             stream.write(data)
             stream.flush()
             os.fsync(stream.fileno())
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; a new file gets the usual mode
-        os.replace(temporary, path)
+        os.chmod(temporary, mode)
+        os.replace(temporary, target)
+    except OSError as error:
+        Path(temporary).unlink(missing_ok=True)
+        raise _refused(path, error.strerror or str(error)) from None
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
     return path
+
+
+@contextlib.contextmanager
+def exclusive(path: str | Path):
+    """Inside, this process alone writes the output ``path``: an advisory lock on
+    ``.<name>.lock`` beside its target, removed on leaving. A second process asking for
+    the same output is refused, not made to wait.
+
+    Raises
+    ------
+    OutputError
+        Another process holds the lock.
+    """
+    import fcntl
+
+    target = check_writable(path)
+    lock = target.with_name(f".{target.name[:_TEMPORARY_PREFIX_LENGTH]}.lock")
+    while True:
+        try:
+            descriptor = os.open(lock, os.O_RDWR | os.O_CREAT, 0o600)
+        except OSError as error:
+            raise _refused(path, f"cannot create its lock {lock}: {error.strerror}") from None
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(descriptor)
+            raise OutputError(f"{path} is being written by another process (it holds {lock}); "
+                              "wait for it to finish or choose another output") from None
+        try:  # the lock file may have been removed by its holder after we opened it
+            same = os.stat(lock).st_ino == os.fstat(descriptor).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(descriptor)
+    try:
+        yield target
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+        os.close(descriptor)

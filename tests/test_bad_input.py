@@ -409,7 +409,7 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--controllers", "adsmc,pid"],
          "adsmc: error: study controllers must be distinct names among adsmc, smc, ctc, got ['adsmc', 'pid']"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "/nonexistent-dir/study.toml"],
-         "adsmc: error: study file /nonexistent-dir/study.toml does not exist"),
+         "adsmc: error: study file not found: /nonexistent-dir/study.toml"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--duration", "1"],
          "adsmc: error: --study sets the duration and the controllers; drop --duration and --controllers"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected a bundled "
@@ -451,8 +451,8 @@ def escaped_cases(tmp_path):
         "ragged spline": (lambda: adsmc.Spline([0, 1], [[0, 0], [1]]), adsmc.InputError, "Spline waypoint 1 must have shape (2,)"),
         "text spline times": (lambda: adsmc.Spline(["a", 1], [[0, 0], [1, 1]]), adsmc.TrajectoryError, "Spline times [s] must be"),
         "metrics after text": (lambda: result.metrics(after="x"), adsmc.InputError, "after must be a finite number [s], got 'x'"),
-        "study file a folder": (lambda: adsmc.Study.from_file(tmp_path), adsmc.StudyError, "cannot be read"),
-        "study file binary": (lambda: adsmc.Study.from_file(binary), adsmc.StudyError, "is not valid TOML"),
+        "study file a folder": (lambda: adsmc.Study.from_file(tmp_path), adsmc.StudyError, "is a directory, not a regular file"),
+        "study file binary": (lambda: adsmc.Study.from_file(binary), adsmc.StudyError, "not valid TOML: line 1 is not UTF-8"),
         "study parameter name": (lambda: adsmc.Study("PaperTwoDof", {1: 0.5}), adsmc.StudyError, "names must be strings, got 1"),
         "scenario gain unknown": (lambda: adsmc.Scenario(paper, adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.05, gains={"smc": {"nope": 1}}),
                                   adsmc.GainError, "smc has no gain 'nope'"),
@@ -491,7 +491,7 @@ def test_every_error_class_is_an_adsmc_error_and_a_builtin():
 
     classes = [getattr(adsmc.errors, name) for name in adsmc.errors.__all__]
     classes += [adsmc.GainError, adsmc.TrajectoryError, adsmc.SimulationError, adsmc.viz.ViewerError]
-    builtins = (ValueError, LookupError, OSError, RuntimeError, ImportError)
+    builtins = (ValueError, LookupError, OSError, RuntimeError, ImportError, MemoryError)
     for error in classes:
         assert issubclass(error, adsmc.AdsmcError)
         assert error is adsmc.AdsmcError or issubclass(error, builtins), error.__name__

@@ -105,7 +105,7 @@ def test_the_parquet_table_holds_the_csv_rows_and_the_study(tmp_path):
 def test_resuming_another_study_is_refused(tmp_path):
     out = tmp_path / "s.csv"
     sweep(Study.default("PaperTwoDof", duration=0.2), 1, out=out, workers=1, progress=False, plot=False)
-    with pytest.raises(adsmc.StudyError, match="holds another study or seed; choose another output"):
+    with pytest.raises(adsmc.StudyError, match="line 1: it holds another study or seed"):
         sweep(Study.default("PaperTwoDof", duration=0.2), 1, seed=1, out=out, workers=1, progress=False)
     resumed = sweep(Study.default("PaperTwoDof", duration=0.2), 1, seed=np.int64(0), out=out, workers=1, progress=False,
                     plot=False)

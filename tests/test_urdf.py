@@ -51,7 +51,9 @@ def agree(attribute, spelling, count):
     theirs = urdfdom_reads(attribute, spelling)
     if ours is None:
         return theirs is None
-    return theirs is not None and np.allclose(theirs, ours, rtol=1e-15, atol=1e-300)
+    # Pinocchio moves the inertia to the body frame and back: ixx comes back rounded at
+    # the scale of the other entries (1e-4 as 1e-4 - 1.1e-17 beside iyy = 0.3)
+    return theirs is not None and np.allclose(theirs, ours, rtol=1e-15, atol=1e-15)
 
 
 @pytest.mark.parametrize("attribute", ["mass", "ixx", "effort"])

@@ -8,6 +8,7 @@ fault instead of a parser trace.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pinocchio as pin
@@ -15,6 +16,7 @@ import pinocchio as pin
 from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
+from ..native import native_stderr
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
 from .urdf import check_mass_matrix, check_urdf
@@ -62,19 +64,19 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
     RobotFileError
         The robot file breaks its schema.
     """
-    extra_dirs = tuple(check_path("package_dirs entry", p).resolve() for p in (package_dirs or ()))
+    extra_dirs = tuple(Path(os.path.realpath(check_path("package_dirs entry", p))) for p in (package_dirs or ()))
     path = check_path("robot", name_or_path)
     text = str(name_or_path)
     if path.suffix.lower() == ".urdf":
-        urdf = path.resolve()
+        urdf = Path(os.path.realpath(path))
         return _from_urdf(urdf, name=urdf.stem, package_dirs=extra_dirs + (urdf.parent,))
     if path.suffix.lower() == ".toml":
         return _from_robot_file(read_robot_file(path), extra_dirs)
     if text in bundled_robots():
         return _from_robot_file(read_robot_file(bundled_dir("robots") / f"{text}.toml"), extra_dirs)
-    if path.exists():
+    if os.path.exists(path):  # never raises, whatever the name
         raise UnknownRobotError(
-            f"cannot load {path.resolve()}: expected a .urdf or a robot file (.toml)"
+            f"cannot load {os.path.realpath(path)}: expected a .urdf or a robot file (.toml)"
         )
     raise UnknownRobotError(
         f"unknown robot {text!r}: expected a bundled name ({', '.join(bundled_robots())}), "
@@ -129,9 +131,11 @@ def _from_urdf(
 ) -> RobotDynamics:
     check_urdf(urdf)
     try:
-        model = pin.buildModelFromUrdf(str(urdf))
+        with native_stderr() as urdfdom:
+            model = pin.buildModelFromUrdf(str(urdf))
     except Exception as error:  # Pinocchio raises ValueError/RuntimeError with its own text
-        raise ModelError(f"{urdf}: Pinocchio could not build the model: {error}") from None
+        said = f" (urdfdom: {urdfdom.condensed()})" if urdfdom.lines else ""
+        raise ModelError(f"{urdf}: Pinocchio could not build the model: {error}{said}") from None
     if home is not None and len(home) != model.nq:
         raise RobotFileError(
             f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {urdf.name}), got {len(home)}"

@@ -31,18 +31,14 @@ Any key not listed is an error that names the key; so is a value of the wrong ty
 
 from __future__ import annotations
 
-import sys
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
 
 from ..checks import FINITE, NONNEGATIVE, POSITIVE, number, numbers, per_joint, text
 from ..checks import path as check_path
 from ..errors import RobotFileError, RobotNotFoundError
+from ..io import read_input, read_toml
 
 __all__ = ["RobotFile", "read_robot_file"]
 
@@ -147,14 +143,9 @@ def _check_table(path: Path, table: dict, schema: dict, prefix: str) -> None:
 
 def read_robot_file(path: str | Path) -> RobotFile:
     """Read and validate a robot file; raise :class:`RobotFileError` naming the bad key."""
-    path = check_path("robot file", path).resolve()
-    if not path.is_file():
-        raise RobotNotFoundError(f"robot file not found: {path}")
-    try:
-        with path.open("rb") as stream:
-            table = tomllib.load(stream)
-    except tomllib.TOMLDecodeError as error:
-        raise RobotFileError(f"{path}: not valid TOML: {error}") from None
+    path = Path(os.path.realpath(check_path("robot file", path)))
+    data = read_input(path, "robot file", RobotFileError, RobotNotFoundError)
+    table = read_toml(path, data, RobotFileError)
     _check_table(path, table, _SCHEMA, "")
     model = table["model"]
     sources = [key for key in ("urdf", "example_robot_data") if key in model]
@@ -169,9 +160,9 @@ def read_robot_file(path: str | Path) -> RobotFile:
         path=path,
         name=table["name"],
         description=table["description"],
-        urdf=(here / model["urdf"]).resolve() if "urdf" in model else None,
+        urdf=Path(os.path.realpath(here / model["urdf"])) if "urdf" in model else None,
         example_robot_data=model.get("example_robot_data"),
-        package_dirs=tuple((here / p).resolve() for p in model.get("package_dirs", [])),
+        package_dirs=tuple(Path(os.path.realpath(here / p)) for p in model.get("package_dirs", [])),
         home=tuple(float(x) for x in home) if home is not None else None,
         scenario=dict(table.get("scenario", {})),
         eq28={key: value for key, value in table.get("eq28", {}).items()},

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..dynamics.robot import RobotDynamics
 from ..errors import ModelError, RobotNotFoundError
+from ..io import read_input
 
 __all__ = ["INERTIA_TOLERANCE", "check_mass_matrix", "check_urdf", "urdfdom_numbers"]
 
@@ -55,9 +56,7 @@ _NUMERIC = {
 
 def check_urdf(urdf: Path) -> None:
     """Raise a clear error for a URDF adsmc cannot use, before Pinocchio parses it."""
-    if not urdf.is_file():
-        raise RobotNotFoundError(f"URDF file not found: {urdf}")
-    text = urdf.read_text(encoding="utf-8", errors="replace")
+    text = read_input(urdf, "URDF file", ModelError, RobotNotFoundError).decode("utf-8", errors="replace")
     if not text.strip():
         raise ModelError(f"{urdf}: empty file (expected a URDF <robot> document)")
     try:

@@ -18,7 +18,8 @@ from ..controllers import CONTROLLERS, gain_names
 from ..controllers.base import Controller
 from ..controllers.limits import torque_limits
 from ..dynamics.base import Dynamics
-from ..errors import GainError, InputError
+from ..errors import GainError, InputError, TrajectoryError
+from ..resources import check_fits
 from . import loop
 from .disturbances import Disturbance, Friction
 from .plants import Plant, RigidBodyPlant
@@ -121,6 +122,10 @@ class Scenario:
         set_("dt", number("dt", self.dt, POSITIVE, "s"))
         if self.dt > self.duration:
             raise InputError(f"dt must be <= duration = {self.duration:g} s, got {self.dt:g}")
+        periods = self.duration / self.dt
+        if abs(periods - round(periods)) > 1e-9 * periods:
+            raise InputError(f"duration must be a whole number of control periods dt = {self.dt:g} s, got "
+                             f"{self.duration:g} s ({periods:.6g} periods)")
         choice("mode", self.mode, MODES)
         set_("disturbance", instance("disturbance", Disturbance() if self.disturbance is None else self.disturbance,
                                      Disturbance, "an adsmc Disturbance or None"))
@@ -139,6 +144,7 @@ class Scenario:
         if self.substeps != 1 and isinstance(self.plant, Plant):
             raise InputError("substeps applies to a plant given as a Dynamics; a Plant object sets its own stepping")
         set_("record_every", integer("record_every", self.record_every, 1))
+        self._check_resources(plant, reference)
         set_("rtol", number("rtol", self.rtol))
         set_("atol", number("atol", self.atol))
         if self.mode == "continuous" and isinstance(self.plant, Plant) and not self.plant.continuous:
@@ -154,6 +160,23 @@ class Scenario:
         for name, values in self.gains.items():
             self._check_gain_names(name, values)
         text("description", self.description)
+
+    def _check_resources(self, plant: Dynamics, reference: Reference) -> None:
+        """Refuse, before any work, a run that cannot fit in memory, a sensor delay longer
+        than the run and a reference the control period cannot sample."""
+        periods = self.duration / self.dt  # a float: it may be far beyond any int a run can hold
+        recorded = (periods / self.record_every + 1) * (2 + 2 * plant.nq + 6 * plant.nv)  # loop.COLUMNS
+        if self.mode == "continuous":
+            recorded += periods + 1  # solve_ivp's output times
+        check_fits(8.0 * recorded, f"recording {periods / self.record_every + 1:.4g} samples of the run",
+                   "shorten the duration or raise dt or record_every")
+        if self.sensor.delay >= periods:
+            raise InputError(f"sensor delay must be shorter than the run ({round(periods)} control periods), "
+                             f"got {self.sensor.delay} samples")
+        frequency = reference.highest_frequency()
+        if frequency is not None and frequency >= 0.5 / self.dt:
+            raise TrajectoryError(f"the reference's frequency must be below the Nyquist frequency 1/(2 dt) = "
+                                  f"{0.5 / self.dt:g} Hz of the control period, got {frequency:g} Hz")
 
     @staticmethod
     def _plant_dynamics(name, plant) -> Dynamics:

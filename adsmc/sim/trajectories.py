@@ -49,6 +49,11 @@ class Reference(ABC):
             if self.nv != robot.nv:
                 raise TrajectoryError(f"the reference moves {self.nv} joints, {robot.name!r} has {robot.nv}")
 
+    def highest_frequency(self) -> float | None:
+        """The highest frequency the reference moves at [Hz], None for one without a
+        frequency to state (the scenario checks it against its control period)."""
+        return None
+
     @abstractmethod
     def _offset(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(dq, dq', dq'') at times ``t`` (shape (N,)), each of shape (N, nv)."""
@@ -128,6 +133,10 @@ class Sinusoid(Reference):
         self.nv = nv
         self._bind(robot)
 
+    def highest_frequency(self) -> float:
+        moving = self.frequency[self.amplitude != 0]
+        return float(moving.max()) if moving.size else 0.0
+
     def _offset(self, t):
         omega = 2 * np.pi * self.frequency
         angle = np.outer(t, omega) + self.phase
@@ -153,6 +162,9 @@ class MultiSine(Reference):
         self.parts = [Sinusoid(np.zeros(robot.nv if robot is not None else self.origin.size), *part) for part in components]
         self.nv = self.parts[0].nv
         self._bind(robot)
+
+    def highest_frequency(self) -> float:
+        return max(part.highest_frequency() for part in self.parts)
 
     def _offset(self, t):
         offsets = [part._offset(t) for part in self.parts]

@@ -25,6 +25,7 @@ from pinocchio.visualize.meshcat_visualizer import loadMesh
 from ..checks import Bound, flag, instance, number
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError
+from ..native import native_stderr
 
 __all__ = ["Frames", "RobotScene", "Recorder", "check_flags", "frames_of"]
 
@@ -133,10 +134,13 @@ class RobotScene:
         self.frame_id = robot.model.getFrameId(frame)
         packages = [str(p) for p in robot.package_dirs]
         try:
-            self.visual_model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
-                                                      package_dirs=packages)
+            with native_stderr() as loader:
+                self.visual_model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
+                                                          package_dirs=packages)
         except (ValueError, RuntimeError) as error:  # a mesh that cannot be found or read
-            raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path}): {error}") from None
+            said = f" (the mesh loader: {loader.condensed()})" if loader.lines else ""
+            raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path}): "
+                             f"{error}{said}") from None
         self.bodies = {ROBOT: self._load(ROBOT, None)}
         if ghost:
             self.bodies[GHOST] = self._load(GHOST, np.array(GHOST_COLOR))

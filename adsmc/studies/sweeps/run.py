@@ -7,20 +7,24 @@ import math
 import multiprocessing
 import os
 import sys
+import threading
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 
-from ...checks import NONNEGATIVE, flag, instance, integer, number
+from ...checks import NONNEGATIVE, flag, instance, integer, number, text
 from ...checks import path as check_path
-from ...errors import AdsmcError, InputError, MissingDependencyError
+from ...errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
-from ...io import check_writable, write_atomic
-from .sampling import columns, run_sample
+from ...io import check_distinct, check_writable, exclusive, write_atomic
+from ...resources import check_fits, cores
+from .sampling import base_scenario, columns, run_sample, sample_parameters
 from .study import Study
-from .table import SweepResult, read_finished, write_parquet
+from .table import SweepResult, parquet_available, read_finished, write_parquet
 
 __all__ = ["dask_executor", "sweep"]
+
+_BYTES_PER_VALUE = 100  # a value in a row held in memory: its float and its slot in the row's dict
 
 
 class _Progress:
@@ -47,10 +51,46 @@ class _Progress:
             print(file=sys.stderr)
 
 
+def _watch_parent(parent: int) -> None:
+    """In a worker: exit as soon as the sweep's process is gone (even SIGKILLed, when it
+    can shut no pool down): the worker is then the child of another process."""
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.2)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="adsmc-parent-watch", daemon=True).start()
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    # fork where there is one: workers start warm, and a script needs no __main__ guard
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_watch_parent,
+                               initargs=(os.getpid(),))
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """End the pool's workers now, whatever they are running (a sample can take
+    minutes): on an interrupt nothing waits for them."""
+    processes = list((pool._processes or {}).values())  # Python < 3.14 has no terminate_workers()
+    for process in processes:
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _outputs(out, plot: bool) -> dict:
+    outputs = {"--out": out, "its lock": out.with_name(f".{out.name}.lock")}
+    if plot:
+        outputs["its figure"] = out.with_suffix(".png")
+    if parquet_available():
+        outputs["its Parquet table"] = out.with_suffix(".parquet")
+    return outputs
+
+
 def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executor | None = None, workers: int | None = None,
           progress: bool = True, checkpoint: float = 5.0, plot: bool = True) -> SweepResult:
-    """Run samples 0 .. ``samples`` - 1 of ``study`` and return the table (with any
-    further samples ``out`` already held).
+    """Run samples 0 .. ``samples`` - 1 of ``study`` and return the table.
 
     Parameters
     ----------
@@ -61,13 +101,16 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
         Sample i draws from ``numpy.random.default_rng([seed, i])``, >= 0.
     out : path, optional
         The CSV table. Written atomically every ``checkpoint`` seconds, at the end and
-        when interrupted; a rerun with the same study, seed and ``out`` skips the samples
-        it holds. Also writes ``<out>.png`` (the RMSE distribution per controller and
+        when interrupted; a rerun with the same study, seed and ``out`` checks the whole
+        table and skips the samples it holds. One process at a time writes it (a lock
+        beside it). Also writes ``<out>.png`` (the RMSE distribution per controller and
         joint, with ``plot``) and, where pyarrow is installed (extra ``parquet``),
         ``<out>.parquet``: the rows, the study and seed in its ``adsmc sweep`` metadata.
+        None of them may be the robot's files or one another (``--out s.png``).
     executor : concurrent.futures.Executor, optional
         E.g. a Dask client's ``get_executor()`` (see :func:`dask_executor`); default:
-        ``workers`` local processes (default: every core).
+        ``workers`` local processes, at most the cores this process may use (default:
+        all of them). They end with the sweep, also when it is interrupted or killed.
     progress : bool
         Report progress on stderr.
 
@@ -78,27 +121,57 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     Raises
     ------
     InputError
-        A bad argument.
+        A bad argument, or more workers than cores.
+    ResourceError
+        The table of ``samples`` samples would not fit in memory.
     StudyError
-        ``out`` holds another study or seed.
+        ``out`` holds another study or seed, or a table that is not whole (the message
+        names the first bad line; the file is left as it was), or every run failed (the
+        table is written first).
     OutputError
-        ``out`` cannot be written.
+        An output cannot be written, would overwrite an input or another output, or
+        another process is writing ``out``.
     AdsmcError
         Workers (not samples) failed; rerunning with the same ``out`` runs the rest.
     """
     instance("study", study, Study, "an adsmc.Study")
     samples, seed = integer("samples", samples, 1), integer("seed", seed, 0)
     if workers is not None:
-        integer("workers", workers, 1)
+        integer("workers", workers, 1, cores(), error=InputError)
     progress, plot = flag("progress", progress), flag("plot", plot)
     checkpoint = number("checkpoint", checkpoint, NONNEGATIVE, "s")
     layout = columns(study)
-    by_sample = {}
-    if out is not None:
-        out = check_path("out", out)
-        check_writable(out)
-        if out.exists():
-            by_sample = read_finished(out, study, seed)  # all of them: rewriting the file loses none
+    check_fits(float(samples) * len(study.controllers) * len(layout.names) * _BYTES_PER_VALUE,
+               f"the table of {samples} samples", "run fewer samples")
+    if out is None:
+        return _run(study, samples, seed, layout, {}, None, executor, workers, progress, checkpoint)
+    out = check_path("out", out)
+    outputs = _outputs(out, plot)
+    for path in outputs.values():
+        check_writable(path)
+    check_distinct(outputs, _inputs(study, layout))
+    with exclusive(out):
+        by_sample = {}
+        if out.exists():  # all of them: rewriting the file loses none
+            by_sample = read_finished(out, study, seed, samples, layout.names,
+                                      lambda index: sample_parameters(study, seed, index))
+        result = _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint)
+        if plot:
+            from ...plots import save_figure
+
+            save_figure(result.plot(), outputs["its figure"])
+        write_parquet(result, out.with_suffix(".parquet"))
+    return result
+
+
+def _inputs(study: Study, layout) -> dict:
+    """The files a study is read from (none may be an output)."""
+    robot = base_scenario(study).robot
+    inputs = {"the robot file": getattr(robot, "source", None), "the robot's URDF": getattr(robot, "urdf_path", None)}
+    return {label: path for label, path in inputs.items() if path is not None}
+
+
+def _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint) -> SweepResult:
     pending = [i for i in range(samples) if i not in by_sample]
     report = _Progress(len(pending), progress)
 
@@ -106,15 +179,11 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
         rows = [row for i in sorted(by_sample) for row in sorted(by_sample[i], key=lambda r: study.controllers.index(r["controller"]))]
         return SweepResult(study, seed, layout.names, rows, layout.joints)
 
-    owned = executor is None and pending
-    if owned:
-        # fork where there is one: workers start warm, and a script needs no __main__ guard
-        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        executor = ProcessPoolExecutor(workers or os.cpu_count() or 1, mp_context=multiprocessing.get_context(method))
+    pool = _pool(workers or cores()) if executor is None and pending else None
     lost = []
     with sigterm_as_exit():  # SIGTERM, like Ctrl-C, still writes the finished samples
         try:
-            futures = {executor.submit(run_sample, study, seed, i): i for i in pending}
+            futures = {(pool or executor).submit(run_sample, study, seed, i): i for i in pending}
             written = time.monotonic()
             for future in as_completed(futures):
                 try:
@@ -125,30 +194,80 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
                 if out is not None and time.monotonic() - written > checkpoint:
                     write_atomic(out, table().csv())
                     written = time.monotonic()
+        except BaseException:
+            if pool is not None:
+                _stop(pool)
+            raise
         finally:
             if out is not None:
                 write_atomic(out, table().csv())
-            if owned:
-                executor.shutdown(wait=True, cancel_futures=True)
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
     result = table()
     if lost:
         index, error = lost[0]
         raise AdsmcError(f"{len(lost)} samples did not run (sample {index}: {type(error).__name__}: {error}); "
                          f"rerun with the same output to run them")
-    if out is not None:
-        if plot:
-            from ...plots import save_figure
-
-            save_figure(result.plot(), out.with_suffix(".png"))
-        write_parquet(result, out.with_suffix(".parquet"))
+    failed = result.failures()
+    if failed and len(failed) == len(result.rows):
+        where = f"; the table is in {out}" if out is not None else ""
+        raise StudyError(f"every run failed ({len(failed)} of {len(result.rows)}; the first: {failed[0]['error']}){where}")
     return result
+
+
+_CONNECT_SECONDS = 10.0
+
+
+def _check_scheduler(address: str) -> None:
+    """Refuse, within :data:`_CONNECT_SECONDS`, an address where no Dask scheduler
+    answers: distributed's own connect and handshake, bounded (the handshake alone has
+    no timeout, so a server that accepts and stays silent would hold the client for good).
+    It runs on a thread of its own, which works inside a running event loop too."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def handshake():
+        comm = await asyncio.wait_for(connect(address, timeout=_CONNECT_SECONDS), _CONNECT_SECONDS)
+        await comm.close()
+
+    failure = []
+
+    def probe():
+        try:
+            asyncio.run(handshake())
+        except BaseException as error:  # reported by the caller, whatever it was
+            failure.append(error)
+
+    thread = threading.Thread(target=probe, name="adsmc-dask-probe", daemon=True)
+    thread.start()
+    thread.join(_CONNECT_SECONDS + 2.0)
+    if thread.is_alive() or failure:
+        reason = f"{type(failure[0]).__name__}: {failure[0]}" if failure else f"no answer in {_CONNECT_SECONDS:g} s"
+        if failure and isinstance(failure[0], asyncio.TimeoutError):
+            reason = f"no Dask scheduler answered in {_CONNECT_SECONDS:g} s"
+        raise InputError(f"cannot reach a Dask scheduler at {address!r}: {reason}")
 
 
 @contextmanager
 def dask_executor(address: str = "local", workers: int | None = None):
     """A ``concurrent.futures.Executor`` on Dask: ``"local"`` starts a ``LocalCluster`` of
-    ``workers`` single-threaded worker processes (default: every core), anything else is
-    the address of a running scheduler (e.g. ``tcp://10.0.0.5:8786``)."""
+    ``workers`` single-threaded worker processes (default: every core this process may
+    use, and at most that), anything else is the address of a running scheduler (e.g.
+    ``tcp://10.0.0.5:8786``), refused within about 10 s if no scheduler answers there.
+
+    Raises
+    ------
+    InputError
+        A bad address or worker count, or no scheduler at the address.
+    MissingDependencyError
+        Dask is not installed.
+    """
+    text("address", address)
+    if workers is not None:
+        integer("workers", workers, 1, cores())
+        if address != "local":
+            raise InputError("workers applies to address='local'; a running scheduler has its own workers")
     try:
         import dask
         from distributed import Client, LocalCluster
@@ -159,14 +278,15 @@ def dask_executor(address: str = "local", workers: int | None = None):
         # without a dashboard nothing reads the workers' statistical profiles, and taking
         # them (a stack sample every 10 ms) slowed runs by about a fifth (README, Studies)
         with dask.config.set({"distributed.worker.profile.enabled": False}):
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+            cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
                                    dashboard_address=None)
         client = Client(cluster)
     else:
+        _check_scheduler(address)
         try:
-            client = Client(address, timeout=10)
+            client = Client(address, timeout=_CONNECT_SECONDS)
         except (OSError, TimeoutError, ValueError) as error:
-            raise InputError(f"cannot reach the Dask scheduler at {address!r}: {error}") from None
+            raise InputError(f"cannot reach a Dask scheduler at {address!r}: {error}") from None
     try:
         yield client.get_executor()
     finally:

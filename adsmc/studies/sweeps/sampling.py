@@ -22,7 +22,7 @@ from ..robot_scenario import robot_scenario
 from .study import Study
 from .table import Columns
 
-__all__ = ["REDRAWS", "base_scenario", "columns", "draw", "run_sample", "sample_scenario"]
+__all__ = ["REDRAWS", "base_scenario", "columns", "draw", "run_sample", "sample_parameters", "sample_scenario"]
 
 #: draws of Table 1's parameters before a sample is given up as not positive definite
 REDRAWS = 1000
@@ -99,15 +99,29 @@ def sample_scenario(study: Study, base: Scenario, values: dict, noise_seed: int)
     return base.replace(**changes)
 
 
+def _drawn(study: Study, seed: int, index: int, base: Scenario) -> tuple[dict, int]:
+    """Sample ``index``'s parameters and its sensor's noise seed."""
+    rng = np.random.default_rng([seed, index])
+    values = draw(study, rng, base)
+    return values, int(rng.integers(2**31))
+
+
+def sample_parameters(study: Study, seed: int, index: int) -> dict:
+    """The parameters sample ``index`` draws, by column, as its rows hold them (none for
+    a sample that cannot be drawn)."""
+    try:
+        return _drawn(study, seed, index, base_scenario(study))[0]
+    except Exception:  # as run_sample records it
+        return {}
+
+
 def run_sample(study: Study, seed: int, index: int) -> list:
     """The rows of sample ``index``: one per controller, with the sampled parameters,
     every metric per joint, and ``error`` (empty, or why the run failed)."""
     base, table = base_scenario(study), columns(study)
-    rng = np.random.default_rng([seed, index])
     values = {}
     try:
-        values = draw(study, rng, base)
-        noise_seed = int(rng.integers(2**31))
+        values, noise_seed = _drawn(study, seed, index, base)
         scenario = sample_scenario(study, base, values, noise_seed)
     except Exception as error:  # a sample that cannot be drawn or built is recorded, not fatal
         return [table.row(index, name, values, None, f"{type(error).__name__}: {error}") for name in study.controllers]

@@ -21,18 +21,14 @@ plant, the disturbances, the sensor or the gains. Parameters, each sampled unifo
 
 from __future__ import annotations
 
-import sys
+import os
 from dataclasses import dataclass, field
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
 
 from ...checks import FINITE, POSITIVE, Bound, number, numbers, text
 from ...checks import path as check_path
 from ...controllers import CONTROLLERS, gain_names
 from ...errors import StudyError
+from ...io import read_input, read_toml
 from ...paper import MODELS as PAPER_MODELS
 
 __all__ = ["FRACTIONS", "RANGES", "Study"]
@@ -120,22 +116,15 @@ class Study:
             The file does not exist, is not TOML, or holds a bad definition.
         """
         path = check_path("study file", path, StudyError)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise StudyError(f"study file {path} does not exist") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-            raise StudyError(f"study file {path} is not valid TOML: {error}") from None
-        except OSError as error:
-            raise StudyError(f"study file {path} cannot be read: {error.strerror}") from None
+        data = read_toml(path, read_input(path, "study file", StudyError), StudyError)
         unknown = set(data) - set(_KEYS)
         if unknown:
             raise StudyError(f"study file {path}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(_KEYS)})")
         if "robot" not in data:
             raise StudyError(f"study file {path}: missing key 'robot'")
         robot = text(f"study file {path}: key 'robot'", data.pop("robot"), StudyError)
-        if robot != "PaperTwoDof" and (path.parent / robot).exists():
-            robot = str((path.parent / robot).resolve())  # paths are relative to the study file
+        if robot != "PaperTwoDof" and os.path.exists(path.parent / robot):  # never raises, whatever the name
+            robot = os.path.realpath(path.parent / robot)  # paths are relative to the study file
         return cls(robot, **data)
 
     def describe(self) -> dict:

@@ -4,6 +4,7 @@ Parquet where pyarrow is installed), read back to resume, and summarised."""
 from __future__ import annotations
 
 import csv
+import importlib.util
 import io
 import json
 import math
@@ -16,7 +17,8 @@ from ...errors import StudyError
 from ...io import write_atomic
 from .study import Study
 
-__all__ = ["HEADER", "METRICS", "Columns", "SweepResult", "provenance", "read_finished", "summary_table", "write_parquet"]
+__all__ = ["HEADER", "METRICS", "Columns", "SweepResult", "parquet_available", "provenance", "read_finished", "summary_table",
+           "write_parquet"]
 
 METRICS = ("rmse", "mse", "max_error", "settling_time", "rms_torque", "chattering", "observer_error_rms")
 #: the first line of the CSV starts so, followed by :func:`provenance`
@@ -108,32 +110,110 @@ class SweepResult:
         return plot_sweep(self)
 
 
-def read_finished(path: Path, study: Study, seed: int) -> dict:
-    """Rows of the samples a previous run of the same study finished, by sample."""
-    text = path.read_text(encoding="utf-8")
+class _BadLine(Exception):
+    """Line ``number`` of a table breaks its format (``reason``)."""
+
+    def __init__(self, number: int, reason: str):
+        super().__init__(number, reason)
+        self.number, self.reason = number, reason
+
+
+def _number(text: str) -> float:
+    """A number as the table writes it (Python's float repr, inf and nan); nothing else
+    Python's float() accepts (white space, underscores)."""
+    if text != text.strip() or "_" in text:
+        raise ValueError(text)
+    return float(text)
+
+
+def _rows(text: str, study: Study, seed: int, samples: int, names: list, expected_parameters) -> dict:
     first, _, body = text.partition("\n")
     try:  # compared as data: a table written with duration = 2 is the study of duration 2.0
         same = first.startswith(HEADER) and json.loads(first[len(HEADER):]) == json.loads(provenance(study, seed))
     except ValueError:
         same = False
     if not same:
-        raise StudyError(f"{path} holds another study or seed; choose another output or remove it")
-    finished = {}
-    for row in csv.DictReader(io.StringIO(body)):
-        parsed = {key: (value if key in ("controller", "error") else int(value) if key == "sample" else float(value))
-                  for key, value in row.items()}
-        finished.setdefault(parsed["sample"], []).append(parsed)
-    return {i: rows for i, rows in finished.items() if len(rows) == len(study.controllers)}
+        raise _BadLine(1, "it holds another study or seed (or is no adsmc sweep table)")
+    reader = csv.reader(io.StringIO(body, newline=""), strict=True)
+    by_sample, lines = {}, {}
+    try:
+        header = next(reader, None)
+        if header != names:
+            raise _BadLine(2, f"expected the columns {', '.join(names)}; got {', '.join(header or ['none'])}")
+        for fields in reader:
+            number = 1 + reader.line_num
+            if len(fields) != len(names):
+                raise _BadLine(number, f"expected {len(names)} fields, got {len(fields)}")
+            row = dict(zip(names, fields))
+            index = row["sample"]
+            if not (index.isascii() and index.isdecimal() and int(index) < samples):
+                raise _BadLine(number, f"the sample must be an integer in [0, {samples}) (--samples {samples}), got {index!r}")
+            index = row["sample"] = int(index)
+            if row["controller"] not in study.controllers:
+                raise _BadLine(number, f"the controller must be one of {', '.join(study.controllers)}, got {row['controller']!r}")
+            for name in names[3:]:
+                try:
+                    row[name] = _number(row[name])
+                except ValueError:
+                    raise _BadLine(number, f"column {name} must be a number, got {row[name]!r}") from None
+            if any(r["controller"] == row["controller"] for r in by_sample.get(index, [])):
+                raise _BadLine(number, f"sample {index} of {row['controller']} is there twice (line {lines[index]} too)")
+            expected = expected_parameters(index)
+            wrong = next((name for name in expected if repr(row[name]) != repr(expected[name])), None)
+            if wrong is not None:
+                raise _BadLine(number, f"sample {index}'s {wrong} = {row[wrong]!r} is not the {expected[wrong]!r} "
+                               f"the seed draws for it")
+            by_sample.setdefault(index, []).append(row)
+            lines.setdefault(index, number)
+    except csv.Error as error:
+        raise _BadLine(1 + reader.line_num, f"not CSV: {error}") from None
+    for index, rows in by_sample.items():
+        if len(rows) != len(study.controllers):
+            raise _BadLine(lines[index], f"sample {index} has rows for {', '.join(r['controller'] for r in rows)} "
+                           f"only (the study runs {', '.join(study.controllers)})")
+    return by_sample
+
+
+def read_finished(path: Path, study: Study, seed: int, samples: int, names: list, expected_parameters) -> dict:
+    """The rows of the samples a previous run of the same study finished, by sample,
+    after checking the whole table: the ``#`` line (the same study and seed), the
+    columns ``names``, on every line the field count, a sample in [0, ``samples``), one
+    of the study's controllers, numbers where numbers go, the parameters the seed draws
+    for the sample (``expected_parameters(index)``, a dict), no (sample, controller)
+    twice and every sample complete. The file is only read.
+
+    Raises
+    ------
+    StudyError
+        One line naming the file, the first bad line and what is wrong with it.
+    """
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = 1 + path.read_bytes()[: error.start].count(b"\n")
+        raise StudyError(f"{path}, line {line}: not UTF-8 text; it is not a table adsmc wrote") from None
+    except OSError as error:
+        raise StudyError(f"{path} cannot be read: {error.strerror}") from None
+    try:
+        return _rows(text, study, seed, samples, names, expected_parameters)
+    except _BadLine as bad:
+        raise StudyError(f"{path}, line {bad.number}: {bad.reason}; the file is left as it is "
+                         "(choose another output, or remove it to start again)") from None
+
+
+def parquet_available() -> bool:
+    """Whether pyarrow (extra ``parquet``) is installed, so a table is also written as Parquet."""
+    return importlib.util.find_spec("pyarrow") is not None
 
 
 def write_parquet(result: SweepResult, path: Path) -> bool:
     """Write the table as Parquet (the study and seed in its ``adsmc sweep`` schema
     metadata) if pyarrow is installed; return whether it was written."""
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
+    if not parquet_available():
         return False
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     table = pa.Table.from_pylist(result.rows).replace_schema_metadata({"adsmc sweep": result.provenance()})
     buffer = pa.BufferOutputStream()
     pq.write_table(table, buffer)
