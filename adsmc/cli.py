@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -26,16 +27,23 @@ from . import checks
 from .controllers import CONTROLLERS
 from .errors import AdsmcError, InputError, StudyError
 from .interrupts import sigterm_as_exit
-from .io import check_writable, json_ready, write_atomic
+from .io import check_outputs, json_ready, output_folder, write_atomic
 from .robots import bundled_robots, load_robot
 from .studies.robot_scenario import robot_scenario, scenario_table
 
 __all__ = ["main"]
 
 
+def _one_line(text: str) -> str:
+    """``text`` fit for one line of a terminal: line breaks, tabs, escape sequences and
+    every other character that is not printable written as Python escapes (``\\n``,
+    ``\\x1b``)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit status 2, no usage dump
-        self.exit(2, f"adsmc: error: {message}\n")
+        self.exit(2, f"adsmc: error: {_one_line(message)}\n")
 
 
 def _joint_info(robot, index: int) -> dict:
@@ -98,9 +106,10 @@ def _paper_fixture_table(robot) -> str:
 
 
 def _robots(args) -> int:
+    robots = [load_robot(name) for name in args.robots or bundled_robots()]
+    check_outputs({"--json": args.json}, _inputs(args.robots, robots))
     infos = []
-    for name in args.robots or bundled_robots():
-        robot = load_robot(name)
+    for robot in robots:
         info = _describe(robot)
         infos.append(info)
         _print_description(info)
@@ -111,6 +120,17 @@ def _robots(args) -> int:
         write_atomic(args.json, json.dumps({"robots": infos}, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0
+
+
+def _inputs(names, robots) -> dict:
+    """The files the named robots were read from: no output may be one of them."""
+    inputs = {}
+    for name, robot in zip(names, robots):
+        if os.path.isfile(name):
+            inputs[f"the robot {name}"] = name
+        if robot.urdf_path is not None:
+            inputs[f"the URDF of {robot.name}"] = robot.urdf_path
+    return inputs
 
 
 def _argument(parse, check, expected: str):
@@ -134,6 +154,18 @@ def _integer(minimum: int):
     return _argument(int, lambda x: checks.integer("value", x, minimum), f"an integer >= {minimum}")
 
 
+def _given(what: str):
+    """An argparse type for text that must not be empty (``--json ""`` is a mistake, not
+    a request for no output)."""
+
+    def convert(value: str) -> str:
+        if not value:
+            raise argparse.ArgumentTypeError(f"expected {what}, got ''")
+        return value
+
+    return convert
+
+
 def _figures_to_files() -> None:
     """The command line draws figures into files, on any machine: no window, no display."""
     import matplotlib
@@ -154,25 +186,29 @@ def _paper(args) -> int:
 
 def _run(args) -> int:
     robot = load_robot(args.robot)
-    for output in (args.json, args.html):
-        if output:
-            check_writable(output)
     names = tuple(CONTROLLERS) if args.controller == "all" else (args.controller,)
+    folder = output_folder(args.out) if args.out else None
+    figures = {f"the figure of {name}": folder / f"{robot.name}_{name}.png" for name in names} if folder else {}
+    pages = _pages(Path(args.html), names) if args.html else {}
+    check_outputs({"--json": args.json, **figures, **{f"the page of {name}": page for name, page in pages.items()}},
+                   _inputs([args.robot], [robot]))
     scenario = robot_scenario(robot, args.duration)
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant = scenario.description
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s; the plant has what the controllers' model does not: {plant}")
     print(scenario_table(rows))
-    if args.out:
+    if folder:
         from .plots import save_figure
 
         _figures_to_files()
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        for name, result in rows:
-            save_figure(result.plot(), Path(args.out) / f"{robot.name}_{name}.png")
+        for (name, result), path in zip(rows, figures.values()):
+            save_figure(result.plot(), path)
         print(f"Figures: {args.out}/")
-    if args.html:
-        _write_pages(robot, rows, Path(args.html))
+    if pages:
+        from .viz import export_html
+
+        for name, result in rows:
+            print(f"wrote {export_html(robot, result, pages[name])}")
     if args.json:
         document = json_ready(
             {"robot": robot.name, "plant": plant, "runs": [{"controller": name, **result.metrics()} for name, result in rows]}
@@ -188,18 +224,16 @@ def _run(args) -> int:
     return 0
 
 
-def _write_pages(robot, rows, path) -> None:
-    """One offline HTML per run: ``path`` itself for one controller, else
-    ``<stem>_<controller><suffix>`` beside it."""
-    from .viz import export_html
-
-    for name, result in rows:
-        target = path if len(rows) == 1 else path.with_name(f"{path.stem}_{name}{path.suffix}")
-        print(f"wrote {export_html(robot, result, target)}")
+def _pages(path: Path, names) -> dict:
+    """The offline HTML page of each controller's run: ``path`` itself for one
+    controller, else ``<stem>_<controller><suffix>`` beside it."""
+    if len(names) == 1:
+        return {names[0]: path}
+    return {name: path.with_name(f"{path.stem}_{name}{path.suffix}") for name in names}
 
 
 def _sweep(args) -> int:
-    from .studies.sweeps import Study, dask_executor, summary_table, sweep
+    from .studies.sweeps import Study, dask_executor, summary_table, sweep, sweep_outputs
 
     _figures_to_files()
     if args.study:
@@ -213,6 +247,8 @@ def _sweep(args) -> int:
         if args.duration is not None:
             options["duration"] = args.duration
         study = Study.default(args.robot, **options)
+    outputs = sweep_outputs(args.out)
+    check_outputs(outputs, {"--study": args.study})
     if args.dask:
         with dask_executor(args.dask, args.workers) as executor:
             result = sweep(study, args.samples, args.seed, out=args.out, executor=executor)
@@ -220,7 +256,8 @@ def _sweep(args) -> int:
         result = sweep(study, args.samples, args.seed, out=args.out, workers=args.workers)
     print(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, seed {args.seed}")
     print(summary_table(result))
-    print(f"wrote {args.out} and {Path(args.out).with_suffix('.png')}")
+    written = [str(path) for label, path in outputs.items() if label != "its lock"]
+    print(f"wrote {', '.join(written[:-1])} and {written[-1]}")
     return 0
 
 
@@ -228,36 +265,36 @@ def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="adsmc", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     paper = commands.add_parser("paper", help="reproduce the paper's study (Table 2) on both paper models")
-    paper.add_argument("--out", default="adsmc-paper", metavar="DIR", help="folder for the figures (default ./adsmc-paper)")
-    paper.add_argument("--json", metavar="PATH", help="also write every printed number as JSON")
+    paper.add_argument("--out", default="adsmc-paper", type=_given("a folder"), metavar="DIR", help="folder for the figures (default ./adsmc-paper)")
+    paper.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write every printed number as JSON")
     paper.add_argument("--duration", type=_seconds(), default=10.0, metavar="S", help="run length [s] (default 10)")
     paper.add_argument("--no-figures", action="store_true", help="skip the figures")
     paper.add_argument("--no-html", action="store_true", help="skip the offline HTML playback of each run")
     paper.set_defaults(run=_paper)
     run = commands.add_parser("run", help="run a robot's default scenario with each controller")
-    run.add_argument("robot", metavar="ROBOT", help="bundled name, .urdf or robot file")
+    run.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")
     run.add_argument("--controller", choices=(*CONTROLLERS, "all"), default="all")
     run.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default: the robot file's)")
-    run.add_argument("--json", metavar="PATH", help="also write the metrics as JSON")
-    run.add_argument("--out", metavar="DIR", help="write one figure per controller into DIR")
-    run.add_argument("--html", metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added)")
+    run.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write the metrics as JSON")
+    run.add_argument("--out", type=_given("a folder"), metavar="DIR", help="write one figure per controller into DIR")
+    run.add_argument("--html", type=_given("a file path"), metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added)")
     run.add_argument("--view", action="store_true", help="then play the first controller's run live in the browser (Ctrl-C stops)")
     run.add_argument("--open", action="store_true", help="with --view, open the browser")
     run.set_defaults(run=_run)
     sweep = commands.add_parser("sweep", help="a Monte Carlo study over a robot's uncertainty, on processes or Dask")
-    sweep.add_argument("robot", metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf or robot file")
+    sweep.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf or robot file")
     sweep.add_argument("--samples", type=_integer(1), required=True, metavar="N")
     sweep.add_argument("--seed", type=_integer(0), default=0, metavar="S", help="the same seed gives the same table (default 0)")
-    sweep.add_argument("--out", required=True, metavar="PATH", help="the CSV table; rerunning with it resumes")
-    sweep.add_argument("--dask", metavar="local|ADDRESS", help="run on a Dask LocalCluster or an existing scheduler")
+    sweep.add_argument("--out", required=True, type=_given("a file path"), metavar="PATH", help="the CSV table; rerunning with it resumes")
+    sweep.add_argument("--dask", type=_given("local or a scheduler address"), metavar="local|ADDRESS", help="run on a Dask LocalCluster or an existing scheduler")
     sweep.add_argument("--workers", type=_integer(1), metavar="K", help="worker processes (default: every core)")
-    sweep.add_argument("--controllers", metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
-    sweep.add_argument("--study", metavar="FILE", help="a study file (TOML) instead of the robot's default study")
+    sweep.add_argument("--controllers", type=_given("a list of controllers"), metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
+    sweep.add_argument("--study", type=_given("a study file"), metavar="FILE", help="a study file (TOML) instead of the robot's default study")
     sweep.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default 10)")
     sweep.set_defaults(run=_sweep)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
-    robots.add_argument("robots", nargs="*", metavar="ROBOT", help="bundled name, .urdf or robot file")
-    robots.add_argument("--json", metavar="PATH", help="also write the descriptions as JSON")
+    robots.add_argument("robots", nargs="*", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")
+    robots.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write the descriptions as JSON")
     robots.set_defaults(run=_robots)
     return parser
 
@@ -268,7 +305,7 @@ def main(argv=None) -> int:
         with sigterm_as_exit():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop
             return args.run(args)
     except (AdsmcError, OSError) as error:
-        print(f"adsmc: error: {error}", file=sys.stderr)
+        print(f"adsmc: error: {_one_line(str(error))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("adsmc: interrupted", file=sys.stderr)

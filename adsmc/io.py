@@ -33,7 +33,8 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 from .checks import path as check_path
 from .errors import OutputError
 
-__all__ = ["check_distinct", "check_writable", "exclusive", "json_ready", "read_input", "read_toml", "write_atomic"]
+__all__ = ["check_outputs", "check_writable", "exclusive", "json_ready", "output_folder", "read_input", "read_toml",
+           "write_atomic"]
 
 _KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
           (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
@@ -150,6 +151,24 @@ def check_writable(path: str | Path) -> Path:
     return target
 
 
+def output_folder(path: str | Path) -> Path:
+    """The output folder ``path``, made (with its parents) if missing.
+
+    Raises
+    ------
+    OutputError
+        Something other than a folder is there, or it cannot be made.
+    """
+    folder = check_path("output folder", path, OutputError)
+    if os.path.lexists(folder) and not folder.is_dir():
+        raise OutputError(f"cannot write into {folder}: it is not a directory")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputError(f"cannot make the folder {folder}: {error.strerror}") from None
+    return folder
+
+
 def _identity(path: Path):
     try:
         status = os.stat(path)
@@ -158,25 +177,33 @@ def _identity(path: Path):
         return ("path", os.path.normcase(os.path.realpath(path)))
 
 
-def check_distinct(outputs: dict, inputs: dict | None = None) -> None:
-    """Refuse a command whose outputs (label to path) coincide with one another or with
-    one of its inputs (label to path), before any work: a derived output such as the
+def check_outputs(outputs: dict, inputs: dict | None = None) -> dict:
+    """Refuse, before any work, a command's outputs (label to path; None for one not
+    wanted) when one cannot be written (:func:`check_writable`) or coincides with
+    another or with one of its inputs (label to path): a derived output such as the
     ``.png`` of a table would overwrite the table, or the robot file it was made from.
+
+    Returns
+    -------
+    dict
+        The outputs wanted, label to path.
 
     Raises
     ------
     OutputError
-        Two of them are one file; the message names both.
+        The message names the output and why; for two that are one file, both.
     """
-    seen = {}
-    for label, path in list((inputs or {}).items()) + list(outputs.items()):
-        if path is None:
-            continue
+    outputs = {label: path for label, path in outputs.items() if path is not None}
+    for path in outputs.values():
+        check_writable(path)
+    seen = {_identity(Path(path)): (label, path) for label, path in (inputs or {}).items() if path is not None}
+    for label, path in outputs.items():
         key = _identity(Path(path))
         if key in seen:
             first, first_path = seen[key]
             raise OutputError(f"{label} {path} would overwrite {first} {first_path}; choose another output path")
         seen[key] = (label, path)
+    return outputs
 
 
 def _umask() -> int:

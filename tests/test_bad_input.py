@@ -401,7 +401,7 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["paper", "--no-figures", "--duration", "0.01", "--json", "/nonexistent-dir/p.json"],
          "adsmc: error: cannot write /nonexistent-dir/p.json: No such file or directory (/nonexistent-dir)"),
         (["run", "paper_2dof", "--html", "/nonexistent-dir/a.html"],
-         "adsmc: error: cannot write /nonexistent-dir/a.html: No such file or directory (/nonexistent-dir)"),
+         "adsmc: error: cannot write /nonexistent-dir/a_adsmc.html: No such file or directory (/nonexistent-dir)"),
         (["sweep", "PaperTwoDof", "--samples", "0", "--out", "s.csv"],
          "adsmc: error: argument --samples: expected an integer >= 1, got '0'"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--seed", "-3"],

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..checks import POSITIVE, flag, number
 from ..checks import path as check_path
-from ..io import check_writable, json_ready, write_atomic
+from ..io import check_outputs, json_ready, output_folder, write_atomic
 from ..controllers import CONTROLLERS as CONTROLLER_CLASSES
 from ..controllers import default_gains
 from ..paper import CHOICES, MODELS, TABLE2, paper_model, paper_scenario
@@ -104,22 +104,27 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
     out_dir = check_path("out_dir", out_dir)
     figures, html = flag("figures", figures), flag("html", html)
     duration = number("duration", duration, POSITIVE, "s")
-    if json_path is not None:
-        check_writable(json_path)
+    outputs = {"the JSON": json_path}
+    for model in MODELS:
+        for controller in CONTROLLERS:
+            if figures:
+                outputs[f"the figure of {controller} on {model}"] = out_dir / f"{model}_{controller}.png"
+            if html:
+                outputs[f"the page of {controller} on {model}"] = out_dir / f"{model}_{controller}.html"
     if figures or html:
-        out_dir.mkdir(parents=True, exist_ok=True)
+        output_folder(out_dir)
+    outputs = check_outputs(outputs)
     rows, arm = [], paper_model("paper_2dof") if html else None
     for model, controller, result in paper_runs(duration):
         rows.append(_row(model, controller, result))
         if figures:
             from ..plots import save_figure
 
-            save_figure(result.plot(zoom=(0.0, 0.5)), out_dir / f"{model}_{controller}.png")
+            save_figure(result.plot(zoom=(0.0, 0.5)), outputs[f"the figure of {controller} on {model}"])
         if html:
             from ..viz import export_html
 
-            export_html(arm, result, out_dir / f"{model}_{controller}.html",
-                        title=f"{result.controller} on {model}")
+            export_html(arm, result, outputs[f"the page of {controller} on {model}"], title=f"{result.controller} on {model}")
     echo("The paper's study (Liu, Liu, Sheng 2020, Table 2) on eq. (28) and on the URDF fixture")
     echo(paper_table(rows, _split(duration)))
     echo("Our choices where the paper is silent:")

@@ -16,13 +16,13 @@ from ...checks import NONNEGATIVE, flag, instance, integer, number, text
 from ...checks import path as check_path
 from ...errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
-from ...io import check_distinct, check_writable, exclusive, write_atomic
+from ...io import check_outputs, exclusive, write_atomic
 from ...resources import check_fits, cores
 from .sampling import base_scenario, columns, run_sample, sample_parameters
 from .study import Study
 from .table import SweepResult, parquet_available, read_finished, write_parquet
 
-__all__ = ["dask_executor", "sweep"]
+__all__ = ["dask_executor", "sweep", "sweep_outputs"]
 
 _BYTES_PER_VALUE = 100  # a value in a row held in memory: its float and its slot in the row's dict
 
@@ -79,7 +79,10 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _outputs(out, plot: bool) -> dict:
+def sweep_outputs(out, plot: bool = True) -> dict:
+    """The files a sweep writes for its table ``out``, by label: the table, its lock,
+    its figure (with ``plot``) and, where pyarrow is installed, its Parquet twin."""
+    out = check_path("out", out)
     outputs = {"--out": out, "its lock": out.with_name(f".{out.name}.lock")}
     if plot:
         outputs["its figure"] = out.with_suffix(".png")
@@ -145,11 +148,9 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
                f"the table of {samples} samples", "run fewer samples")
     if out is None:
         return _run(study, samples, seed, layout, {}, None, executor, workers, progress, checkpoint)
-    out = check_path("out", out)
-    outputs = _outputs(out, plot)
-    for path in outputs.values():
-        check_writable(path)
-    check_distinct(outputs, _inputs(study, layout))
+    outputs = sweep_outputs(out, plot)
+    out = outputs["--out"]
+    check_outputs(outputs, _inputs(study))
     with exclusive(out):
         by_sample = {}
         if out.exists():  # all of them: rewriting the file loses none
@@ -164,10 +165,11 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     return result
 
 
-def _inputs(study: Study, layout) -> dict:
+def _inputs(study: Study) -> dict:
     """The files a study is read from (none may be an output)."""
     robot = base_scenario(study).robot
-    inputs = {"the robot file": getattr(robot, "source", None), "the robot's URDF": getattr(robot, "urdf_path", None)}
+    inputs = {"the robot file": study.robot if os.path.isfile(study.robot) else None,
+              "the robot's URDF": getattr(robot, "urdf_path", None)}
     return {label: path for label, path in inputs.items() if path is not None}
 
 
