@@ -122,14 +122,15 @@ def _robots(args) -> int:
     return 0
 
 
-def _inputs(names, robots) -> dict:
-    """The files the named robots were read from: no output may be one of them."""
-    inputs = {}
+def _inputs(names, robots) -> list:
+    """The files the named robots were read from, as (label, path): no output may be
+    one of them."""
+    inputs = []
     for name, robot in zip(names, robots):
         if os.path.isfile(name):
-            inputs[f"the robot {name}"] = name
+            inputs.append(("the robot", name))
         if robot.urdf_path is not None:
-            inputs[f"the URDF of {robot.name}"] = robot.urdf_path
+            inputs.append((f"the URDF of {robot.name}", robot.urdf_path))
     return inputs
 
 
@@ -248,7 +249,7 @@ def _sweep(args) -> int:
             options["duration"] = args.duration
         study = Study.default(args.robot, **options)
     outputs = sweep_outputs(args.out)
-    check_outputs(outputs, {"--study": args.study})
+    check_outputs(outputs, [("--study", args.study)] if args.study else [])
     if args.dask:
         with dask_executor(args.dask, args.workers) as executor:
             result = sweep(study, args.samples, args.seed, out=args.out, executor=executor)

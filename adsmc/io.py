@@ -177,10 +177,10 @@ def _identity(path: Path):
         return ("path", os.path.normcase(os.path.realpath(path)))
 
 
-def check_outputs(outputs: dict, inputs: dict | None = None) -> dict:
+def check_outputs(outputs: dict, inputs=()) -> dict:
     """Refuse, before any work, a command's outputs (label to path; None for one not
     wanted) when one cannot be written (:func:`check_writable`) or coincides with
-    another or with one of its inputs (label to path): a derived output such as the
+    another or with one of its inputs ((label, path) pairs): a derived output such as the
     ``.png`` of a table would overwrite the table, or the robot file it was made from.
 
     Returns
@@ -196,7 +196,9 @@ def check_outputs(outputs: dict, inputs: dict | None = None) -> dict:
     outputs = {label: path for label, path in outputs.items() if path is not None}
     for path in outputs.values():
         check_writable(path)
-    seen = {_identity(Path(path)): (label, path) for label, path in (inputs or {}).items() if path is not None}
+    seen = {}
+    for label, path in inputs or ():
+        seen.setdefault(_identity(Path(path)), (label, path))
     for label, path in outputs.items():
         key = _identity(Path(path))
         if key in seen:

@@ -2,7 +2,9 @@
 
 import json
 import os
+import shutil
 import signal
+import socket
 import stat
 import subprocess
 import sys
@@ -14,6 +16,8 @@ from PIL import Image
 
 import adsmc
 from adsmc.io import write_atomic
+
+from conftest import run_cli
 
 
 def test_write_creates_and_replaces(tmp_path):
@@ -100,3 +104,165 @@ def test_an_interrupted_adsmc_paper_leaves_only_whole_files(tmp_path, signum, wr
     assert all(complete(p) for p in outputs)
     if signum == signal.SIGTERM:
         assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+# -- what is at an output path -----------------------------------------------------------
+# (issue: writing by rename replaced a symlink with a file, a FIFO or device with a file,
+# reset an existing file's mode, and --json onto a folder failed after all the work)
+
+
+def test_a_symlink_is_followed_and_stays_a_symlink(tmp_path):
+    target, link = tmp_path / "real.json", tmp_path / "link.json"
+    target.write_text("old")
+    link.symlink_to(target.name)
+    write_atomic(link, "new")
+    assert link.is_symlink() and os.readlink(link) == "real.json"
+    assert target.read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.json", "real.json"]
+
+
+def test_a_dangling_symlink_writes_its_target(tmp_path):
+    (tmp_path / "sub").mkdir()
+    link = tmp_path / "link.json"
+    link.symlink_to(tmp_path / "sub" / "new.json")
+    write_atomic(link, "made")
+    assert link.is_symlink() and (tmp_path / "sub" / "new.json").read_text() == "made"
+
+
+def test_an_existing_file_keeps_its_mode(tmp_path):
+    path = tmp_path / "out.json"
+    path.write_text("old")
+    path.chmod(0o604)
+    write_atomic(path, "new")
+    assert stat.S_IMODE(path.stat().st_mode) == 0o604 and path.read_text() == "new"
+
+
+def special_paths(tmp_path):
+    fifo, folder, loop = tmp_path / "fifo", tmp_path / "folder", tmp_path / "loop"
+    os.mkfifo(fifo)
+    folder.mkdir()
+    loop.symlink_to("loop")
+    server = socket.socket(socket.AF_UNIX)
+    server.bind(str(tmp_path / "sock"))
+    return {
+        "FIFO": (fifo, "it is a FIFO, not a regular file"),
+        "directory": (folder, "it is a directory, not a regular file"),
+        "character device": (Path("/dev/null"), "it is a character device, not a regular file"),
+        "socket": (tmp_path / "sock", "it is a socket, not a regular file"),
+        "symlink loop": (loop, "a symlink loop"),
+        "symlink to a folder": (_link(tmp_path / "to-folder", folder), "it is a directory, not a regular file"),
+        "name too long": (tmp_path / ("x" * 300), "File name too long"),
+    }
+
+
+def _link(link: Path, target: Path) -> Path:
+    link.symlink_to(target)
+    return link
+
+
+@pytest.mark.parametrize("kind", ["FIFO", "directory", "character device", "socket", "symlink loop", "symlink to a folder",
+                                  "name too long"])
+def test_what_is_not_a_regular_file_is_refused_and_left_as_it_was(tmp_path, kind):
+    path, reason = special_paths(tmp_path)[kind]
+    before = os.lstat(path) if os.path.lexists(path) else None
+    with pytest.raises(adsmc.OutputError) as caught:
+        write_atomic(path, "x")
+    assert str(caught.value) == f"cannot write {path}: {reason}"
+    if before is not None:
+        after = os.lstat(path)
+        assert (after.st_ino, after.st_mode) == (before.st_ino, before.st_mode)
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+@pytest.mark.parametrize("kind", ["FIFO", "directory", "symlink loop"])
+def test_the_command_line_refuses_such_an_output_before_any_work(tmp_path, kind):
+    path, reason = special_paths(tmp_path)[kind]
+    result = run_cli("run", "paper_2dof", "--duration", "0.2", "--json", path)
+    assert result.returncode == 2 and result.stdout == ""  # the table is printed after the runs: none ran
+    assert result.stderr == f"adsmc: error: cannot write {path}: {reason}\n"
+
+
+def test_a_read_only_file_is_not_replaced(tmp_path):
+    path = tmp_path / "kept.json"
+    path.write_text("mine")
+    path.chmod(0o444)
+    if os.access(path, os.W_OK):
+        pytest.skip("root may write any file")
+    with pytest.raises(adsmc.OutputError, match="Permission denied"):
+        write_atomic(path, "x")
+    assert path.read_text() == "mine"
+
+
+# -- temporaries of killed writers -------------------------------------------------------
+
+
+def test_the_temporary_of_a_sigkilled_writer_is_removed_by_the_next_write(tmp_path):
+    """A writer killed between creating its temporary and the rename leaves it; the
+    next write of the same file removes it (its pid no longer runs), and a live
+    writer's temporary is left alone."""
+    path = tmp_path / "out.json"
+    stuck = "\n".join(["import os, time", "from adsmc.io import write_atomic", "def hang(descriptor):",
+                       "    print('writing', flush=True)", "    time.sleep(600)", "os.fsync = hang",
+                       f"write_atomic({str(path)!r}, 'never')"])
+    writer = subprocess.Popen([sys.executable, "-c", stuck], stdout=subprocess.PIPE, text=True)
+    assert writer.stdout.readline() == "writing\n"
+    writer.kill()
+    writer.wait(timeout=30)
+    left = [p.name for p in tmp_path.iterdir()]
+    assert len(left) == 1 and left[0].startswith(".out.json.") and left[0].endswith(f".{writer.pid}.tmp")
+    live = tmp_path / f".out.json.abcdefgh.{os.getpid()}.tmp"
+    live.write_text("a write under way")
+    write_atomic(path, "second")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out.json", live.name])
+    assert path.read_text() == "second"
+
+
+# -- derived outputs never overwrite an input or each other -------------------------------
+
+
+def test_a_sweep_table_named_like_its_own_figure_is_refused(tmp_path):
+    result = run_cli("sweep", "PaperTwoDof", "--samples", "1", "--duration", "0.1", "--out", tmp_path / "s.png")
+    assert result.returncode == 2 and result.stdout == ""
+    assert result.stderr == f"adsmc: error: its figure {tmp_path / 's.png'} would overwrite --out {tmp_path / 's.png'}; " \
+                            "choose another output path\n"
+    assert list(tmp_path.iterdir()) == []
+
+
+def collisions(tmp_path):
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(Path(adsmc.load_robot("paper_2dof").urdf_path), urdf)
+    study = tmp_path / "study.toml"
+    study.write_text('robot = "PaperTwoDof"\nduration = 0.1\n')
+    hard = tmp_path / "hard.json"
+    os.link(urdf, hard)
+    return {
+        "sweep over its URDF": (["sweep", urdf, "--samples", "1", "--duration", "0.1", "--out", urdf],
+                                f"--out {urdf} would overwrite the robot {urdf}"),
+        "sweep Parquet": (["sweep", "PaperTwoDof", "--samples", "1", "--out", tmp_path / "s.parquet"],
+                          f"its Parquet table {tmp_path / 's.parquet'} would overwrite --out"),
+        "sweep over its study": (["sweep", "PaperTwoDof", "--samples", "1", "--study", study, "--out", study],
+                                 f"--out {study} would overwrite --study {study}"),
+        "run JSON over its URDF": (["run", urdf, "--duration", "0.1", "--json", urdf],
+                                   f"--json {urdf} would overwrite the robot {urdf}"),
+        "run JSON over a hard link of its URDF": (["run", urdf, "--duration", "0.1", "--json", hard],
+                                                  f"--json {hard} would overwrite the robot {urdf}"),
+        "run JSON over a page": (["run", "paper_2dof", "--html", tmp_path / "p.html", "--json", tmp_path / "p_smc.html"],
+                                 f"the page of smc {tmp_path / 'p_smc.html'} would overwrite --json"),
+        "run JSON over a figure": (["run", "paper_2dof", "--out", tmp_path, "--json", tmp_path / "paper_2dof_ctc.png"],
+                                   "the figure of ctc"),
+        "robots JSON over the URDF": (["robots", urdf, "--json", urdf], f"--json {urdf} would overwrite the robot {urdf}"),
+        "paper JSON over a figure": (["paper", "--out", tmp_path, "--json", tmp_path / "paper_2dof_smc.png"],
+                                     "would overwrite the JSON"),
+    }
+
+
+@pytest.mark.parametrize("case", ["sweep over its URDF", "sweep Parquet", "sweep over its study", "run JSON over its URDF",
+                                  "run JSON over a hard link of its URDF", "run JSON over a page", "run JSON over a figure",
+                                  "robots JSON over the URDF", "paper JSON over a figure"])
+def test_an_output_that_is_an_input_or_another_output_is_refused_before_any_work(tmp_path, case):
+    args, fragment = collisions(tmp_path)[case]
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    result = run_cli(*args)
+    assert result.returncode == 2 and result.stdout == "", result.stdout
+    assert fragment in result.stderr and result.stderr.count("\n") == 1, result.stderr
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before

@@ -165,12 +165,13 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     return result
 
 
-def _inputs(study: Study) -> dict:
-    """The files a study is read from (none may be an output)."""
+def _inputs(study: Study) -> list:
+    """The files a study is read from, as (label, path): none may be an output."""
     robot = base_scenario(study).robot
-    inputs = {"the robot file": study.robot if os.path.isfile(study.robot) else None,
-              "the robot's URDF": getattr(robot, "urdf_path", None)}
-    return {label: path for label, path in inputs.items() if path is not None}
+    inputs = [("the robot", study.robot)] if os.path.isfile(study.robot) else []
+    if getattr(robot, "urdf_path", None) is not None:
+        inputs.append((f"the URDF of {robot.name}", robot.urdf_path))
+    return inputs
 
 
 def _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint) -> SweepResult:
