@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import StudyError
-from ...io import write_atomic
+from ...io import read_input, write_atomic
 from .study import Study
 
 __all__ = ["HEADER", "METRICS", "Columns", "SweepResult", "parquet_available", "provenance", "read_finished", "summary_table",
@@ -126,6 +126,17 @@ def _number(text: str) -> float:
     return float(text)
 
 
+def _text(data: bytes) -> str:
+    """The table's bytes as text: UTF-8, without NUL bytes."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise _BadLine(1 + data[: error.start].count(b"\n"), "not UTF-8 text") from None
+    if "\0" in text:
+        raise _BadLine(1 + text[: text.index("\0")].count("\n"), "a NUL byte, which no table holds")
+    return text
+
+
 def _rows(text: str, study: Study, seed: int, samples: int, names: list, expected_parameters) -> dict:
     first, _, body = text.partition("\n")
     try:  # compared as data: a table written with duration = 2 is the study of duration 2.0
@@ -187,15 +198,9 @@ def read_finished(path: Path, study: Study, seed: int, samples: int, names: list
     StudyError
         One line naming the file, the first bad line and what is wrong with it.
     """
+    data = read_input(path, "the table", StudyError)
     try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = 1 + path.read_bytes()[: error.start].count(b"\n")
-        raise StudyError(f"{path}, line {line}: not UTF-8 text; it is not a table adsmc wrote") from None
-    except OSError as error:
-        raise StudyError(f"{path} cannot be read: {error.strerror}") from None
-    try:
-        return _rows(text, study, seed, samples, names, expected_parameters)
+        return _rows(_text(data), study, seed, samples, names, expected_parameters)
     except _BadLine as bad:
         raise StudyError(f"{path}, line {bad.number}: {bad.reason}; the file is left as it is "
                          "(choose another output, or remove it to start again)") from None
