@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import signal
 import sys
 import threading
 import time
@@ -51,9 +52,14 @@ class _Progress:
             print(file=sys.stderr)
 
 
-def _watch_parent(parent: int) -> None:
-    """In a worker: exit as soon as the sweep's process is gone (even SIGKILLed, when it
+def _worker_start(parent: int) -> None:
+    """In a worker: leave Ctrl-C to the sweep (a terminal sends it to every process of the
+    group), let SIGTERM end the worker as it ends any process (a forked worker inherits
+    the sweep's handler, which would turn it into an exception reported as the sample's
+    result), and exit as soon as the sweep's process is gone (even SIGKILLed, when it
     can shut no pool down): the worker is then the child of another process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
     def watch():
         while os.getppid() == parent:
@@ -66,7 +72,7 @@ def _watch_parent(parent: int) -> None:
 def _pool(workers: int) -> ProcessPoolExecutor:
     # fork where there is one: workers start warm, and a script needs no __main__ guard
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_watch_parent,
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_worker_start,
                                initargs=(os.getpid(),))
 
 
