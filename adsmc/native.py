@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import sys
 import tempfile
 
@@ -19,9 +20,11 @@ class NativeOutput:
         self.lines: list[str] = []
 
     def condensed(self) -> str:
-        """The lines as one: joined by "; ", without urdfdom's "at line N in <source>"
-        lines, which name its own source code."""
-        return "; ".join(line for line in self.lines if not line.startswith("at line "))
+        """The lines as one: joined by "; ", white space collapsed, without urdfdom's
+        "Error:" prefixes and its "at line N in <source>" lines, which name its own
+        source code."""
+        kept = (re.sub(r"^Error:\s*", "", " ".join(line.split())) for line in self.lines if not line.startswith("at line "))
+        return "; ".join(line for line in kept if line)
 
 
 @contextlib.contextmanager

@@ -7,6 +7,7 @@ Sections: robots (URDFs, robot files, names), controllers (gains, measurements, 
 references, simulate, the viewer, and the command line. Study definitions: test_sweep.py.
 """
 
+import os
 import shutil
 
 import numpy as np
@@ -341,6 +342,12 @@ def raises(t, q, v):
         ({"disturbance": adsmc.Disturbance(d1=raises)}, "disturbance d1 raised ZeroDivisionError at t = 0 s: division by zero"),
         ({"mode": "continuous", "sensor": adsmc.Sensor(delay=1)}, "sensor noise, quantization and delay need mode='sampled'"),
         ({"friction": "viscous"}, "friction must be None, 'urdf' or an adsmc Friction, got 'viscous'"),
+        # values that once meant nothing and ran anyway
+        ({"dt": 0.6}, "duration must be a whole number of control periods dt = 0.6 s, got 1 s (1.66667 periods)"),
+        ({"sensor": adsmc.Sensor(delay=1000)}, "sensor delay must be shorter than the run (1000 control periods), got 1000 samples"),
+        ({"torque_limit": True}, "torque_limit must be a number > 0 [N m] or 2 of them (one per joint), got True"),
+        ({"q0": [1 + 2j, 0.0]}, "q0 must be a vector of 2 numbers, got list [(1+2j), 0.0]"),
+        ({"record_every": True}, "record_every must be an integer >= 1, got True"),
     ],
 )
 def test_bad_simulate_arguments_are_refused(fixture_robot, kwargs, message):
@@ -348,6 +355,19 @@ def test_bad_simulate_arguments_are_refused(fixture_robot, kwargs, message):
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), **arguments)
     assert str(caught.value) == message
+
+
+@pytest.mark.parametrize("reference, frequency", [
+    (adsmc.Sinusoid([0, 0], 0.1, [1.0, 600.0]), 600),
+    (adsmc.MultiSine([0, 0], [(0.1, 1.0, 0.0), (0.01, 500.0, 0.0)]), 500),
+])
+def test_a_reference_the_control_period_cannot_sample_is_refused(fixture_robot, reference, frequency):
+    with pytest.raises(adsmc.TrajectoryError) as caught:
+        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 1.0)
+    assert str(caught.value) == ("the reference's frequency must be below the Nyquist frequency 1/(2 dt) = 500 Hz of the "
+                                 f"control period, got {frequency} Hz")
+    # a component that does not move (amplitude 0) is no frequency of the reference
+    adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), adsmc.Sinusoid([0, 0], [0.1, 0.0], [1.0, 900.0]), 0.01)
 
 
 def test_plant_and_controller_of_different_sizes_are_refused(fixture_robot, ur5):
@@ -414,6 +434,18 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
          "adsmc: error: --study sets the duration and the controllers; drop --duration and --controllers"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected a bundled "
          "name (paper_2dof, ur5), a path to a .urdf or a path to a robot file (.toml)"),
+        # empty strings were taken for a flag not given
+        (["robots", "ur5", "--json", ""], "adsmc: error: argument --json: expected a file path, got ''"),
+        (["run", ""], "adsmc: error: argument ROBOT: expected a robot, got ''"),
+        (["run", "paper_2dof", "--out", ""], "adsmc: error: argument --out: expected a folder, got ''"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", ""], "adsmc: error: argument --out: expected a file path, got ''"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--controllers", ""],
+         "adsmc: error: argument --controllers: expected a list of controllers, got ''"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--dask", ""],
+         "adsmc: error: argument --dask: expected local or a scheduler address, got ''"),
+        (["paper", "--json", ""], "adsmc: error: argument --json: expected a file path, got ''"),
+        (["run", "paper_2dof", "--duration", "0.0015"],
+         "adsmc: error: duration must be a whole number of control periods dt = 0.001 s, got 0.0015 s (1.5 periods)"),
     ],
 )
 def test_bad_command_lines_print_one_line_and_exit_2(args, message, tmp_path):
@@ -510,3 +542,106 @@ def test_a_mesh_that_cannot_be_found_is_refused_by_the_viewer(tmp_path):
     assert str(caught.value) == (f"cannot read the visual geometry of 'mesh' ({path.resolve()}): "
                                  "Mesh package://nowhere/arm.stl could not be found.")
     assert not (tmp_path / "x.html").exists()
+
+
+# -- paths and files no test had tried (each once escaped as a builtin or a traceback) ---
+
+
+def odd_inputs(tmp_path):
+    loop = tmp_path / "loop.urdf"
+    loop.symlink_to(loop.name)
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)  # reading it would block for good
+    latin = write(tmp_path, "latin.toml", "")
+    latin.write_bytes(b'name = "caf\xe9"\n')
+    deep = write(tmp_path, "deep.toml", "a = " + "[" * 3000 + "]" * 3000 + "\n")
+    long = "x" * 5000
+    return {
+        "symlink loop": (loop, adsmc.ModelError, f"URDF file {loop} cannot be read: a symlink loop"),
+        "FIFO": (fifo, adsmc.RobotFileError, f"robot file {fifo} is a FIFO, not a regular file"),
+        "folder named .urdf": (_folder(tmp_path / "arm.urdf"), adsmc.ModelError, "is a directory, not a regular file"),
+        "NUL byte": ("arm\0.urdf", adsmc.InputError, "robot must be a path (a non-empty string without NUL bytes)"),
+        "unknown ~user": ("~no-such-user-here/arm.urdf", adsmc.InputError, "robot must be a path whose ~user is a known user"),
+        "not UTF-8": (latin, adsmc.RobotFileError, f"{latin}: not valid TOML: line 1 is not UTF-8 text"),
+        "nested too deeply": (deep, adsmc.RobotFileError, f"{deep}: not valid TOML here: arrays or tables nested too deeply"),
+        "5000-character name": (tmp_path / f"{long}.urdf", adsmc.ModelError, "cannot be read: File name too long"),
+        "5000-character robot file": (tmp_path / f"{long}.toml", adsmc.RobotFileError, "cannot be read: File name too long"),
+        "5000-character name without suffix": (long, adsmc.UnknownRobotError, "unknown robot"),
+    }
+
+
+def _folder(path):
+    path.mkdir()
+    return path
+
+
+ODD_INPUTS = ["symlink loop", "FIFO", "folder named .urdf", "NUL byte", "unknown ~user", "not UTF-8", "nested too deeply",
+              "5000-character name", "5000-character robot file", "5000-character name without suffix"]
+
+
+@pytest.mark.parametrize("case", ODD_INPUTS)
+def test_an_odd_robot_path_is_refused_by_the_api_and_the_command_line(tmp_path, case):
+    name, error, fragment = odd_inputs(tmp_path)[case]
+    with pytest.raises(error) as caught:
+        adsmc.load_robot(name)
+    assert fragment in str(caught.value) and "\n" not in str(caught.value)
+    if "\0" not in str(name):  # argv cannot hold a NUL byte
+        result = run_cli("robots", name)
+        assert result.returncode == 2 and result.stderr.count("\n") == 1 and fragment in result.stderr
+
+
+@pytest.mark.parametrize("case", ["symlink loop", "FIFO", "not UTF-8", "nested too deeply", "5000-character robot file"])
+def test_an_odd_study_file_is_refused(tmp_path, case):
+    name, _, fragment = odd_inputs(tmp_path)[case]
+    with pytest.raises(adsmc.StudyError) as caught:
+        adsmc.Study.from_file(name)
+    assert fragment.replace("URDF file", "study file").replace("robot file", "study file") in str(caught.value)
+
+
+def test_what_urdfdom_prints_is_condensed_into_the_one_line(tmp_path, capfd):
+    """urdfdom reports on the process's stderr; the error carries it, and nothing else
+    reaches the terminal."""
+    urdf = write(tmp_path, "orphan.urdf", '<robot name="r"><link name="a"/><link name="b">' + INERTIAL + "</link>"
+                 '<joint name="j" type="revolute"><parent link="a"/><child link="ghost"/><axis xyz="0 0 1"/>'
+                 + LIMIT + "</joint></robot>")
+    with pytest.raises(adsmc.ModelError) as caught:
+        adsmc.load_robot(urdf)
+    assert str(caught.value).endswith("(urdfdom: Failed to build tree: child link [ghost] of joint [j] not found)")
+    assert capfd.readouterr().err == ""
+
+
+@pytest.mark.slow
+def test_the_console_script_keeps_urdfdoms_text_on_its_one_line(tmp_path):
+    urdf = write(tmp_path, "orphan.urdf", '<robot name="r"><link name="a"/><link name="b">' + INERTIAL + "</link>"
+                 '<joint name="j" type="revolute"><parent link="a"/><child link="ghost"/><axis xyz="0 0 1"/>'
+                 + LIMIT + "</joint></robot>")
+    result = run_script("robots", urdf)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
+    assert "(urdfdom: Failed to build tree: child link [ghost] of joint [j] not found)" in result.stderr
+
+
+@pytest.mark.parametrize("text, shown", [
+    ("\x1b[31mred.urdf", "\\x1b[31mred.urdf"),  # a terminal escape: shown, not obeyed
+    ("two\nlines.urdf", "two\\nlines.urdf"),
+    ("tab\there.urdf", "tab\\there.urdf"),
+    ("bell\a.urdf", "bell\\x07.urdf"),
+])
+def test_control_characters_in_user_text_are_escaped_on_the_one_line(tmp_path, text, shown):
+    result = run_cli("robots", text, cwd=tmp_path)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1
+    assert result.stderr == f"adsmc: error: URDF file not found: {os.path.realpath(tmp_path)}/{shown}\n"
+
+
+def test_a_sweep_whose_runs_all_fail_says_so_in_one_line_and_keeps_its_table(tmp_path):
+    study = write(tmp_path, "fail.toml", 'robot = "PaperTwoDof"\nduration = 0.1\n[parameters]\n'
+                  '"adsmc.delta" = [-2, -1]\n"smc.c" = [-2, -1]\n')
+    out = tmp_path / "f.csv"
+    result = run_cli("sweep", "PaperTwoDof", "--samples", 2, "--study", study, "--out", out, "--workers", 1)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    errors = [line for line in result.stderr.splitlines() if line.startswith("adsmc: error:")]
+    assert errors == [result.stderr.splitlines()[-1]] and errors[0].startswith(
+        "adsmc: error: every run failed (4 of 4; the first: GainError: delta must be a number > 0")
+    assert errors[0].endswith(f"; the table is in {out}")
+    rows = out.read_text().splitlines()[2:]
+    assert len(rows) == 4 and all(',"GainError: ' in row for row in rows)
+    assert not (tmp_path / "f.png").exists()  # nothing to plot: the plot is not attempted
