@@ -69,7 +69,7 @@ class Study:
         if not isinstance(self.robot, str) or not self.robot:
             raise StudyError(f"study robot must be a robot name or path, got {self.robot!r}")
         controllers = tuple(self.controllers) if isinstance(self.controllers, (list, tuple)) else ()
-        if not controllers or any(c not in CONTROLLERS for c in controllers) or len(set(controllers)) != len(controllers):
+        if not controllers or any(not isinstance(c, str) or c not in CONTROLLERS for c in controllers) or len(set(controllers)) != len(controllers):
             raise StudyError(f"study controllers must be distinct names among {', '.join(CONTROLLERS)}, got {list(controllers)}")
         object.__setattr__(self, "controllers", controllers)
         for name in ("duration", "dt"):
