@@ -10,7 +10,7 @@ import re
 import sys
 import tempfile
 
-__all__ = ["NativeOutput", "native_stderr"]
+__all__ = ["NativeOutput", "native_message", "native_stderr"]
 
 
 class NativeOutput:
@@ -20,11 +20,20 @@ class NativeOutput:
         self.lines: list[str] = []
 
     def condensed(self) -> str:
-        """The lines as one: joined by "; ", white space collapsed, without urdfdom's
-        "Error:" prefixes and its "at line N in <source>" lines, which name its own
-        source code."""
-        kept = (re.sub(r"^Error:\s*", "", " ".join(line.split())) for line in self.lines if not line.startswith("at line "))
-        return "; ".join(line for line in kept if line)
+        """The lines as one (:func:`native_message`)."""
+        return native_message("\n".join(self.lines))
+
+
+_WHERE = ("From file:", "in function:", "at line:", "at line ")  # where in their own sources C++ libraries failed
+
+
+def native_message(text: str) -> str:
+    """A C++ library's message (an exception's text or what it printed) as one line:
+    its lines joined by "; ", white space collapsed, without the lines that say where in
+    the library's own source it failed and without "Error:"/"message:" prefixes."""
+    kept = (re.sub(r"^(Error|message):\s*", "", " ".join(line.split())) for line in text.splitlines()
+            if not line.strip().startswith(_WHERE))
+    return "; ".join(line for line in kept if line)
 
 
 @contextlib.contextmanager

@@ -544,6 +544,25 @@ def test_a_mesh_that_cannot_be_found_is_refused_by_the_viewer(tmp_path):
     assert not (tmp_path / "x.html").exists()
 
 
+def test_a_mesh_the_loader_cannot_read_is_refused_in_one_line(tmp_path, capfd):
+    """The mesh loader's exception spans six lines, with its own source file and line."""
+    import adsmc.viz
+
+    (tmp_path / "arm.stl").write_text("not an STL file")
+    mesh = '<visual><geometry><mesh filename="arm.stl"/></geometry></visual>'
+    path = write(tmp_path, "mesh.urdf", f'<robot name="r"><link name="a"/><link name="b">{INERTIAL}{mesh}</link>'
+                 f'<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>{LIMIT}</joint></robot>')
+    robot = adsmc.load_robot(path)
+    result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid([0.0], 0.1, 1.0), 0.05)
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.viz.export_html(robot, result, tmp_path / "x.html")
+    stl = tmp_path.resolve() / "arm.stl"
+    assert str(caught.value) == (f"cannot read the visual geometry of 'mesh' ({path.resolve()}): Could not load resource "
+                                 f"{stl}; Failed to determine STL storage representation for {stl}.; Hint: the mesh "
+                                 "directory may be wrong.")
+    assert capfd.readouterr().err == ""
+
+
 # -- paths and files no test had tried (each once escaped as a builtin or a traceback) ---
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 import adsmc
+from adsmc.io import exclusive
 from adsmc.resources import available_memory, cores
 from adsmc.studies.sweeps import Study, dask_executor, sweep
 
@@ -104,6 +105,11 @@ def test_workers_die_with_a_sigkilled_sweep(tmp_path):
     owner.kill()
     owner.wait(30)
     assert wait_gone(workers, 60) == []  # each watches its parent; without that they lived on for good
+    lock = tmp_path / ".s.csv.lock"
+    assert lock.exists()  # left by the killed sweep; the kernel released its lock
+    with exclusive(tmp_path / "s.csv"):  # the next writer takes it over, and removes it when done
+        pass
+    assert not lock.exists() and not [p for p in tmp_path.iterdir() if p.suffix == ".tmp"]
 
 
 @pytest.mark.slow

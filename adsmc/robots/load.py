@@ -16,7 +16,7 @@ import pinocchio as pin
 from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
-from ..native import native_stderr
+from ..native import native_message, native_stderr
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
 from .urdf import check_mass_matrix, check_urdf
@@ -135,7 +135,7 @@ def _from_urdf(
             model = pin.buildModelFromUrdf(str(urdf))
     except Exception as error:  # Pinocchio raises ValueError/RuntimeError with its own text
         said = f" (urdfdom: {urdfdom.condensed()})" if urdfdom.lines else ""
-        raise ModelError(f"{urdf}: Pinocchio could not build the model: {error}{said}") from None
+        raise ModelError(f"{urdf}: Pinocchio could not build the model: {native_message(str(error))}{said}") from None
     if home is not None and len(home) != model.nq:
         raise RobotFileError(
             f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {urdf.name}), got {len(home)}"

@@ -25,7 +25,7 @@ from pinocchio.visualize.meshcat_visualizer import loadMesh
 from ..checks import Bound, flag, instance, number
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError
-from ..native import native_stderr
+from ..native import native_message, native_stderr
 
 __all__ = ["Frames", "RobotScene", "Recorder", "check_flags", "frames_of"]
 
@@ -140,7 +140,7 @@ class RobotScene:
         except (ValueError, RuntimeError) as error:  # a mesh that cannot be found or read
             said = f" (the mesh loader: {loader.condensed()})" if loader.lines else ""
             raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path}): "
-                             f"{error}{said}") from None
+                             f"{native_message(str(error))}{said}") from None
         self.bodies = {ROBOT: self._load(ROBOT, None)}
         if ghost:
             self.bodies[GHOST] = self._load(GHOST, np.array(GHOST_COLOR))
