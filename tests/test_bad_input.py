@@ -529,35 +529,33 @@ def test_every_error_class_is_an_adsmc_error_and_a_builtin():
         assert error is adsmc.AdsmcError or issubclass(error, builtins), error.__name__
 
 
-def test_a_mesh_that_cannot_be_found_is_refused_by_the_viewer(tmp_path):
+def exported_with_mesh(tmp_path, filename):
+    """The error of drawing a one-link arm whose visual is the mesh ``filename``, and its URDF."""
     import adsmc.viz
 
-    mesh = '<visual><geometry><mesh filename="package://nowhere/arm.stl"/></geometry></visual>'
+    mesh = f'<visual><geometry><mesh filename="{filename}"/></geometry></visual>'
     path = write(tmp_path, "mesh.urdf", f'<robot name="r"><link name="a"/><link name="b">{INERTIAL}{mesh}</link>'
                  f'<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>{LIMIT}</joint></robot>')
     robot = adsmc.load_robot(path)
     result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid([0.0], 0.1, 1.0), 0.05)
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.viz.export_html(robot, result, tmp_path / "x.html")
-    assert str(caught.value) == (f"cannot read the visual geometry of 'mesh' ({path.resolve()}): "
+    return caught.value, path
+
+
+def test_a_mesh_that_cannot_be_found_is_refused_by_the_viewer(tmp_path):
+    error, path = exported_with_mesh(tmp_path, "package://nowhere/arm.stl")
+    assert str(error) == (f"cannot read the visual geometry of 'mesh' ({path.resolve()}): "
                                  "Mesh package://nowhere/arm.stl could not be found.")
     assert not (tmp_path / "x.html").exists()
 
 
 def test_a_mesh_the_loader_cannot_read_is_refused_in_one_line(tmp_path, capfd):
     """The mesh loader's exception spans six lines, with its own source file and line."""
-    import adsmc.viz
-
     (tmp_path / "arm.stl").write_text("not an STL file")
-    mesh = '<visual><geometry><mesh filename="arm.stl"/></geometry></visual>'
-    path = write(tmp_path, "mesh.urdf", f'<robot name="r"><link name="a"/><link name="b">{INERTIAL}{mesh}</link>'
-                 f'<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>{LIMIT}</joint></robot>')
-    robot = adsmc.load_robot(path)
-    result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid([0.0], 0.1, 1.0), 0.05)
-    with pytest.raises(adsmc.InputError) as caught:
-        adsmc.viz.export_html(robot, result, tmp_path / "x.html")
+    error, path = exported_with_mesh(tmp_path, "arm.stl")
     stl = tmp_path.resolve() / "arm.stl"
-    assert str(caught.value) == (f"cannot read the visual geometry of 'mesh' ({path.resolve()}): Could not load resource "
+    assert str(error) == (f"cannot read the visual geometry of 'mesh' ({path.resolve()}): Could not load resource "
                                  f"{stl}; Failed to determine STL storage representation for {stl}.; Hint: the mesh "
                                  "directory may be wrong.")
     assert capfd.readouterr().err == ""
@@ -617,24 +615,25 @@ def test_an_odd_study_file_is_refused(tmp_path, case):
     assert fragment.replace("URDF file", "study file").replace("robot file", "study file") in str(caught.value)
 
 
+def orphan_joint_urdf(tmp_path):
+    """A URDF that passes adsmc's checks and that urdfdom refuses, printing why on stderr."""
+    return write(tmp_path, "orphan.urdf", '<robot name="r"><link name="a"/><link name="b">' + INERTIAL + "</link>"
+                 '<joint name="j" type="revolute"><parent link="a"/><child link="ghost"/><axis xyz="0 0 1"/>'
+                 + LIMIT + "</joint></robot>")
+
+
 def test_what_urdfdom_prints_is_condensed_into_the_one_line(tmp_path, capfd):
     """urdfdom reports on the process's stderr; the error carries it, and nothing else
     reaches the terminal."""
-    urdf = write(tmp_path, "orphan.urdf", '<robot name="r"><link name="a"/><link name="b">' + INERTIAL + "</link>"
-                 '<joint name="j" type="revolute"><parent link="a"/><child link="ghost"/><axis xyz="0 0 1"/>'
-                 + LIMIT + "</joint></robot>")
     with pytest.raises(adsmc.ModelError) as caught:
-        adsmc.load_robot(urdf)
+        adsmc.load_robot(orphan_joint_urdf(tmp_path))
     assert str(caught.value).endswith("(urdfdom: Failed to build tree: child link [ghost] of joint [j] not found)")
     assert capfd.readouterr().err == ""
 
 
 @pytest.mark.slow
 def test_the_console_script_keeps_urdfdoms_text_on_its_one_line(tmp_path):
-    urdf = write(tmp_path, "orphan.urdf", '<robot name="r"><link name="a"/><link name="b">' + INERTIAL + "</link>"
-                 '<joint name="j" type="revolute"><parent link="a"/><child link="ghost"/><axis xyz="0 0 1"/>'
-                 + LIMIT + "</joint></robot>")
-    result = run_script("robots", urdf)
+    result = run_script("robots", orphan_joint_urdf(tmp_path))
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
     assert "(urdfdom: Failed to build tree: child link [ghost] of joint [j] not found)" in result.stderr
 
