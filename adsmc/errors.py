@@ -16,8 +16,8 @@ __all__ = [
     "ModelError",
     "NotPositiveDefiniteError",
     "OutputError",
-    "RobotFileError",
     "ResourceError",
+    "RobotFileError",
     "RobotNotFoundError",
     "SimulationError",
     "StudyError",
@@ -59,7 +59,7 @@ class OutputError(AdsmcError, OSError):
 
 
 class ResourceError(AdsmcError, MemoryError):
-    """Work needs more than the machine has (memory, cores) and is refused before it starts."""
+    """Work needs more memory than the machine has available and is refused before it starts."""
 
 
 class RobotFileError(AdsmcError, ValueError):

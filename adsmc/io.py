@@ -33,8 +33,8 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 from .checks import path as check_path
 from .errors import OutputError
 
-__all__ = ["check_outputs", "check_writable", "exclusive", "json_ready", "output_folder", "read_input", "read_toml",
-           "write_atomic"]
+__all__ = ["check_outputs", "check_writable", "exclusive", "json_ready", "lock_path", "output_folder", "read_input",
+           "read_toml", "write_atomic"]
 
 _KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
           (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
@@ -289,10 +289,16 @@ def write_atomic(path: str | Path, content: str | bytes) -> Path:
     return path
 
 
+def lock_path(path: str | Path) -> Path:
+    """The lock file of the output ``path``: ``.<name>.lock`` beside the file it names."""
+    target = Path(os.path.realpath(check_path("output", path, OutputError)))
+    return target.with_name(f".{target.name[:_TEMPORARY_PREFIX_LENGTH]}.lock")
+
+
 @contextlib.contextmanager
 def exclusive(path: str | Path):
-    """Inside, this process alone writes the output ``path``: an advisory lock on
-    ``.<name>.lock`` beside its target, removed on leaving. A second process asking for
+    """Inside, this process alone writes the output ``path``: an advisory lock on its
+    :func:`lock_path`, removed on leaving. A second process asking for
     the same output is refused, not made to wait.
 
     Raises
@@ -302,8 +308,7 @@ def exclusive(path: str | Path):
     """
     import fcntl
 
-    target = check_writable(path)
-    lock = target.with_name(f".{target.name[:_TEMPORARY_PREFIX_LENGTH]}.lock")
+    target, lock = check_writable(path), lock_path(path)
     while True:
         try:
             descriptor = os.open(lock, os.O_RDWR | os.O_CREAT, 0o600)

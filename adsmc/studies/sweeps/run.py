@@ -17,7 +17,7 @@ from ...checks import NONNEGATIVE, flag, instance, integer, number, text
 from ...checks import path as check_path
 from ...errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
-from ...io import check_outputs, exclusive, write_atomic
+from ...io import check_outputs, exclusive, lock_path, write_atomic
 from ...resources import check_fits, cores
 from .sampling import base_scenario, columns, run_sample, sample_parameters
 from .study import Study
@@ -89,7 +89,7 @@ def sweep_outputs(out, plot: bool = True) -> dict:
     """The files a sweep writes for its table ``out``, by label: the table, its lock,
     its figure (with ``plot``) and, where pyarrow is installed, its Parquet twin."""
     out = check_path("out", out)
-    outputs = {"--out": out, "its lock": out.with_name(f".{out.name}.lock")}
+    outputs = {"--out": out, "its lock": lock_path(out)}
     if plot:
         outputs["its figure"] = out.with_suffix(".png")
     if parquet_available():
