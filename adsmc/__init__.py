@@ -33,6 +33,7 @@ from .robots import bundled_robots, load_robot
 from .sim import (
     Disturbance,
     Friction,
+    MuJoCoPlant,
     MultiSine,
     Plant,
     Quintic,
@@ -63,6 +64,7 @@ __all__ = [
     "InputError",
     "MissingDependencyError",
     "ModelError",
+    "MuJoCoPlant",
     "MultiSine",
     "NotPositiveDefiniteError",
     "OutputError",

@@ -4,6 +4,7 @@ a run's task."""
 
 from .disturbances import Disturbance, Friction
 from .metrics import metrics, settling_time
+from .mujoco_plant import MuJoCoPlant
 from .plants import Plant, RigidBodyPlant
 from .result import Result
 from .scenario import Scenario
@@ -14,6 +15,7 @@ from .trajectories import MultiSine, Quintic, Reference, Sinusoid, Spline
 __all__ = [
     "Disturbance",
     "Friction",
+    "MuJoCoPlant",
     "MultiSine",
     "Plant",
     "Quintic",
