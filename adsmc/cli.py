@@ -17,9 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -27,8 +25,8 @@ from . import checks
 from .controllers import CONTROLLERS
 from .errors import AdsmcError, InputError, StudyError
 from .interrupts import sigterm_as_exit
-from .io import check_outputs, json_ready, output_folder, write_atomic
-from .robots import bundled_robots, load_robot
+from .io import check_file_name, check_outputs, json_ready, output_folder, write_atomic
+from .robots import bundled_robots, load_robot, source_files
 from .studies.robot_scenario import robot_scenario, scenario_table
 
 __all__ = ["main"]
@@ -107,7 +105,7 @@ def _paper_fixture_table(robot) -> str:
 
 def _robots(args) -> int:
     robots = [load_robot(name) for name in args.robots or bundled_robots()]
-    check_outputs({"--json": args.json}, _inputs(args.robots, robots))
+    check_outputs({"--json": args.json}, [pair for robot in robots for pair in source_files(robot)])
     infos = []
     for robot in robots:
         info = _describe(robot)
@@ -120,18 +118,6 @@ def _robots(args) -> int:
         write_atomic(args.json, json.dumps({"robots": infos}, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0
-
-
-def _inputs(names, robots) -> list:
-    """The files the named robots were read from, as (label, path): no output may be
-    one of them."""
-    inputs = []
-    for name, robot in zip(names, robots):
-        if os.path.isfile(name):
-            inputs.append(("the robot", name))
-        if robot.urdf_path is not None:
-            inputs.append((f"the URDF of {robot.name}", robot.urdf_path))
-    return inputs
 
 
 def _argument(parse, check, expected: str):
@@ -188,11 +174,17 @@ def _paper(args) -> int:
 def _run(args) -> int:
     robot = load_robot(args.robot)
     names = tuple(CONTROLLERS) if args.controller == "all" else (args.controller,)
+    pages = _pages(args.html, names) if args.html else {}
+    outputs = {"--json": args.json, **{f"the page of {name}": page for name, page in pages.items()}}
+    inputs = source_files(robot)
+    if pages:
+        from .viz.scene import mesh_files
+
+        inputs += mesh_files(robot)
+    check_outputs(outputs, inputs)  # before a folder is made for the figures
     folder = output_folder(args.out) if args.out else None
     figures = {f"the figure of {name}": folder / f"{robot.name}_{name}.png" for name in names} if folder else {}
-    pages = _pages(Path(args.html), names) if args.html else {}
-    check_outputs({"--json": args.json, **figures, **{f"the page of {name}": page for name, page in pages.items()}},
-                   _inputs([args.robot], [robot]))
+    check_outputs({**outputs, **figures}, inputs)
     scenario = robot_scenario(robot, args.duration)
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant = scenario.description
@@ -225,9 +217,10 @@ def _run(args) -> int:
     return 0
 
 
-def _pages(path: Path, names) -> dict:
-    """The offline HTML page of each controller's run: ``path`` itself for one
+def _pages(given: str, names) -> dict:
+    """The offline HTML page of each controller's run: ``given`` itself for one
     controller, else ``<stem>_<controller><suffix>`` beside it."""
+    path = check_file_name(given)  # a file name, to derive the others from
     if len(names) == 1:
         return {names[0]: path}
     return {name: path.with_name(f"{path.stem}_{name}{path.suffix}") for name in names}

@@ -33,8 +33,8 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 from .checks import path as check_path
 from .errors import OutputError
 
-__all__ = ["check_outputs", "check_writable", "exclusive", "json_ready", "lock_path", "output_folder", "read_input",
-           "read_toml", "write_atomic"]
+__all__ = ["check_file_name", "check_outputs", "check_writable", "exclusive", "json_ready", "lock_path", "output_folder",
+           "read_input", "read_toml", "write_atomic"]
 
 _KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
           (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
@@ -124,6 +124,22 @@ def read_toml(path: Path, data: bytes, error) -> dict:
         raise error(f"{path}: not valid TOML here: arrays or tables nested too deeply to read") from None
 
 
+def check_file_name(path: str | Path) -> Path:
+    """``path`` as a Path if it names a file, not a folder: it has a file name and does
+    not end in ``/`` (which ``Path`` would drop).
+
+    Raises
+    ------
+    OutputError
+        It is not a path, or it names a folder.
+    """
+    raw = os.fspath(path) if isinstance(path, (str, os.PathLike)) else path
+    path = check_path("output", path, OutputError)
+    if not path.name or (isinstance(raw, str) and raw.endswith(("/", os.sep))):
+        raise _refused(raw, "it names a folder (it ends in / or has no file name); give a file name")
+    return path
+
+
 def check_writable(path: str | Path) -> Path:
     """The file an output ``path`` will write (symlinks followed), refused before any
     work when it cannot be written: its folder is missing or read-only, or something
@@ -139,7 +155,7 @@ def check_writable(path: str | Path) -> Path:
     OutputError
         The path cannot be written; the message says why.
     """
-    path = check_path("output", path, OutputError)
+    path = check_file_name(path)
     target, status = _target(path)
     if status is not None and not stat.S_ISREG(status.st_mode):
         raise _refused(path, f"it is {_kind(status)}, not a regular file")

@@ -23,6 +23,12 @@ class NativeOutput:
         """The lines as one (:func:`native_message`)."""
         return native_message("\n".join(self.lines))
 
+    def show(self) -> None:
+        """Write the lines on standard error after all (a call that succeeded may still
+        have something to say)."""
+        for line in self.lines:
+            print(line, file=sys.stderr)
+
 
 _WHERE = ("From file:", "in function:", "at line:", "at line ")  # where in their own sources C++ libraries failed
 
@@ -39,19 +45,15 @@ def native_message(text: str) -> str:
 @contextlib.contextmanager
 def native_stderr():
     """Inside, what anything writes on file descriptor 2 is kept in the yielded
-    :class:`NativeOutput` instead of shown. If the block ends without an exception, the
-    text is written on standard error after all: nothing a library says is lost."""
+    :class:`NativeOutput` instead of shown: the caller puts it into its error, or shows
+    it (:meth:`NativeOutput.show`)."""
     output = NativeOutput()
     sys.stderr.flush()
     saved = os.dup(2)
-    failed = False
     with tempfile.TemporaryFile() as sink:
         os.dup2(sink.fileno(), 2)
         try:
             yield output
-        except BaseException:
-            failed = True
-            raise
         finally:
             sys.stderr.flush()
             os.dup2(saved, 2)
@@ -59,5 +61,3 @@ def native_stderr():
             sink.seek(0)
             text = sink.read().decode("utf-8", errors="replace")
             output.lines = [line.strip() for line in text.splitlines() if line.strip()]
-            if text and not failed:
-                sys.stderr.write(text)

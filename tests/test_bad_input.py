@@ -9,6 +9,7 @@ references, simulate, the viewer, and the command line. Study definitions: test_
 
 import os
 import shutil
+import warnings
 
 import numpy as np
 import pytest
@@ -615,10 +616,10 @@ def test_an_odd_study_file_is_refused(tmp_path, case):
     assert fragment.replace("URDF file", "study file").replace("robot file", "study file") in str(caught.value)
 
 
-def orphan_joint_urdf(tmp_path):
+def duplicate_link_urdf(tmp_path):
     """A URDF that passes adsmc's checks and that urdfdom refuses, printing why on stderr."""
-    return write(tmp_path, "orphan.urdf", '<robot name="r"><link name="a"/><link name="b">' + INERTIAL + "</link>"
-                 '<joint name="j" type="revolute"><parent link="a"/><child link="ghost"/><axis xyz="0 0 1"/>'
+    return write(tmp_path, "twice.urdf", '<robot name="r"><link name="a"/><link name="b">' + INERTIAL + '</link><link name="b"/>'
+                 '<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>'
                  + LIMIT + "</joint></robot>")
 
 
@@ -626,16 +627,69 @@ def test_what_urdfdom_prints_is_condensed_into_the_one_line(tmp_path, capfd):
     """urdfdom reports on the process's stderr; the error carries it, and nothing else
     reaches the terminal."""
     with pytest.raises(adsmc.ModelError) as caught:
-        adsmc.load_robot(orphan_joint_urdf(tmp_path))
-    assert str(caught.value).endswith("(urdfdom: Failed to build tree: child link [ghost] of joint [j] not found)")
+        adsmc.load_robot(duplicate_link_urdf(tmp_path))
+    assert str(caught.value).endswith("(urdfdom: link 'b' is not unique.)")
     assert capfd.readouterr().err == ""
+
+
+def test_a_model_urdfdom_read_only_in_part_is_refused(tmp_path, capfd):
+    """urdfdom drops a visual whose colour it cannot read, says so on stderr and goes on."""
+    visual = '<visual><geometry><box size="1 1 1"/></geometry><material name="m"><color rgba="a b c d"/></material></visual>'
+    urdf = write(tmp_path, "colour.urdf", f'<robot name="r"><link name="a"/><link name="b">{INERTIAL}{visual}</link>'
+                 f'<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>{LIMIT}</joint></robot>')
+    with pytest.raises(adsmc.ModelError) as caught:
+        adsmc.load_robot(urdf)
+    assert str(caught.value) == (f"{urdf}: urdfdom built the model without what it could not read (Material [m] has "
+                                 "malformed color rgba values: Unable to parse component [a] to a double (while parsing a "
+                                 "color value)); adsmc refuses a model read in part")
+    assert capfd.readouterr().err == ""
+
+
+@pytest.mark.parametrize("body, message", [
+    ('<link name="a"/><link name="b">{inertial}</link><joint name="j" type="revolute"><parent link="b"/><child link="b"/>'
+     '<axis xyz="0 0 1"/>{limit}</joint>', "link(s) 'b' are not reached from the root link 'a': their joints form a loop"),
+    ('<link name="a"/><link name="b">{inertial}</link><joint name="j" type="revolute"><parent link="a"/><child link="c"/>'
+     '<axis xyz="0 0 1"/>{limit}</joint>', "joint 'j' names the child link 'c', which the URDF does not have"),
+    ('<link name="a"/><link name="b">{inertial}</link><link name="c">{inertial}</link><joint name="j" type="revolute">'
+     '<parent link="a"/><child link="b"/><axis xyz="0 0 1"/>{limit}</joint><joint name="k" type="revolute"><parent link="c"/>'
+     '<child link="b"/><axis xyz="0 0 1"/>{limit}</joint>', "link 'b' is the child of joints 'j' and 'k'"),
+    ('<link name="a"/><link name="b">{inertial}</link><link name="c"/><joint name="j" type="revolute"><parent link="a"/>'
+     '<child link="b"/><axis xyz="0 0 1"/>{limit}</joint>', "a URDF is a tree with one root link, this one has 2: 'a', 'c'"),
+    ('<link name="a"/><link name="b">{inertial}</link><joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+     '<axis xyz="0 0 1"/>{limit}</joint>', None),
+])
+def test_links_that_are_not_one_tree_are_refused(tmp_path, body, message):
+    text = f'<robot name="r">{body.format(inertial=INERTIAL, limit=LIMIT)}</robot>'
+    urdf = write(tmp_path, "tree.urdf", text)
+    if message is None:
+        assert adsmc.load_robot(urdf).nv == 1
+        return
+    with pytest.raises(adsmc.ModelError) as caught:
+        adsmc.load_robot(urdf)
+    assert str(caught.value).startswith(f"{urdf}: {message}")
+
+
+def test_xml_entities_and_overflowing_inertias_are_refused(tmp_path):
+    entity = write(tmp_path, "entity.urdf", '<!DOCTYPE robot [<!ENTITY m "0.05">]><robot name="r"><link name="a"/><link name="b">'
+                   + INERTIAL.replace('value="1"', 'value="&m;"') + '</link><joint name="j" type="revolute"><parent link="a"/>'
+                   '<child link="b"/><axis xyz="0 0 1"/>' + LIMIT + "</joint></robot>")
+    with pytest.raises(adsmc.ModelError, match="declares XML entities, which urdfdom does not expand"):
+        adsmc.load_robot(entity)
+    huge = INERTIAL.replace('"0.1"', '"1e308"')
+    big = write(tmp_path, "big.urdf", f'<robot name="r"><link name="a"/><link name="b">{huge}</link><link name="c">{huge}'
+                f'</link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>{LIMIT}</joint>'
+                f'<joint name="k" type="fixed"><parent link="b"/><child link="c"/></joint></robot>')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow warning printed before the error
+        with pytest.raises(adsmc.ModelError, match="the mass matrix at the neutral configuration is not finite"):
+            adsmc.load_robot(big)
 
 
 @pytest.mark.slow
 def test_the_console_script_keeps_urdfdoms_text_on_its_one_line(tmp_path):
-    result = run_script("robots", orphan_joint_urdf(tmp_path))
+    result = run_script("robots", duplicate_link_urdf(tmp_path))
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
-    assert "(urdfdom: Failed to build tree: child link [ghost] of joint [j] not found)" in result.stderr
+    assert "(urdfdom: link 'b' is not unique.)" in result.stderr
 
 
 @pytest.mark.parametrize("text, shown", [

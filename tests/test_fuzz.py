@@ -171,7 +171,7 @@ def test_a_generated_robot_file_loads_or_is_refused_in_one_line(tmp_path, fixtur
         assert one_line_adsmc_error(error), (type(error), str(error))
     else:
         event("loaded")
-        assert robot.nv == 2 and np.isfinite(robot.mass_matrix(robot.home)).all()
+        assert robot.nv >= 1 and np.isfinite(robot.mass_matrix(robot.home)).all()
     assert arm.read_bytes() == before
 
 

@@ -8,7 +8,6 @@ for good; SIGTERM did not end a sweep whose workers were busy or starting; huge 
 and sample counts failed deep inside numpy; --dask to a silent server hung for minutes.)
 """
 
-import os
 import signal
 import socket
 import subprocess

@@ -23,8 +23,9 @@ class RobotDynamics(Dynamics):
     """Dynamics of the Pinocchio ``model``; build it with :func:`adsmc.load_robot`.
 
     ``model`` and ``data`` are the Pinocchio objects, public for code that calls
-    Pinocchio directly in a hot loop. ``urdf_path`` and ``package_dirs`` say where the
-    model and its meshes came from (the viewer needs them); ``home`` is the robot
+    Pinocchio directly in a hot loop. ``urdf_path``, ``robot_file`` and ``package_dirs``
+    say where the model, its defaults and its meshes came from (the viewer needs them; no
+    output may overwrite them); ``home`` is the robot
     file's default configuration, or the neutral one; ``scenario`` its default study
     (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`).
     """
@@ -35,6 +36,7 @@ class RobotDynamics(Dynamics):
         *,
         name: str,
         urdf_path: Path | None = None,
+        robot_file: Path | None = None,
         package_dirs: tuple[Path, ...] = (),
         home=None,
         description: str = "",
@@ -45,6 +47,7 @@ class RobotDynamics(Dynamics):
         self.name = name
         self.description = description
         self.urdf_path = urdf_path
+        self.robot_file = robot_file
         self.package_dirs = tuple(package_dirs)
         self.nq = model.nq
         self.nv = model.nv
@@ -156,6 +159,7 @@ class RobotDynamics(Dynamics):
             model,
             name=name,
             urdf_path=self.urdf_path,
+            robot_file=self.robot_file,
             package_dirs=self.package_dirs,
             home=self.home,
             description=self.description,

@@ -15,13 +15,13 @@ import pinocchio as pin
 
 from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
-from ..errors import ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
+from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
 from ..native import native_message, native_stderr
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
 from .urdf import check_mass_matrix, check_urdf
 
-__all__ = ["bundled_robots", "load_robot"]
+__all__ = ["bundled_robots", "load_robot", "source_files"]
 
 
 def bundled_robots() -> tuple[str, ...]:
@@ -64,6 +64,8 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
     RobotFileError
         The robot file breaks its schema.
     """
+    if package_dirs is not None and not isinstance(package_dirs, (list, tuple)):
+        raise InputError(f"package_dirs must be a list of folders, got {type(package_dirs).__name__} {package_dirs!r}")
     extra_dirs = tuple(Path(os.path.realpath(check_path("package_dirs entry", p))) for p in (package_dirs or ()))
     path = check_path("robot", name_or_path)
     text = str(name_or_path)
@@ -82,6 +84,14 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
         f"unknown robot {text!r}: expected a bundled name ({', '.join(bundled_robots())}), "
         f"a path to a .urdf or a path to a robot file (.toml)"
     )
+
+
+def source_files(robot) -> list:
+    """The files ``robot`` was read from, as (label, path) pairs: its robot file and its
+    URDF (none for a model built in code, such as eq. (28)). No output may be one of them."""
+    files = [(f"the robot file of {robot.name}", getattr(robot, "robot_file", None)),
+             (f"the URDF of {robot.name}", getattr(robot, "urdf_path", None))]
+    return [(label, path) for label, path in files if path is not None]
 
 
 def _example_robot_data_dir(subpath: str, robot_file: Path) -> Path:
@@ -136,6 +146,10 @@ def _from_urdf(
     except Exception as error:  # Pinocchio raises ValueError/RuntimeError with its own text
         said = f" (urdfdom: {urdfdom.condensed()})" if urdfdom.lines else ""
         raise ModelError(f"{urdf}: Pinocchio could not build the model: {native_message(str(error))}{said}") from None
+    if any(line.startswith("Error") for line in urdfdom.lines):  # urdfdom drops what it cannot read, and goes on
+        raise ModelError(f"{urdf}: urdfdom built the model without what it could not read ({urdfdom.condensed()}); "
+                         "adsmc refuses a model read in part")
+    urdfdom.show()
     if home is not None and len(home) != model.nq:
         raise RobotFileError(
             f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {urdf.name}), got {len(home)}"
@@ -144,6 +158,7 @@ def _from_urdf(
         model,
         name=name,
         urdf_path=urdf,
+        robot_file=source,
         package_dirs=package_dirs,
         home=home,
         description=description or f"URDF {urdf.name}",

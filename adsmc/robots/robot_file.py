@@ -5,7 +5,8 @@ only: nothing in it is executed, and paths in it are resolved relative to the fi
 The schema (documented for users in ``robots/README.md``):
 
 ``name`` (string, required)
-    The robot's name; for a bundled robot it equals the file's stem.
+    The robot's name: letters, digits and _ . + - (it names output files); for a
+    bundled robot it equals the file's stem.
 ``description`` (string, required)
     One line: what the robot is and where its model comes from.
 ``[model]`` (table, required) -- exactly one of:
@@ -32,6 +33,7 @@ Any key not listed is an error that names the key; so is a value of the wrong ty
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -141,6 +143,9 @@ def _check_table(path: Path, table: dict, schema: dict, prefix: str) -> None:
             raise RobotFileError(f"{path}: missing required key '{prefix + key}'")
 
 
+_NAME = re.compile(r"[A-Za-z0-9_.+-]+")
+
+
 def read_robot_file(path: str | Path) -> RobotFile:
     """Read and validate a robot file; raise :class:`RobotFileError` naming the bad key."""
     path = Path(os.path.realpath(check_path("robot file", path)))
@@ -154,15 +159,24 @@ def read_robot_file(path: str | Path) -> RobotFile:
             f"{path}: table 'model' must have exactly one of 'urdf', 'example_robot_data', "
             f"got {sources or 'neither'}"
         )
+    if not _NAME.fullmatch(table["name"]) or table["name"] in (".", ".."):
+        raise RobotFileError(f"{path}: key 'name' must be a name of letters, digits and _ . + - (it names output "
+                             f"files), got {table['name']!r}")
     here = path.parent
+
+    def relative(key, value):  # a path in the file, relative to it
+        return Path(os.path.realpath(here / check_path(f"{path}: key '{key}'", value, RobotFileError)))
+
     home = table.get("defaults", {}).get("home")
+    if "example_robot_data" in model:
+        check_path(f"{path}: key 'model.example_robot_data'", model["example_robot_data"], RobotFileError)
     return RobotFile(
         path=path,
         name=table["name"],
         description=table["description"],
-        urdf=Path(os.path.realpath(here / model["urdf"])) if "urdf" in model else None,
+        urdf=relative("model.urdf", model["urdf"]) if "urdf" in model else None,
         example_robot_data=model.get("example_robot_data"),
-        package_dirs=tuple(Path(os.path.realpath(here / p)) for p in model.get("package_dirs", [])),
+        package_dirs=tuple(relative("model.package_dirs", p) for p in model.get("package_dirs", [])),
         home=tuple(float(x) for x in home) if home is not None else None,
         scenario=dict(table.get("scenario", {})),
         eq28={key: value for key, value in table.get("eq28", {}).items()},

@@ -59,6 +59,9 @@ def check_urdf(urdf: Path) -> None:
     text = read_input(urdf, "URDF file", ModelError, RobotNotFoundError).decode("utf-8", errors="replace")
     if not text.strip():
         raise ModelError(f"{urdf}: empty file (expected a URDF <robot> document)")
+    if "<!ENTITY" in text:  # a Python XML parser expands them, urdfdom's does not and drops what uses them
+        raise ModelError(f"{urdf}: declares XML entities, which urdfdom does not expand (it would read the values that "
+                         "use them as missing); write the values out")
     try:
         root = ElementTree.fromstring(_keeping_attribute_whitespace(text))
     except ElementTree.ParseError as error:
@@ -74,6 +77,7 @@ def check_urdf(urdf: Path) -> None:
     joints = root.findall("joint")
     _check_bodies(urdf, root)
     _check_joints(urdf, joints)
+    _check_tree(urdf, root, joints)
     for joint in joints:
         kind = joint.get("type")
         if kind in _FLOATING:
@@ -145,8 +149,10 @@ def _check_bodies(urdf, root) -> None:
             continue
         mass, inertia = _number(inertial.find("mass"), "value"), inertial.find("inertia")
         ixx, ixy, ixz, iyy, iyz, izz = (_number(inertia, key) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
-        moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
-        tolerance = INERTIA_TOLERANCE * abs(ixx + iyy + izz) + 1e-12
+        matrix = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        scale = max(float(np.abs(matrix).max()), 1e-300)  # compared at unit scale: entries near 1e308 do not overflow
+        moments = np.linalg.eigvalsh(matrix / scale) * scale
+        tolerance = INERTIA_TOLERANCE * abs(ixx / 3 + iyy / 3 + izz / 3) * 3 + 1e-12
         shown = "[" + ", ".join(f"{x:.6g}" for x in moments) + "] kg·m²"
         if mass < 0:
             raise ModelError(f"{urdf}: link {name!r}: mass {mass:g} kg is negative (a body's mass is >= 0)")
@@ -155,9 +161,47 @@ def _check_bodies(urdf, root) -> None:
         if moments[0] < -tolerance:
             raise ModelError(f"{urdf}: link {name!r}: the inertia is not positive semi-definite: principal moments {shown} "
                              f"(tolerance {tolerance:.2g})")
-        if moments[2] > moments[0] + moments[1] + tolerance:
+        if moments[2] / 2 > moments[0] / 2 + moments[1] / 2 + tolerance / 2:
             raise ModelError(f"{urdf}: link {name!r}: the principal moments {shown} break the triangle inequality "
                              f"({moments[2]:.6g} > {moments[0]:.6g} + {moments[1]:.6g}): no rigid body has this inertia")
+
+
+def _check_tree(urdf, root, joints) -> None:
+    """The links form one tree: each link the child of one joint at most, one root."""
+    links = [link.get("name") for link in root.findall("link")]
+    for joint in joints:
+        for end in ("parent", "child"):
+            element = joint.find(end)
+            if element is not None and element.get("link") not in links:
+                raise ModelError(f"{urdf}: joint {joint.get('name')!r} names the {end} link {element.get('link')!r}, "
+                                 "which the URDF does not have")
+    parents = {}
+    for joint in joints:
+        child = joint.find("child")
+        name = None if child is None else child.get("link")
+        if name in parents:
+            raise ModelError(f"{urdf}: link {name!r} is the child of joints {parents[name]!r} and {joint.get('name')!r} "
+                             "(a URDF is a tree: one parent joint per link)")
+        parents[name] = joint.get("name")
+    roots = [name for name in links if name not in parents]
+    if len(roots) != 1:
+        found = f"{len(roots)}: {', '.join(map(repr, roots))}" if roots else "none: every link is a joint's child"
+        raise ModelError(f"{urdf}: a URDF is a tree with one root link, this one has {found}")
+    children = {}
+    for joint in joints:
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is not None and child is not None:
+            children.setdefault(parent.get("link"), []).append(child.get("link"))
+    reached, frontier = {roots[0]}, [roots[0]]
+    while frontier:
+        for child in children.get(frontier.pop(), []):
+            if child not in reached:
+                reached.add(child)
+                frontier.append(child)
+    cut_off = [name for name in links if name not in reached]
+    if cut_off:
+        raise ModelError(f"{urdf}: link(s) {', '.join(map(repr, cut_off))} are not reached from the root link "
+                         f"{roots[0]!r}: their joints form a loop (a URDF is a tree)")
 
 
 def _check_joints(urdf, joints) -> None:
@@ -182,6 +226,9 @@ def _check_joints(urdf, joints) -> None:
 def check_mass_matrix(robot: RobotDynamics) -> None:
     """Refuse models whose mass matrix is singular: a joint that moves no inertia."""
     M = robot.mass_matrix(robot.neutral())
+    if not np.isfinite(M).all():
+        raise ModelError(f"{robot.urdf_path}: the mass matrix at the neutral configuration is not finite "
+                         "(masses or inertias beyond what floating point holds)")
     scale = max(float(np.max(np.abs(np.diag(M)))), 1e-300)
     if np.min(np.linalg.eigvalsh(M)) > 1e-12 * scale:
         return

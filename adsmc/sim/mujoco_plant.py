@@ -120,6 +120,10 @@ class MuJoCoPlant(Plant):
         if not flag("limits", limits):
             model.jnt_limited[:] = 0
         self.data, self._probe = mujoco.MjData(model), mujoco.MjData(model)
+        # MuJoCo's order is Pinocchio's for most robots: then states are copied whole
+        self._same_order = not self._circle and np.array_equal(self._q_address, np.arange(robot.nq)) and np.array_equal(
+            self._v_address, np.arange(robot.nv))
+        self._h = None
 
     @staticmethod
     def _layout(mujoco, robot, model):
@@ -144,6 +148,9 @@ class MuJoCoPlant(Plant):
 
     # -- state in Pinocchio's coordinates -------------------------------------------------
     def _put(self, data, q, v) -> None:
+        if self._same_order:
+            data.qpos[:], data.qvel[:] = q, v
+            return
         plain = self._q_address >= 0
         data.qpos[self._q_address[plain]] = q[plain]
         for i, address in self._circle:
@@ -151,6 +158,8 @@ class MuJoCoPlant(Plant):
         data.qvel[self._v_address] = v
 
     def _get(self, data) -> tuple[np.ndarray, np.ndarray]:
+        if self._same_order:
+            return data.qpos.copy(), data.qvel.copy()
         q = np.empty(self.dynamics.nq)
         plain = self._q_address >= 0
         q[plain] = data.qpos[self._q_address[plain]]
@@ -160,9 +169,20 @@ class MuJoCoPlant(Plant):
 
     def _force(self, t, q, v, tau) -> np.ndarray:
         """The generalised force held over a period: tau, friction, M(q) d2."""
+        if self._plain:
+            return tau
         force = tau if self.friction is None else tau + self.friction.torque(v)
         d2 = self.d2(t, q, v)
         return force if d2 is None else force + self.dynamics.mass_matrix(q) @ d2
+
+    def _set_force(self, data, t, q, v, tau) -> None:
+        if self._same_order:
+            data.qfrc_applied[:] = self._force(t, q, v, tau)
+        else:
+            data.qfrc_applied[self._v_address] = self._force(t, q, v, tau)
+
+    def _acceleration_of(self, data) -> np.ndarray:
+        return data.qacc.copy() if self._same_order else data.qacc[self._v_address].copy()
 
     # -- Plant --------------------------------------------------------------------------
     def start(self, q0, v0, disturbance, friction) -> None:
@@ -170,28 +190,35 @@ class MuJoCoPlant(Plant):
             raise InputError("MuJoCoPlant cannot apply a mismatched disturbance d1 (q' = v + d1): MuJoCo's "
                              "configuration moves with its velocity; use the Pinocchio plant for d1")
         super().start(q0, v0, disturbance, friction)
+        self._plain = friction is None and disturbance.d2 is None
         self.data.qfrc_applied[:] = 0.0
         self._put(self.data, self.q, self.v)
 
     def acceleration_at(self, t, q, v, tau) -> np.ndarray:
         probe = self._probe
         self._put(probe, q, v)
-        probe.qfrc_applied[self._v_address] = self._force(t, q, v, tau)
+        self._set_force(probe, t, q, v, tau)
         self._forward(self.model, probe)
-        return probe.qacc[self._v_address].copy()
+        return self._acceleration_of(probe)
 
     def step(self, t, tau, dt) -> np.ndarray:
+        if dt != self._h:
+            self._substeps = self._check_timestep(dt)
+            self.model.opt.timestep, self._h = dt / self._substeps, dt
+        model, data = self.model, self.data
+        self._set_force(data, t, self.q, self.v, tau)
+        self._forward(model, data)
+        first = self._acceleration_of(data)
+        self._advance(model, data)
+        for _ in range(self._substeps - 1):
+            self._step(model, data)
+        self.q, self.v = self._get(data)
+        return first
+
+    def _check_timestep(self, dt: float) -> int:
+        """MuJoCo steps per control period ``dt``."""
         h = dt if self.timestep is None else self.timestep
         substeps = round(dt / h)
         if substeps < 1 or abs(substeps * h - dt) > 1e-9 * dt:
             raise InputError(f"MuJoCoPlant timestep must divide the control period dt = {dt:g} s, got {h:g} s")
-        model, data = self.model, self.data
-        model.opt.timestep = h
-        data.qfrc_applied[self._v_address] = self._force(t, self.q, self.v, tau)
-        self._forward(model, data)
-        first = data.qacc[self._v_address].copy()
-        self._advance(model, data)
-        for _ in range(substeps - 1):
-            self._step(model, data)
-        self.q, self.v = self._get(data)
-        return first
+        return substeps

@@ -24,6 +24,7 @@ from pathlib import Path
 import meshcat
 import umsgpack
 
+from ..checks import text
 from ..io import check_writable, write_atomic
 from .scene import Recorder, RobotScene, check_flags, frames_of
 
@@ -108,10 +109,11 @@ def export_html(robot, result, path, fps: float = 30.0, ghost: bool = True, end_
         ``path`` cannot be written (checked before the work).
     """
     check_flags(ghost=ghost, end_effector_path=end_effector_path, autoplay=autoplay, loop=loop)
+    title = f"{result.controller} on {robot.name}" if title is None else text("title", title)
     frames = frames_of(robot, result, fps)
     check_writable(path)
     recorder = Recorder()
     scene = RobotScene(meshcat.Visualizer(window=recorder), robot, ghost=ghost, frame=frame)
     scene.stage(frames, path=end_effector_path)
     scene.viewer.set_animation(scene.animation(frames), play=autoplay, repetitions=math.inf if loop else 1)
-    return write_atomic(path, page(recorder.commands, title or f"{result.controller} on {robot.name}"))
+    return write_atomic(path, page(recorder.commands, title))

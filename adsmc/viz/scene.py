@@ -11,6 +11,7 @@ files.
 
 from __future__ import annotations
 
+import os
 import re
 import uuid
 import warnings
@@ -22,12 +23,40 @@ import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import loadMesh
 
-from ..checks import Bound, flag, instance, number
+from ..checks import Bound, flag, instance, number, text
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError
 from ..native import native_message, native_stderr
 
-__all__ = ["Frames", "RobotScene", "Recorder", "check_flags", "frames_of"]
+__all__ = ["Frames", "RobotScene", "Recorder", "check_flags", "frames_of", "mesh_files", "visual_model"]
+
+
+def visual_model(robot: RobotDynamics) -> pin.GeometryModel:
+    """The visual geometry of ``robot``'s URDF, its meshes resolved through its
+    ``package_dirs``.
+
+    Raises
+    ------
+    InputError
+        A mesh cannot be found or read (the loader's message, on one line).
+    """
+    packages = [str(p) for p in robot.package_dirs]
+    try:
+        with native_stderr() as loader:
+            model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL, package_dirs=packages)
+    except (ValueError, RuntimeError) as error:  # a mesh that cannot be found or read
+        said = f" (the mesh loader: {loader.condensed()})" if loader.lines else ""
+        raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path}): "
+                         f"{native_message(str(error))}{said}") from None
+    loader.show()
+    return model
+
+
+def mesh_files(robot: RobotDynamics) -> list:
+    """The mesh files ``robot``'s visual geometry reads, as (label, path) pairs: inputs no
+    output of a command that draws the robot may overwrite."""
+    paths = {g.meshPath for g in visual_model(robot).geometryObjects if g.meshPath}
+    return [(f"a mesh of {robot.name}", path) for path in sorted(paths) if os.path.isfile(path)]
 
 #: the display rates a scene accepts [frames/s]
 FPS = Bound(0.0, 240.0, low_open=True)
@@ -127,20 +156,11 @@ class RobotScene:
 
     def __init__(self, viewer: meshcat.Visualizer, robot: RobotDynamics, ghost: bool = True, frame: str | None = None):
         self.viewer, self.robot = viewer, robot
-        if frame is None:
-            frame = robot.last_frame
+        frame = robot.last_frame if frame is None else text("frame", frame)
         if not robot.model.existFrame(frame):
             raise InputError(f"robot {robot.name!r} has no frame {frame!r}")
         self.frame_id = robot.model.getFrameId(frame)
-        packages = [str(p) for p in robot.package_dirs]
-        try:
-            with native_stderr() as loader:
-                self.visual_model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
-                                                          package_dirs=packages)
-        except (ValueError, RuntimeError) as error:  # a mesh that cannot be found or read
-            said = f" (the mesh loader: {loader.condensed()})" if loader.lines else ""
-            raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path}): "
-                             f"{native_message(str(error))}{said}") from None
+        self.visual_model = visual_model(robot)
         self.bodies = {ROBOT: self._load(ROBOT, None)}
         if ghost:
             self.bodies[GHOST] = self._load(GHOST, np.array(GHOST_COLOR))

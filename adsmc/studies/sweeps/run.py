@@ -17,8 +17,9 @@ from ...checks import NONNEGATIVE, flag, instance, integer, number, text
 from ...checks import path as check_path
 from ...errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
-from ...io import check_outputs, exclusive, lock_path, write_atomic
+from ...io import check_file_name, check_outputs, exclusive, lock_path, write_atomic
 from ...resources import check_fits, cores
+from ...robots import source_files
 from .sampling import base_scenario, columns, run_sample, sample_parameters
 from .study import Study
 from .table import SweepResult, parquet_available, read_finished, write_parquet
@@ -88,7 +89,7 @@ def _stop(pool: ProcessPoolExecutor) -> None:
 def sweep_outputs(out, plot: bool = True) -> dict:
     """The files a sweep writes for its table ``out``, by label: the table, its lock,
     its figure (with ``plot``) and, where pyarrow is installed, its Parquet twin."""
-    out = check_path("out", out)
+    out = check_file_name(check_path("out", out))  # a file name, before names are derived from it
     outputs = {"--out": out, "its lock": lock_path(out)}
     if plot:
         outputs["its figure"] = out.with_suffix(".png")
@@ -144,6 +145,8 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
         Workers (not samples) failed; rerunning with the same ``out`` runs the rest.
     """
     instance("study", study, Study, "an adsmc.Study")
+    if executor is not None:
+        instance("executor", executor, Executor, "a concurrent.futures.Executor (e.g. from dask_executor) or None")
     samples, seed = integer("samples", samples, 1), integer("seed", seed, 0)
     if workers is not None:
         integer("workers", workers, 1, cores(), error=InputError)
@@ -173,11 +176,7 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
 
 def _inputs(study: Study) -> list:
     """The files a study is read from, as (label, path): none may be an output."""
-    robot = base_scenario(study).robot
-    inputs = [("the robot", study.robot)] if os.path.isfile(study.robot) else []
-    if getattr(robot, "urdf_path", None) is not None:
-        inputs.append((f"the URDF of {robot.name}", robot.urdf_path))
-    return inputs
+    return source_files(base_scenario(study).robot)
 
 
 def _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint) -> SweepResult:
