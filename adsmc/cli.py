@@ -133,12 +133,25 @@ def _argument(parse, check, expected: str):
     return convert
 
 
+def _plain(parse):
+    """``parse`` (float or int) of text written in ASCII without spaces or underscores
+    (Python would also read ``1_0`` as 10 and ``١`` as 1)."""
+
+    def read(text: str):
+        if not text.isascii() or "_" in text or text != text.strip():
+            raise ValueError(text)
+        return parse(text)
+
+    return read
+
+
 def _seconds():
-    return _argument(float, lambda x: checks.number("value", x, checks.POSITIVE, "s"), checks.expected_number(checks.POSITIVE, "s"))
+    return _argument(_plain(float), lambda x: checks.number("value", x, checks.POSITIVE, "s"),
+                     checks.expected_number(checks.POSITIVE, "s"))
 
 
 def _integer(minimum: int):
-    return _argument(int, lambda x: checks.integer("value", x, minimum), f"an integer >= {minimum}")
+    return _argument(_plain(int), lambda x: checks.integer("value", x, minimum), f"an integer >= {minimum}")
 
 
 def _given(what: str):

@@ -445,6 +445,11 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--dask", ""],
          "adsmc: error: argument --dask: expected local or a scheduler address, got ''"),
         (["paper", "--json", ""], "adsmc: error: argument --json: expected a file path, got ''"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--seed", "1_0"],
+         "adsmc: error: argument --seed: expected an integer >= 0, got '1_0'"),
+        (["sweep", "PaperTwoDof", "--samples", "\u0661", "--out", "s.csv"],
+         "adsmc: error: argument --samples: expected an integer >= 1, got '\u0661'"),
+        (["run", "paper_2dof", "--duration", " 1"], "adsmc: error: argument --duration: expected a number > 0 [s], got ' 1'"),
         (["run", "paper_2dof", "--duration", "0.0015"],
          "adsmc: error: duration must be a whole number of control periods dt = 0.001 s, got 0.0015 s (1.5 periods)"),
     ],
@@ -502,14 +507,35 @@ def escaped_cases(tmp_path):
                                   adsmc.InputError, "checkpoint must be a number >= 0 [s], got 'x'"),
         "friction of another robot": (lambda: scenario.replace(friction=adsmc.Friction.of(adsmc.load_robot("ur5"), 1.0)),
                                       adsmc.InputError, "friction has 6 joints, the robot nv = 2"),
+        # found by an outside attack
+        "package_dirs a number": (lambda: adsmc.load_robot("paper_2dof", package_dirs=5), adsmc.InputError,
+                                  "package_dirs must be a list of folders, got int 5"),
+        "package_dirs a string": (lambda: adsmc.load_robot("paper_2dof", package_dirs="abc"), adsmc.InputError,
+                                  "package_dirs must be a list of folders, got str 'abc'"),
+        "executor a string": (lambda: adsmc.sweep(adsmc.Study.default("PaperTwoDof", duration=0.1), 1, executor="x"),
+                              adsmc.InputError, "executor must be a concurrent.futures.Executor"),
+        "page title a number": (lambda: adsmc.viz.export_html(robot, result_of(robot), tmp_path / "t.html", title=5),
+                                adsmc.InputError, "title must be a string, got 5"),
+        "page frame a number": (lambda: adsmc.viz.export_html(robot, result_of(robot), tmp_path / "t.html", frame=5),
+                                adsmc.InputError, "frame must be a string, got 5"),
+        "NUL in a robot file's path": (lambda: adsmc.load_robot(write(tmp_path, "nul.toml", VALID.replace(
+            'urdf = "r.urdf"', 'urdf = "a\\u0000b.urdf"'))), adsmc.RobotFileError, "key 'model.urdf' must be a path"),
+        "a robot name that is a path": (lambda: adsmc.load_robot(write(tmp_path, "up.toml", VALID.replace(
+            'name = "r"', 'name = "../../escaped"'))), adsmc.RobotFileError, "key 'name' must be a name of letters"),
     }
+
+
+def result_of(robot):
+    return adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.05)
 
 
 @pytest.mark.parametrize("case", ["ragged center", "ragged spline", "text spline times", "metrics after text",
                                   "study file a folder", "study file binary", "study parameter name", "scenario gain unknown",
                                   "controller gain unknown", "paper disturbance of nothing", "payload frame number",
                                   "sweep out number", "html out number", "sweep progress text", "sweep checkpoint text",
-                                  "friction of another robot"])
+                                  "friction of another robot", "package_dirs a number", "package_dirs a string",
+                                  "executor a string", "page title a number", "page frame a number",
+                                  "NUL in a robot file's path", "a robot name that is a path"])
 def test_what_once_escaped_as_a_builtin_error_is_refused_up_front(tmp_path, case):
     import adsmc.viz  # noqa: F401  (the viewer's case)
 
@@ -706,7 +732,7 @@ def test_control_characters_in_user_text_are_escaped_on_the_one_line(tmp_path, t
 
 def test_a_sweep_whose_runs_all_fail_says_so_in_one_line_and_keeps_its_table(tmp_path):
     study = write(tmp_path, "fail.toml", 'robot = "PaperTwoDof"\nduration = 0.1\n[parameters]\n'
-                  '"adsmc.delta" = [-2, -1]\n"smc.c" = [-2, -1]\n')
+                  '"adsmc.delta" = [-2, 1e-9]\n"smc.c" = [-2, 1e-9]\n')  # refused in part: the runs are tried
     out = tmp_path / "f.csv"
     result = run_cli("sweep", "PaperTwoDof", "--samples", 2, "--study", study, "--out", out, "--workers", 1)
     assert result.returncode == 2 and "Traceback" not in result.stderr

@@ -266,3 +266,81 @@ def test_an_output_that_is_an_input_or_another_output_is_refused_before_any_work
     assert result.returncode == 2 and result.stdout == "", result.stdout
     assert fragment in result.stderr and result.stderr.count("\n") == 1, result.stderr
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+
+
+# -- what an outside attack found ------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", [".", "/", "folder/", "missing-folder/"])
+def test_a_path_that_names_a_folder_is_refused_as_an_output(tmp_path, name):
+    (tmp_path / "folder").mkdir()
+    for args in (["sweep", "PaperTwoDof", "--samples", "1", "--duration", "0.1", "--out", name],
+                 ["run", "paper_2dof", "--duration", "0.1", "--html", name],
+                 ["robots", "paper_2dof", "--json", name]):
+        result = run_cli(*args, cwd=tmp_path)
+        assert result.returncode == 2 and result.stdout == "", (args, result.stdout)
+        assert result.stderr == f"adsmc: error: cannot write {name}: it names a folder (it ends in / or has no file name); " \
+                                "give a file name\n", args
+    with pytest.raises(adsmc.OutputError, match="it names a folder|it is a directory"):
+        adsmc.sweep(adsmc.Study.default("PaperTwoDof", duration=0.1), 1, out=f"{tmp_path}/{name}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder"] and not any((tmp_path / "folder").iterdir())
+
+
+def test_the_files_of_a_bundled_robot_are_inputs_no_output_may_overwrite():
+    from adsmc.io import check_outputs
+    from adsmc.robots import source_files
+
+    robot = adsmc.load_robot("paper_2dof")
+    for path in (robot.robot_file, robot.urdf_path):
+        with pytest.raises(adsmc.OutputError, match=f"--json {path} would overwrite the (robot file|URDF) of paper_2dof"):
+            check_outputs({"--json": path}, source_files(robot))
+
+
+def robot_copy(tmp_path):
+    """A robot file and its URDF, as a bundled robot has them."""
+    shutil.copy(Path(adsmc.load_robot("paper_2dof").urdf_path), tmp_path / "arm.urdf")
+    (tmp_path / "arm.toml").write_text('name = "arm"\ndescription = "a copy"\n[model]\nurdf = "arm.urdf"\n')
+    return tmp_path / "arm.toml", tmp_path / "arm.urdf"
+
+
+@pytest.mark.parametrize("command", [["robots", "{toml}", "--json", "{toml}"], ["robots", "{toml}", "--json", "{urdf}"],
+                                     ["run", "{toml}", "--duration", "0.1", "--json", "{toml}"]])
+def test_a_robot_named_by_its_robot_file_keeps_both_files(tmp_path, command):
+    toml, urdf = robot_copy(tmp_path)
+    before = toml.read_bytes(), urdf.read_bytes()
+    result = run_cli(*[part.format(toml=toml, urdf=urdf) for part in command])
+    assert result.returncode == 2 and "would overwrite the" in result.stderr and result.stdout == ""
+    assert (toml.read_bytes(), urdf.read_bytes()) == before
+
+
+def test_the_paper_study_does_not_write_over_the_fixture():
+    from adsmc.paper import paper_model
+
+    urdf = paper_model("paper_2dof").urdf_path
+    before = Path(urdf).read_bytes()
+    result = run_cli("paper", "--no-figures", "--no-html", "--duration", "0.05", "--json", urdf)
+    assert result.returncode == 2 and result.stderr.startswith(f"adsmc: error: the JSON {urdf} would overwrite the URDF")
+    assert Path(urdf).read_bytes() == before
+
+
+def test_a_mesh_the_page_reads_is_an_input(tmp_path):
+    shutil.copy(Path(__file__).parent / "data" / "tree_arm.urdf", tmp_path / "tree.urdf")
+    (tmp_path / "tri.stl").write_text("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\n"
+                                      "vertex 0 0.1 0\nendloop\nendfacet\nendsolid t\n")
+    text = (tmp_path / "tree.urdf").read_text().replace("</link>", '<visual><geometry><mesh filename="tri.stl"/></geometry>'
+                                                        "</visual></link>", 1)
+    (tmp_path / "tree.urdf").write_text(text)
+    mesh = (tmp_path / "tri.stl").read_bytes()
+    result = run_cli("run", tmp_path / "tree.urdf", "--duration", "0.1", "--controller", "ctc", "--html", tmp_path / "p.html",
+                     "--json", tmp_path / "tri.stl")
+    assert result.returncode == 2 and "would overwrite a mesh of tree" in result.stderr, result.stderr
+    assert (tmp_path / "tri.stl").read_bytes() == mesh and not (tmp_path / "p.html").exists()
+
+
+def test_a_refused_command_makes_no_folder(tmp_path):
+    (tmp_path / "taken").mkdir()
+    for args in (["run", "paper_2dof", "--duration", "0.1", "--out", tmp_path / "new" / "a", "--json", tmp_path / "taken"],
+                 ["paper", "--no-figures", "--duration", "0.05", "--out", tmp_path / "new" / "b", "--json", tmp_path / "taken"]):
+        result = run_cli(*args)
+        assert result.returncode == 2 and "it is a directory" in result.stderr
+    assert not (tmp_path / "new").exists()

@@ -46,14 +46,24 @@ def test_adsmc_keeps_its_advantage_over_table1s_range(on_processes):
 
 
 def test_a_failing_sample_is_recorded_with_its_error():
-    study = Study("PaperTwoDof", {"adsmc.delta": [-2.0, -1.0]}, duration=0.2)
-    result = sweep(study, 2, workers=1, progress=False)
+    study = Study("PaperTwoDof", {"adsmc.delta": [-2.0, 2.0]}, duration=0.2)
+    result = sweep(study, 6, workers=1, progress=False)
     adsmc_rows = [row for row in result.rows if row["controller"] == "adsmc"]
     smc_rows = [row for row in result.rows if row["controller"] == "smc"]
-    assert all(row["error"].startswith("GainError: delta must be a number > 0") for row in adsmc_rows)
-    assert all(np.isnan(row["rmse_elbow"]) for row in adsmc_rows)
-    assert all(row["error"] == "" and row["rmse_elbow"] > 0 for row in smc_rows)
-    assert all(row["adsmc.delta"] < -1.0 for row in adsmc_rows)
+    failed = [row for row in adsmc_rows if row["adsmc.delta"] <= 0]
+    assert 0 < len(failed) < len(adsmc_rows)
+    assert all(row["error"].startswith("GainError: delta must be a number > 0") for row in failed)
+    assert all(np.isnan(row["rmse_elbow"]) for row in failed)
+    assert all(row["error"] == "" and row["rmse_elbow"] > 0 for row in smc_rows + [r for r in adsmc_rows if r not in failed])
+
+
+def test_a_gain_range_the_controller_refuses_whole_is_refused_before_any_run(tmp_path):
+    study = Study("PaperTwoDof", {"smc.c": [-5.0, -1.0]}, duration=0.2)
+    with pytest.raises(adsmc.StudyError) as caught:
+        sweep(study, 2, out=tmp_path / "s.csv", workers=1, progress=False)
+    assert str(caught.value) == ("study parameter smc.c = [-5, -1]: every value is refused (c must be a number > 0 "
+                                 "[1/s] or 2 of them (one per joint), got -5.0)")
+    assert list(tmp_path.iterdir()) == []
 
 
 INTERRUPTED = """
@@ -165,6 +175,8 @@ def test_urdf_draws_keep_every_body_physically_consistent(robot):
         ("PaperTwoDof", {"velocity_noise": [-1, 1]}, "velocity_noise must be >= 0, got [-1, 1]"),
         ("PaperTwoDof", {"ctc.kp": [1, 2]}, "ctc.kp is for ctc, which the study does not run"),
         ("PaperTwoDof", {"adsmc.gain": [1, 2]}, "adsmc.gain: adsmc has no numeric gain 'gain' (gains: delta, epsilon, h, K, c"),
+        ("PaperTwoDof", {"disturbance_frequency": [0.5, 1e9]}, "disturbance_frequency must be below the Nyquist frequency "
+         "pi/dt = 3141.59 rad/s of the control period, got [0.5, 1000000000.0]"),
     ],
 )
 def test_bad_studies_are_refused(robot, parameters, message):

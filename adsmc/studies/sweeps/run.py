@@ -15,7 +15,7 @@ from contextlib import contextmanager
 
 from ...checks import NONNEGATIVE, flag, instance, integer, number, text
 from ...checks import path as check_path
-from ...errors import AdsmcError, InputError, MissingDependencyError, StudyError
+from ...errors import AdsmcError, GainError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
 from ...io import check_file_name, check_outputs, exclusive, lock_path, write_atomic
 from ...resources import check_fits, cores
@@ -89,7 +89,8 @@ def _stop(pool: ProcessPoolExecutor) -> None:
 def sweep_outputs(out, plot: bool = True) -> dict:
     """The files a sweep writes for its table ``out``, by label: the table, its lock,
     its figure (with ``plot``) and, where pyarrow is installed, its Parquet twin."""
-    out = check_file_name(check_path("out", out))  # a file name, before names are derived from it
+    check_path("out", out)
+    out = check_file_name(out)  # a file name, before names are derived from it
     outputs = {"--out": out, "its lock": lock_path(out)}
     if plot:
         outputs["its figure"] = out.with_suffix(".png")
@@ -153,6 +154,7 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     progress, plot = flag("progress", progress), flag("plot", plot)
     checkpoint = number("checkpoint", checkpoint, NONNEGATIVE, "s")
     layout = columns(study)
+    _check_gain_ranges(study)
     check_fits(float(samples) * len(study.controllers) * len(layout.names) * _BYTES_PER_VALUE,
                f"the table of {samples} samples", "run fewer samples")
     if out is None:
@@ -172,6 +174,27 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
             save_figure(result.plot(), outputs["its figure"])
         write_parquet(result, out.with_suffix(".parquet"))
     return result
+
+
+def _check_gain_ranges(study: Study) -> None:
+    """Refuse, before any sample runs, a gain range whose two ends the controller
+    refuses: a gain's valid values are an interval, so every run of it would fail. (A
+    range that is refused in part is a study of where the gain stops working: its
+    failures are rows.)"""
+    base = base_scenario(study)
+    for name, spec in study.parameters.items():
+        controller, _, gain = name.partition(".")
+        if not gain:
+            continue
+        refused = []
+        for value in spec:
+            try:
+                base.controller(controller, **{gain: value})
+            except GainError as error:
+                refused.append(error)
+        if len(refused) == 2:
+            raise StudyError(f"study parameter {name} = [{spec[0]:g}, {spec[1]:g}]: every value is refused "
+                             f"({refused[0]})")
 
 
 def _inputs(study: Study) -> list:

@@ -21,6 +21,7 @@ plant, the disturbances, the sensor or the gains. Parameters, each sampled unifo
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 
@@ -150,6 +151,9 @@ class Study:
             raise StudyError(f"{label} must be a range [low, high] with low <= high, got {list(value)}")
         if name in RANGES and low < 0:
             raise StudyError(f"{label} must be >= 0, got {list(value)}")
+        if name == "disturbance_frequency" and high >= math.pi / self.dt:
+            raise StudyError(f"{label} must be below the Nyquist frequency pi/dt = {math.pi / self.dt:.6g} rad/s of the "
+                             f"control period, got {list(value)}")
         if controller in CONTROLLERS:
             if controller not in self.controllers:
                 raise StudyError(f"{label} is for {controller}, which the study does not run")

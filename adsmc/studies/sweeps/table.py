@@ -119,11 +119,20 @@ class _BadLine(Exception):
 
 
 def _number(text: str) -> float:
-    """A number as the table writes it (Python's float repr, inf and nan); nothing else
-    Python's float() accepts (white space, underscores)."""
-    if text != text.strip() or "_" in text:
+    """A number exactly as the table writes it: the shortest repr of a float (``0.1``,
+    ``1e-05``, ``inf``, ``nan``); nothing else Python's float() accepts (white space,
+    underscores, other digits, ``1E5``, ``Infinity``, ``1e999``)."""
+    value = float(text)
+    if repr(value) != text:
         raise ValueError(text)
-    return float(text)
+    return value
+
+
+def _unique_keys(pairs) -> dict:
+    keys = [key for key, _ in pairs]
+    if len(set(keys)) != len(keys):
+        raise ValueError("a key twice")
+    return dict(pairs)
 
 
 def _text(data: bytes) -> str:
@@ -140,7 +149,8 @@ def _text(data: bytes) -> str:
 def _rows(text: str, study: Study, seed: int, samples: int, names: list, expected_parameters) -> dict:
     first, _, body = text.partition("\n")
     try:  # compared as data: a table written with duration = 2 is the study of duration 2.0
-        same = first.startswith(HEADER) and json.loads(first[len(HEADER):]) == json.loads(provenance(study, seed))
+        same = first.startswith(HEADER) and json.loads(first[len(HEADER):], object_pairs_hook=_unique_keys) == json.loads(
+            provenance(study, seed))
     except ValueError:
         same = False
     if not same:
@@ -157,7 +167,7 @@ def _rows(text: str, study: Study, seed: int, samples: int, names: list, expecte
                 raise _BadLine(number, f"expected {len(names)} fields, got {len(fields)}")
             row = dict(zip(names, fields))
             index = row["sample"]
-            if not (index.isascii() and index.isdecimal() and int(index) < samples):
+            if not (index.isascii() and index.isdecimal() and str(int(index)) == index and int(index) < samples):
                 raise _BadLine(number, f"the sample must be an integer in [0, {samples}) (--samples {samples}), got {index!r}")
             index = row["sample"] = int(index)
             if row["controller"] not in study.controllers:
