@@ -29,6 +29,12 @@ def write(tmp_path, name, text):
     return path
 
 
+def one_link_urdf(tmp_path, name, inertial=INERTIAL, visual="", axis="0 0 1"):
+    """A URDF of one revolute joint (j1) moving link b with ``inertial`` and ``visual``."""
+    return write(tmp_path, name, f'<robot name="r"><link name="a"/><link name="b">{inertial}{visual}</link>'
+                 f'<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="{axis}"/>{LIMIT}</joint></robot>')
+
+
 def write_robot_file(tmp_path, text):
     return write(tmp_path, "r.toml", text)
 
@@ -143,8 +149,7 @@ def test_example_robot_data_file_that_does_not_exist(tmp_path):
 def test_a_link_without_inertia_about_its_axis_is_refused(tmp_path):
     """A point mass on the joint axis: positive mass, zero inertia, a singular M."""
     point = '<inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>'
-    path = write(tmp_path, "point.urdf", f'<robot name="r"><link name="a"/><link name="b">{point}</link>'
-                 f'<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>{LIMIT}</joint></robot>')
+    path = one_link_urdf(tmp_path, "point.urdf", inertial=point)
     with pytest.raises(adsmc.ModelError) as caught:
         adsmc.load_robot(path)
     assert str(caught.value) == (f"{path.resolve()}: the mass matrix is singular at the neutral configuration: joint(s) j1 "
@@ -561,8 +566,7 @@ def exported_with_mesh(tmp_path, filename):
     import adsmc.viz
 
     mesh = f'<visual><geometry><mesh filename="{filename}"/></geometry></visual>'
-    path = write(tmp_path, "mesh.urdf", f'<robot name="r"><link name="a"/><link name="b">{INERTIAL}{mesh}</link>'
-                 f'<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>{LIMIT}</joint></robot>')
+    path = one_link_urdf(tmp_path, "mesh.urdf", visual=mesh, axis="1 0 0")
     robot = adsmc.load_robot(path)
     result = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid([0.0], 0.1, 1.0), 0.05)
     with pytest.raises(adsmc.InputError) as caught:
@@ -661,8 +665,7 @@ def test_what_urdfdom_prints_is_condensed_into_the_one_line(tmp_path, capfd):
 def test_a_model_urdfdom_read_only_in_part_is_refused(tmp_path, capfd):
     """urdfdom drops a visual whose colour it cannot read, says so on stderr and goes on."""
     visual = '<visual><geometry><box size="1 1 1"/></geometry><material name="m"><color rgba="a b c d"/></material></visual>'
-    urdf = write(tmp_path, "colour.urdf", f'<robot name="r"><link name="a"/><link name="b">{INERTIAL}{visual}</link>'
-                 f'<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>{LIMIT}</joint></robot>')
+    urdf = one_link_urdf(tmp_path, "colour.urdf", visual=visual)
     with pytest.raises(adsmc.ModelError) as caught:
         adsmc.load_robot(urdf)
     assert str(caught.value) == (f"{urdf}: urdfdom built the model without what it could not read (Material [m] has "

@@ -117,8 +117,12 @@ class MuJoCoPlant(Plant):
         model.dof_armature[self._v_address] = per_joint("armature", armature, nv, NONNEGATIVE, "kg m^2")
         model.dof_damping[self._v_address] = per_joint("damping", damping, nv, NONNEGATIVE, "N m s/rad")
         model.dof_frictionloss[self._v_address] = per_joint("frictionloss", frictionloss, nv, NONNEGATIVE, "N m")
-        if not flag("limits", limits):
+        limits = flag("limits", limits)
+        if not limits:
             model.jnt_limited[:] = 0
+        # nothing beyond the URDF: MuJoCo's dynamics are the model's (M and bias forces agree to 1e-12)
+        self._as_urdf = not limits and not (model.dof_armature.any() or model.dof_damping.any() or
+                                            model.dof_frictionloss.any())
         self.data, self._probe = mujoco.MjData(model), mujoco.MjData(model)
         # MuJoCo's order is Pinocchio's for most robots: then states are copied whole
         self._same_order = not self._circle and np.array_equal(self._q_address, np.arange(robot.nq)) and np.array_equal(
@@ -200,6 +204,9 @@ class MuJoCoPlant(Plant):
         self._set_force(probe, t, q, v, tau)
         self._forward(self.model, probe)
         return self._acceleration_of(probe)
+
+    def _steps(self, model) -> bool:
+        return model is self.dynamics and self._as_urdf  # MuJoCo's forward dynamics equal Pinocchio's to 1e-12
 
     def step(self, t, tau, dt) -> np.ndarray:
         if dt != self._h:

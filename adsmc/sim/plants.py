@@ -92,8 +92,17 @@ class Plant(ABC):
 
     def _unpredicted_acceleration(self, model: Dynamics, t: float, q, v, tau, a, measured) -> np.ndarray:
         """a - M^-1 (tau - n) of ``model`` at the measured state."""
+        if measured is None and self.friction is None and self._steps(model):
+            # the plant moves as the model predicts, measured exactly, no friction: what
+            # the model fails to predict is d2 (no forward dynamics needed)
+            d2 = self.d2(t, q, v)
+            return np.zeros(self.dynamics.nv) if d2 is None else d2
         q_m, v_m = (q, v) if measured is None else measured
         return a - model.forward_dynamics_unchecked(q_m, v_m, tau)
+
+    def _steps(self, model: Dynamics) -> bool:
+        """Whether this plant's dynamics are ``model``'s own."""
+        return False
 
 
 class RigidBodyPlant(Plant):
@@ -144,13 +153,8 @@ class RigidBodyPlant(Plant):
         self.q, self.v = q, v
         return first
 
-    def _unpredicted_acceleration(self, model, t, q, v, tau, a, measured) -> np.ndarray:
-        if measured is not None or model is not self.dynamics or self.friction is not None:
-            return super()._unpredicted_acceleration(model, t, q, v, tau, a, measured)
-        # the model is the plant, measured exactly, no friction: M^-1 (tau - n) is the
-        # plant's own, and what it fails to predict is d2 (no forward dynamics needed)
-        d2 = self.d2(t, q, v)
-        return np.zeros(self.dynamics.nv) if d2 is None else d2
+    def _steps(self, model) -> bool:
+        return model is self.dynamics
 
     # -- the right-hand side of (2) ---------------------------------------------------
     def _full_acceleration(self, t, q, v, tau) -> np.ndarray:
