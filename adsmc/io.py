@@ -20,6 +20,7 @@ import contextlib
 import errno
 import math
 import os
+import re
 import stat
 import sys
 import tempfile
@@ -61,18 +62,26 @@ def _refused(path, reason: str) -> OutputError:
 
 def _target(path: Path) -> tuple[Path, os.stat_result | None]:
     """The file ``path`` names once symlinks are followed, and its status (None if it
-    does not exist yet)."""
+    does not exist yet). Its folder is resolved as the system resolves it: ``nope/../x``
+    is no path when ``nope`` does not exist (a resolution by text would take it for x)."""
     try:
         return Path(os.path.realpath(path, strict=True)), os.stat(path)
-    except FileNotFoundError:  # nothing there yet, or a symlink to nothing yet
+    except FileNotFoundError:  # nothing there yet, a symlink to nothing yet, or no folder
         pass
     except OSError as error:
         reason = "a symlink loop" if error.errno == errno.ELOOP else error.strerror
         raise _refused(path, reason) from None
     try:
-        return Path(os.path.realpath(path)), None
-    except OSError as error:  # pragma: no cover - realpath without strict raises rarely
-        raise _refused(path, error.strerror) from None
+        target = Path(os.path.realpath(path.parent, strict=True)) / path.name
+        if os.path.islink(target):  # a symlink to a file not made yet: its target, in a folder that exists
+            target = Path(os.path.realpath(target.parent, strict=True)) / os.readlink(target)
+            target = Path(os.path.realpath(target.parent, strict=True)) / target.name
+    except FileNotFoundError:
+        raise _refused(path, f"No such file or directory ({path.parent})") from None
+    except OSError as error:
+        reason = "a symlink loop" if error.errno == errno.ELOOP else error.strerror
+        raise _refused(path, reason) from None
+    return target, None
 
 
 def _kind(status: os.stat_result) -> str:
@@ -186,10 +195,16 @@ def output_folder(path: str | Path) -> Path:
 
 
 def _identity(path: Path):
+    """What makes two paths one file: its device and inode (hard links and symlinks are
+    one file), or for a file not made yet the path it will have."""
     try:
         status = os.stat(path)
-        return ("file", status.st_dev, status.st_ino)  # hard links and symlinks are one file
+        return ("file", status.st_dev, status.st_ino)
     except OSError:
+        pass
+    try:
+        return ("path", os.path.normcase(str(_target(Path(path))[0])))
+    except OutputError:  # no folder: the path as written, resolved as text
         return ("path", os.path.normcase(os.path.realpath(path)))
 
 
@@ -216,7 +231,7 @@ def check_outputs(outputs: dict, inputs=()) -> dict:
     for label, path in inputs or ():
         seen.setdefault(_identity(Path(path)), (label, path))
     for label, path in outputs.items():
-        key = _identity(Path(path))
+        key = _identity(check_writable(path))
         if key in seen:
             first, first_path = seen[key]
             raise OutputError(f"{label} {path} would overwrite {first} {first_path}; choose another output path")
@@ -241,22 +256,21 @@ def _alive(pid: int) -> bool:
 
 
 def _temporary_prefix(target: Path) -> str:
-    return f".{target.name[:_TEMPORARY_PREFIX_LENGTH]}."
+    return f".{target.name[:_TEMPORARY_PREFIX_LENGTH]}.adsmc-"
 
 
 def _remove_stale_temporaries(target: Path) -> None:
-    """Remove the temporaries of ``target`` that processes no longer running left."""
-    prefix = _temporary_prefix(target)
+    """Remove the temporaries of ``target`` that processes no longer running left: files
+    named exactly as :func:`write_atomic` names them, ``.<name>.adsmc-<8 random
+    characters>.<pid>.tmp``, and nothing else."""
+    pattern = re.compile(re.escape(_temporary_prefix(target)) + r"[A-Za-z0-9_]{8}\.([0-9]+)\.tmp")
     try:
         entries = list(os.scandir(target.parent))
     except OSError:
         return
     for entry in entries:
-        name = entry.name
-        if not (name.startswith(prefix) and name.endswith(".tmp")):
-            continue
-        pid = name[: -len(".tmp")].rpartition(".")[2]
-        if pid.isdecimal() and pid.isascii() and not _alive(int(pid)):
+        match = pattern.fullmatch(entry.name)
+        if match and not _alive(int(match.group(1))) and entry.is_file(follow_symlinks=False):
             with contextlib.suppress(OSError):
                 os.unlink(entry.path)
 
@@ -307,7 +321,7 @@ def write_atomic(path: str | Path, content: str | bytes) -> Path:
 
 def lock_path(path: str | Path) -> Path:
     """The lock file of the output ``path``: ``.<name>.lock`` beside the file it names."""
-    target = Path(os.path.realpath(check_path("output", path, OutputError)))
+    target = check_writable(path)
     return target.with_name(f".{target.name[:_TEMPORARY_PREFIX_LENGTH]}.lock")
 
 

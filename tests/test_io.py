@@ -209,11 +209,14 @@ def test_the_temporary_of_a_sigkilled_writer_is_removed_by_the_next_write(tmp_pa
     writer.kill()
     writer.wait(timeout=30)
     left = [p.name for p in tmp_path.iterdir()]
-    assert len(left) == 1 and left[0].startswith(".out.json.") and left[0].endswith(f".{writer.pid}.tmp")
-    live = tmp_path / f".out.json.abcdefgh.{os.getpid()}.tmp"
+    assert len(left) == 1 and left[0].startswith(".out.json.adsmc-") and left[0].endswith(f".{writer.pid}.tmp")
+    live = tmp_path / f".out.json.adsmc-abcdefgh.{os.getpid()}.tmp"
     live.write_text("a write under way")
+    mine = [tmp_path / ".out.json.mine.4000000.tmp", tmp_path / ".out.json.bak.tmp.99999999.tmp"]  # a user's files
+    for path_of_mine in mine:
+        path_of_mine.write_text("keep me")
     write_atomic(path, "second")
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out.json", live.name])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out.json", live.name] + [p.name for p in mine])
     assert path.read_text() == "second"
 
 
@@ -344,3 +347,22 @@ def test_a_refused_command_makes_no_folder(tmp_path):
         result = run_cli(*args)
         assert result.returncode == 2 and "it is a directory" in result.stderr
     assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("through", ["nope/../", "nope/nope/../../"])
+def test_a_folder_that_does_not_exist_is_not_stepped_out_of(tmp_path, through):
+    """``nope/../x`` is no path when nope does not exist; read as text it is x, which a
+    check by the system and a write by text would let through onto x."""
+    precious = tmp_path / "precious.csv"
+    precious.write_text("precious")
+    toml, urdf = robot_copy(tmp_path)
+    before = precious.read_bytes(), toml.read_bytes()
+    for args in (["sweep", "PaperTwoDof", "--samples", "1", "--duration", "0.1", "--out", f"{tmp_path}/{through}precious.csv"],
+                 ["run", toml, "--duration", "0.1", "--json", f"{tmp_path}/{through}arm.toml"],
+                 ["run", "paper_2dof", "--controller", "adsmc", "--duration", "0.1", "--json", f"{tmp_path}/{through}b.json",
+                  "--html", tmp_path / "b.json"]):
+        result = run_cli(*args)
+        assert result.returncode == 2 and "No such file or directory" in result.stderr and result.stdout == "", args
+    assert (precious.read_bytes(), toml.read_bytes()) == before and not (tmp_path / "b.json").exists()
+    with pytest.raises(adsmc.OutputError, match="No such file or directory"):
+        write_atomic(f"{tmp_path}/{through}precious.csv", "x")

@@ -22,7 +22,7 @@ from ...resources import check_fits, cores
 from ...robots import source_files
 from .sampling import base_scenario, columns, run_sample, sample_parameters
 from .study import Study
-from .table import SweepResult, parquet_available, read_finished, write_parquet
+from .table import SweepResult, parquet_available, read_finished, sorted_rows, write_parquet
 
 __all__ = ["dask_executor", "sweep", "sweep_outputs"]
 
@@ -162,10 +162,10 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     outputs = sweep_outputs(out, plot)
     out = outputs["--out"]
     check_outputs(outputs, _inputs(study))
-    with exclusive(out):
+    with exclusive(out) as table_file:
         by_sample = {}
-        if out.exists():  # all of them: rewriting the file loses none
-            by_sample = read_finished(out, study, seed, samples, layout.names,
+        if table_file.exists():  # all of them: rewriting the file loses none
+            by_sample = read_finished(table_file, study, seed, samples, layout.names,
                                       lambda index: sample_parameters(study, seed, index))
         result = _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint)
         if plot:
@@ -207,8 +207,7 @@ def _run(study, samples, seed, layout, by_sample, out, executor, workers, progre
     report = _Progress(len(pending), progress)
 
     def table() -> SweepResult:
-        rows = [row for i in sorted(by_sample) for row in sorted(by_sample[i], key=lambda r: study.controllers.index(r["controller"]))]
-        return SweepResult(study, seed, layout.names, rows, layout.joints)
+        return SweepResult(study, seed, layout.names, sorted_rows(by_sample, study), layout.joints)
 
     pool = _pool(workers or cores()) if executor is None and pending else None
     lost = []

@@ -17,8 +17,8 @@ from ...errors import StudyError
 from ...io import read_input, write_atomic
 from .study import Study
 
-__all__ = ["HEADER", "METRICS", "Columns", "SweepResult", "parquet_available", "provenance", "read_finished", "summary_table",
-           "write_parquet"]
+__all__ = ["HEADER", "METRICS", "Columns", "SweepResult", "parquet_available", "provenance", "read_finished", "sorted_rows",
+           "summary_table", "write_parquet"]
 
 METRICS = ("rmse", "mse", "max_error", "settling_time", "rms_torque", "chattering", "observer_error_rms")
 #: the first line of the CSV starts so, followed by :func:`provenance`
@@ -135,22 +135,38 @@ def _unique_keys(pairs) -> dict:
     return dict(pairs)
 
 
+def _as_data(value):
+    """``value`` (parsed JSON) compared as data: a number is a number whether written 2
+    or 2.0, and a bool is not a number."""
+    if isinstance(value, bool):
+        return ("bool", value)
+    if isinstance(value, (int, float)):
+        return ("number", float(value))
+    if isinstance(value, list):
+        return [_as_data(x) for x in value]
+    if isinstance(value, dict):
+        return {key: _as_data(x) for key, x in value.items()}
+    return value
+
+
 def _text(data: bytes) -> str:
     """The table's bytes as text: UTF-8, without NUL bytes."""
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
         raise _BadLine(1 + data[: error.start].count(b"\n"), "not UTF-8 text") from None
-    if "\0" in text:
-        raise _BadLine(1 + text[: text.index("\0")].count("\n"), "a NUL byte, which no table holds")
+    for character, what in (("\0", "a NUL byte, which no table holds"),
+                            ("\r", "a carriage return: a sweep ends its lines with \\n")):
+        if character in text:
+            raise _BadLine(1 + text[: text.index(character)].count("\n"), what)
     return text
 
 
 def _rows(text: str, study: Study, seed: int, samples: int, names: list, expected_parameters) -> dict:
     first, _, body = text.partition("\n")
     try:  # compared as data: a table written with duration = 2 is the study of duration 2.0
-        same = first.startswith(HEADER) and json.loads(first[len(HEADER):], object_pairs_hook=_unique_keys) == json.loads(
-            provenance(study, seed))
+        same = first.startswith(HEADER) and _as_data(json.loads(first[len(HEADER):], object_pairs_hook=_unique_keys)) == (
+            _as_data(json.loads(provenance(study, seed))))
     except ValueError:
         same = False
     if not same:
@@ -195,6 +211,22 @@ def _rows(text: str, study: Study, seed: int, samples: int, names: list, expecte
     return by_sample
 
 
+def sorted_rows(by_sample: dict, study: Study) -> list:
+    """The rows in the table's order: by sample, then in the study's controller order."""
+    return [row for i in sorted(by_sample) for row in sorted(by_sample[i], key=lambda r: study.controllers.index(r["controller"]))]
+
+
+def _written_so(text: str, written: str) -> None:
+    """Refuse a table that holds the right rows but is not written as a sweep writes it
+    (line ends, quoting, spacing, order, the last line break): only the sweep's own
+    tables are resumed. (Line 1 is compared as data: earlier releases wrote 1 for 1.0.)"""
+    ours, theirs = written.split("\n")[1:], text.split("\n")[1:]
+    if ours == theirs:
+        return
+    line = next((n for n, (a, b) in enumerate(zip(ours, theirs), 2) if a != b), 1 + min(len(ours), len(theirs)))
+    raise _BadLine(line, "not written as a sweep writes its tables (line ends, quoting, spacing or order)")
+
+
 def read_finished(path: Path, study: Study, seed: int, samples: int, names: list, expected_parameters) -> dict:
     """The rows of the samples a previous run of the same study finished, by sample,
     after checking the whole table: the ``#`` line (the same study and seed), the
@@ -210,10 +242,13 @@ def read_finished(path: Path, study: Study, seed: int, samples: int, names: list
     """
     data = read_input(path, "the table", StudyError)
     try:
-        return _rows(_text(data), study, seed, samples, names, expected_parameters)
+        text = _text(data)
+        by_sample = _rows(text, study, seed, samples, names, expected_parameters)
+        _written_so(text, SweepResult(study, seed, names, sorted_rows(by_sample, study)).csv())
     except _BadLine as bad:
         raise StudyError(f"{path}, line {bad.number}: {bad.reason}; the file is left as it is "
                          "(choose another output, or remove it to start again)") from None
+    return by_sample
 
 
 def parquet_available() -> bool:
