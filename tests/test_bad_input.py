@@ -746,3 +746,50 @@ def test_a_sweep_whose_runs_all_fail_says_so_in_one_line_and_keeps_its_table(tmp
     rows = out.read_text().splitlines()[2:]
     assert len(rows) == 4 and all(',"GainError: ' in row for row in rows)
     assert not (tmp_path / "f.png").exists()  # nothing to plot: the plot is not attempted
+
+
+# -- a second outside attack -------------------------------------------------------------
+
+
+def test_a_urdfs_file_name_gives_a_robot_name_fit_for_file_names(tmp_path):
+    urdf = tmp_path / "p\u0430per 2dof$(x)\x1b[31m.urdf"  # a Cyrillic a, a space, a shell and a terminal sequence
+    shutil.copy(TREE_URDF, urdf)
+    robot = adsmc.load_robot(urdf)
+    assert robot.name == "p_per_2dof__x___31m"
+
+
+def test_a_urdf_that_is_not_utf8_is_refused(tmp_path):
+    urdf = tmp_path / "latin1.urdf"
+    urdf.write_bytes(TREE_URDF.read_bytes().replace(b'name="yaw"', b'name="j\xe9"'))
+    with pytest.raises(adsmc.ModelError) as caught:
+        adsmc.load_robot(urdf)
+    assert str(caught.value).startswith(f"{urdf}: line ") and str(caught.value).endswith(
+        "is not UTF-8 text (adsmc reads URDFs in UTF-8)")
+
+
+def test_controller_time_and_non_finite_torques_raise_errors_with_builtins(fixture_robot):
+    controller, zero = adsmc.ADSMC(fixture_robot), np.zeros(2)
+    controller.compute(1.0, zero, zero, zero, zero, zero)
+    with pytest.raises(adsmc.InputError, match="t must not decrease between calls: got t = 0.5"):
+        controller.compute(0.5, zero, zero, zero, zero, zero)
+    with pytest.raises(adsmc.SimulationError, match="ADSMC computed a non-finite torque") as caught:
+        adsmc.ADSMC(fixture_robot).compute(0.0, np.full(2, 1e300), np.full(2, 1e300), zero, zero, zero)
+    assert isinstance(caught.value, RuntimeError) and "np.float64" not in str(caught.value)
+
+
+def test_plant_steps_finer_than_a_thousandth_of_the_period_are_refused(fixture_robot):
+    reference = adsmc.Sinusoid([0, 0], 0.1, 1.0)
+    with pytest.raises(adsmc.InputError, match=r"substeps must be an integer in \[1, 1000\], got 1000000000"):
+        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 0.1, substeps=10**9)
+
+
+def test_a_page_is_not_written_over_the_robots_own_files(tmp_path):
+    import adsmc.viz
+
+    shutil.copy(TREE_URDF, tmp_path / "tree.urdf")
+    robot = adsmc.load_robot(tmp_path / "tree.urdf")
+    before = (tmp_path / "tree.urdf").read_bytes()
+    with pytest.raises(adsmc.OutputError, match="the page .* would overwrite the URDF of tree"):
+        run = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid(robot.home, 0.1, 1.0, robot=robot), 0.05)
+        adsmc.viz.export_html(robot, run, tmp_path / "tree.urdf")
+    assert (tmp_path / "tree.urdf").read_bytes() == before

@@ -102,6 +102,9 @@ def test_what_mujoco_cannot_simulate_is_refused(fixture_robot):
     with pytest.raises(adsmc.InputError, match="timestep must divide the control period dt = 0.001 s, got 0.0003 s"):
         adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 0.1,
                        plant=MuJoCoPlant(fixture_robot, timestep=3e-4))
+    with pytest.raises(adsmc.InputError, match=r"timestep must be at least dt/1000 = 1e-06 s, got 1e-300 s"):
+        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 0.1,
+                       plant=MuJoCoPlant(fixture_robot, timestep=1e-300))
     with pytest.raises(adsmc.InputError, match="mode='continuous' needs a plant with a continuous-time form"):
         adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 0.1, plant=MuJoCoPlant(fixture_robot),
                        mode="continuous")
@@ -113,3 +116,12 @@ def test_without_mujoco_the_plant_says_how_to_install_it(fixture_robot, monkeypa
         MuJoCoPlant(fixture_robot)
     assert str(caught.value) == "MuJoCoPlant needs MuJoCo: pip install 'adsmc[mujoco]'"
     assert isinstance(caught.value, ImportError)
+
+
+def test_a_robot_changed_in_code_is_refused_not_stepped_as_its_urdf(ur5):
+    """MuJoCo reads the URDF: a payload added in code would be silently missing."""
+    with pytest.raises(adsmc.InputError) as caught:
+        MuJoCoPlant(ur5.with_payload(5.0, "tool0"))
+    assert "whose dynamics are not this robot's (relative difference" in str(caught.value)
+    with pytest.raises(adsmc.InputError, match="a payload or inertials changed in code"):
+        MuJoCoPlant(ur5.with_inertials([2.0] * 6, [1.0] * 6))

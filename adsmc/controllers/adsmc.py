@@ -48,7 +48,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..checks import FINITE, NONNEGATIVE, POSITIVE, choice, number, per_joint
-from ..errors import AdsmcError, GainError, InputError
+from ..errors import GainError, InputError, SimulationError
 from .adsmc_hold import advance
 from .adsmc_state import State
 from .base import Controller, Evaluation
@@ -242,8 +242,10 @@ class ADSMC(Controller):
         ------
         InputError
             An argument has the wrong shape or is not finite.
-        AdsmcError
-            ``t`` is earlier than the previous call's, or the torque is not finite.
+        InputError
+            ``t`` is earlier than the previous call's.
+        SimulationError
+            The torque is not finite.
         """
         if self._kernel is not None and isinstance(t, float):  # an int or a bool takes the checked path
             try:
@@ -268,8 +270,9 @@ class ADSMC(Controller):
         self._u[:] = self.dynamics.forward_dynamics_unchecked(q, v, tau) + v - v_d - a_d
 
     @staticmethod
-    def _not_finite(t, q, value) -> AdsmcError:
-        return AdsmcError(f"ADSMC computed a non-finite torque or acceleration {list(value)} at t = {t} for q = {list(q)}")
+    def _not_finite(t, q, value) -> SimulationError:
+        return SimulationError(f"ADSMC computed a non-finite torque or acceleration {np.asarray(value).tolist()} at t = {t} "
+                               f"for q = {np.asarray(q).tolist()}")
 
     def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
         """The numpy reference of one sampled step (the compiled step does the same)."""
@@ -277,7 +280,7 @@ class ADSMC(Controller):
         if state["started"]:
             dt = t - state["last_t"]
             if dt < 0:
-                raise AdsmcError(f"t must not decrease between calls: got t = {t}, previous call at t = {state['last_t']}")
+                raise InputError(f"t must not decrease between calls: got t = {t}, previous call at t = {state['last_t']}")
             if dt > 0:
                 state["gamma"] = advance(self._beta, state["gamma"], self._y, self._u, self._alpha, self.delta,
                                          self.epsilon, self.leakage, state["gamma_max"], dt)

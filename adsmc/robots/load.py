@@ -9,6 +9,7 @@ fault instead of a parser trace.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import pinocchio as pin
@@ -71,7 +72,9 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
     text = str(name_or_path)
     if path.suffix.lower() == ".urdf":
         urdf = Path(os.path.realpath(path))
-        return _from_urdf(urdf, name=urdf.stem, package_dirs=extra_dirs + (urdf.parent,))
+        # the name names output files: the stem, other characters as _ (a robot file's name must be so already)
+        name = re.sub(r"[^A-Za-z0-9_.+-]", "_", urdf.stem).lstrip(".") or "robot"
+        return _from_urdf(urdf, name=name, package_dirs=extra_dirs + (urdf.parent,))
     if path.suffix.lower() == ".toml":
         return _from_robot_file(read_robot_file(path), extra_dirs)
     if text in bundled_robots():

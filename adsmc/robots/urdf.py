@@ -56,7 +56,12 @@ _NUMERIC = {
 
 def check_urdf(urdf: Path) -> None:
     """Raise a clear error for a URDF adsmc cannot use, before Pinocchio parses it."""
-    text = read_input(urdf, "URDF file", ModelError, RobotNotFoundError).decode("utf-8", errors="replace")
+    data = read_input(urdf, "URDF file", ModelError, RobotNotFoundError)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:  # the names would reach Python from Pinocchio undecodable
+        line = 1 + data[: error.start].count(b"\n")
+        raise ModelError(f"{urdf}: line {line} is not UTF-8 text (adsmc reads URDFs in UTF-8)") from None
     if not text.strip():
         raise ModelError(f"{urdf}: empty file (expected a URDF <robot> document)")
     if "<!ENTITY" in text:  # a Python XML parser expands them, urdfdom's does not and drops what uses them

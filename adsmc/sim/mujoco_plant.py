@@ -26,7 +26,7 @@ import numpy as np
 from ..checks import NONNEGATIVE, POSITIVE, choice, flag, instance, number, per_joint
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, MissingDependencyError, ModelError
-from .plants import Plant
+from .plants import MAX_SUBSTEPS, Plant
 
 __all__ = ["INTEGRATORS", "MuJoCoPlant", "mujoco_model"]
 
@@ -128,6 +128,7 @@ class MuJoCoPlant(Plant):
         self._same_order = not self._circle and np.array_equal(self._q_address, np.arange(robot.nq)) and np.array_equal(
             self._v_address, np.arange(robot.nv))
         self._h = None
+        self._check_same_dynamics(mujoco)
 
     @staticmethod
     def _layout(mujoco, robot, model):
@@ -149,6 +150,31 @@ class MuJoCoPlant(Plant):
         if model.nv != robot.nv:
             raise ModelError(f"MuJoCo's model of {robot.name!r} has {model.nv} degrees of freedom, Pinocchio's {robot.nv}")
         return q_address, v_address, circle
+
+    def _check_same_dynamics(self, mujoco) -> None:
+        """Refuse a robot whose Pinocchio model is not its URDF's (a payload or scaled
+        inertials added in code): MuJoCo reads the URDF and would step another robot.
+        M and the bias forces are compared at three random states."""
+        robot, model, probe = self.dynamics, self.model, self._probe
+        armature = model.dof_armature.copy()
+        model.dof_armature[:] = 0.0
+        rng, worst = np.random.default_rng(0), 0.0
+        for _ in range(3):
+            q = robot.integrate(robot.neutral(), rng.uniform(-1.0, 1.0, robot.nv))
+            v = rng.uniform(-1.0, 1.0, robot.nv)
+            self._put(probe, q, v)
+            mujoco.mj_forward(model, probe)
+            full = np.zeros((model.nv, model.nv))
+            mujoco.mj_fullM(model, probe, full)
+            M, bias = full[np.ix_(self._v_address, self._v_address)], probe.qfrc_bias[self._v_address]
+            M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
+            worst = max(worst, np.abs(M - M_pin).max() / np.abs(M_pin).max(),
+                        np.abs(bias - bias_pin).max() / max(1.0, np.abs(bias_pin).max()))
+        model.dof_armature[:] = armature
+        if worst > 1e-9:
+            raise InputError(f"MuJoCoPlant steps {robot.name!r}'s URDF ({robot.urdf_path}), whose dynamics are not this "
+                             f"robot's (relative difference {worst:.2g}: a payload or inertials changed in code?); "
+                             "write the change into a URDF")
 
     # -- state in Pinocchio's coordinates -------------------------------------------------
     def _put(self, data, q, v) -> None:
@@ -228,4 +254,6 @@ class MuJoCoPlant(Plant):
         substeps = round(dt / h)
         if substeps < 1 or abs(substeps * h - dt) > 1e-9 * dt:
             raise InputError(f"MuJoCoPlant timestep must divide the control period dt = {dt:g} s, got {h:g} s")
+        if substeps > MAX_SUBSTEPS:
+            raise InputError(f"MuJoCoPlant timestep must be at least dt/{MAX_SUBSTEPS} = {dt / MAX_SUBSTEPS:g} s, got {h:g} s")
         return substeps

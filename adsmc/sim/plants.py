@@ -22,7 +22,10 @@ from ..checks import instance, integer
 from ..dynamics.base import Dynamics
 from .disturbances import Disturbance, Friction, evaluate_signal
 
-__all__ = ["Plant", "RigidBodyPlant"]
+__all__ = ["MAX_SUBSTEPS", "Plant", "RigidBodyPlant"]
+
+#: plant steps per control period at most: a step a thousandth of the period is finer than any use
+MAX_SUBSTEPS = 1000
 
 
 class Plant(ABC):
@@ -120,7 +123,7 @@ class RigidBodyPlant(Plant):
 
     def __init__(self, dynamics: Dynamics, substeps: int = 1):
         self.dynamics = instance("plant", dynamics, Dynamics, "an adsmc Dynamics object")
-        self.substeps = integer("substeps", substeps, 1)
+        self.substeps = integer("substeps", substeps, 1, MAX_SUBSTEPS)
         from . import rk4_kernel  # numba loads only when a simulation runs
 
         self._kernel = rk4_kernel

@@ -22,7 +22,7 @@ from ..errors import GainError, InputError, TrajectoryError
 from ..resources import check_fits
 from . import loop
 from .disturbances import Disturbance, Friction
-from .plants import Plant, RigidBodyPlant
+from .plants import MAX_SUBSTEPS, Plant, RigidBodyPlant
 from .result import Result
 from .sensors import Sensor
 from .trajectories import Reference
@@ -140,7 +140,7 @@ class Scenario:
             raise InputError(f"friction has {friction.viscous.size} joints, the robot nv = {plant.nv}")
         set_("_friction", friction)
         set_("_actuator_limits", torque_limits(plant, self.torque_limit))
-        set_("substeps", integer("substeps", self.substeps, 1))
+        set_("substeps", integer("substeps", self.substeps, 1, MAX_SUBSTEPS))
         if self.substeps != 1 and isinstance(self.plant, Plant):
             raise InputError("substeps applies to a plant given as a Dynamics; a Plant object sets its own stepping")
         set_("record_every", integer("record_every", self.record_every, 1))

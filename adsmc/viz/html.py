@@ -25,8 +25,9 @@ import meshcat
 import umsgpack
 
 from ..checks import text
-from ..io import check_writable, write_atomic
-from .scene import Recorder, RobotScene, check_flags, frames_of
+from ..io import check_outputs, write_atomic
+from ..robots import source_files
+from .scene import Recorder, RobotScene, check_flags, frames_of, mesh_files
 
 __all__ = ["export_html", "page"]
 
@@ -111,7 +112,7 @@ def export_html(robot, result, path, fps: float = 30.0, ghost: bool = True, end_
     check_flags(ghost=ghost, end_effector_path=end_effector_path, autoplay=autoplay, loop=loop)
     title = f"{result.controller} on {robot.name}" if title is None else text("title", title)
     frames = frames_of(robot, result, fps)
-    check_writable(path)
+    check_outputs({"the page": path}, source_files(robot) + mesh_files(robot))
     recorder = Recorder()
     scene = RobotScene(meshcat.Visualizer(window=recorder), robot, ghost=ghost, frame=frame)
     scene.stage(frames, path=end_effector_path)

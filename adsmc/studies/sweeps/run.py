@@ -15,7 +15,7 @@ from contextlib import contextmanager
 
 from ...checks import NONNEGATIVE, flag, instance, integer, number, text
 from ...checks import path as check_path
-from ...errors import AdsmcError, GainError, InputError, MissingDependencyError, StudyError
+from ...errors import GainError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
 from ...io import check_file_name, check_outputs, exclusive, lock_path, write_atomic
 from ...resources import check_fits, cores
@@ -137,13 +137,12 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
         The table of ``samples`` samples would not fit in memory.
     StudyError
         ``out`` holds another study or seed, or a table that is not whole (the message
-        names the first bad line; the file is left as it was), or every run failed (the
-        table is written first).
+        names the first bad line; the file is left as it was); a gain range refused
+        whole; every run failed (the table is written first); or workers (not samples)
+        failed, and rerunning with the same ``out`` runs the rest.
     OutputError
         An output cannot be written, would overwrite an input or another output, or
         another process is writing ``out``.
-    AdsmcError
-        Workers (not samples) failed; rerunning with the same ``out`` runs the rest.
     """
     instance("study", study, Study, "an adsmc.Study")
     if executor is not None:
@@ -236,7 +235,7 @@ def _run(study, samples, seed, layout, by_sample, out, executor, workers, progre
     result = table()
     if lost:
         index, error = lost[0]
-        raise AdsmcError(f"{len(lost)} samples did not run (sample {index}: {type(error).__name__}: {error}); "
+        raise StudyError(f"{len(lost)} samples did not run (sample {index}: {type(error).__name__}: {error}); "
                          f"rerun with the same output to run them")
     failed = result.failures()
     if failed and len(failed) == len(result.rows):
