@@ -76,6 +76,10 @@ def _describe(robot) -> dict:
 
 
 def _print_description(info: dict) -> None:
+    """The description on the terminal; text from the files (names, the description) with
+    control characters escaped, as in errors."""
+    info = {**info, "description": _one_line(info["description"]),
+            "joints": [{**joint, "name": _one_line(joint["name"])} for joint in info["joints"]]}
     print(f"{info['name']}: {info['description']}")
     print(f"  urdf: {info['urdf']}")
     print(f"  nq = {info['nq']}, nv = {info['nv']}, moving mass {info['total_mass']:.4g} kg")

@@ -793,3 +793,11 @@ def test_a_page_is_not_written_over_the_robots_own_files(tmp_path):
         run = adsmc.simulate(robot, adsmc.ComputedTorque(robot), adsmc.Sinusoid(robot.home, 0.1, 1.0, robot=robot), 0.05)
         adsmc.viz.export_html(robot, run, tmp_path / "tree.urdf")
     assert (tmp_path / "tree.urdf").read_bytes() == before
+
+
+def test_text_from_a_robot_file_is_printed_with_its_control_characters_escaped(tmp_path):
+    shutil.copy(TREE_URDF, tmp_path / "tree.urdf")
+    toml = write(tmp_path, "r.toml", 'name = "r"\ndescription = "line\\nadsmc: error: fake \\u001b[2J"\n[model]\nurdf = "tree.urdf"\n')
+    result = run_cli("robots", toml)
+    assert result.returncode == 0 and result.stdout.splitlines()[0] == "r: line\\nadsmc: error: fake \\x1b[2J"
+    assert "\x1b" not in result.stdout
