@@ -3,6 +3,7 @@ Pinocchio's for every robot it loads, and the closed loop on MuJoCo's RK4 follow
 Pinocchio RK4 plant's trajectory."""
 
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,18 @@ from conftest import TREE_URDF
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the extra 'mujoco', part of the test extra")
 
 ROBOTS = ["ur5", "paper_2dof", TREE_URDF]  # the tree: continuous, revolute and prismatic joints
+#: example-robot-data robots loaded by path: continuous joints (kinova, bravo7, the continuous
+#: pendulum), unaligned axes (z1, so100), trees of legs (solo12, go2)
+BY_PATH = ["kinova_description/robots/kinova.urdf", "bravo7_description/urdf/bravo7_no_ee.urdf",
+           "double_pendulum_description/urdf/double_pendulum_continuous.urdf", "z1_description/urdf/z1.urdf",
+           "so_arm_description/urdf/so100.urdf", "xarm_description/urdf/xarm7.urdf", "solo_description/robots/solo12.urdf",
+           "go2_description/urdf/go2.urdf"]
+
+
+def example_robot_data_path(relative: str) -> str:
+    from example_robot_data import getModelPath
+
+    return str(Path(getModelPath("ur_description/urdf/ur5_robot.urdf")) / relative)
 
 
 def random_states(robot, count, rng):
@@ -23,11 +36,11 @@ def random_states(robot, count, rng):
         yield q, rng.uniform(-3, 3, robot.nv)
 
 
-@pytest.mark.parametrize("name", ROBOTS, ids=["ur5", "paper_2dof", "tree_arm"])
+@pytest.mark.parametrize("name", ROBOTS + BY_PATH, ids=["ur5", "paper_2dof", "tree_arm"] + [p.split("/")[-1] for p in BY_PATH])
 def test_mujocos_mass_matrix_and_bias_forces_equal_pinocchios(name):
     """1000 random states; the tolerance is relative to the largest entry (the two
     engines sum the same terms in different orders)."""
-    robot = adsmc.load_robot(name)
+    robot = adsmc.load_robot(example_robot_data_path(name) if name in BY_PATH else name)
     plant = MuJoCoPlant(robot)
     model, data = plant.model, mujoco.MjData(plant.model)
     worst_m = worst_b = 0.0
