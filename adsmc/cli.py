@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -25,7 +26,7 @@ from . import checks
 from .controllers import CONTROLLERS
 from .errors import AdsmcError, InputError, StudyError
 from .interrupts import sigterm_as_exit
-from .io import check_file_name, check_outputs, json_ready, output_folder, write_atomic
+from .io import check_file_name, check_outputs, json_ready, write_atomic
 from .robots import bundled_robots, load_robot, source_files
 from .studies.robot_scenario import robot_scenario, scenario_table
 
@@ -198,10 +199,9 @@ def _run(args) -> int:
         from .viz.scene import mesh_files
 
         inputs += mesh_files(robot)
-    check_outputs(outputs, inputs)  # before a folder is made for the figures
-    folder = output_folder(args.out) if args.out else None
+    folder = Path(args.out) if args.out else None
     figures = {f"the figure of {name}": folder / f"{robot.name}_{name}.png" for name in names} if folder else {}
-    check_outputs({**outputs, **figures}, inputs)
+    check_outputs({**outputs, **figures}, inputs, folder)
     scenario = robot_scenario(robot, args.duration)
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant = scenario.description

@@ -208,11 +208,13 @@ def _identity(path: Path):
         return ("path", os.path.normcase(os.path.realpath(path)))
 
 
-def check_outputs(outputs: dict, inputs=()) -> dict:
+def check_outputs(outputs: dict, inputs=(), folder=None) -> dict:
     """Refuse, before any work, a command's outputs (label to path; None for one not
     wanted) when one cannot be written (:func:`check_writable`) or coincides with
     another or with one of its inputs ((label, path) pairs): a derived output such as the
     ``.png`` of a table would overwrite the table, or the robot file it was made from.
+    With ``folder``, the outputs directly in it are checked once it is made
+    (:func:`output_folder`), and it is made only when every other output passed.
 
     Returns
     -------
@@ -225,13 +227,15 @@ def check_outputs(outputs: dict, inputs=()) -> dict:
         The message names the output and why; for two that are one file, both.
     """
     outputs = {label: path for label, path in outputs.items() if path is not None}
-    for path in outputs.values():
-        check_writable(path)
+    if folder is not None:
+        check_outputs({label: path for label, path in outputs.items() if Path(path).parent != Path(folder)}, inputs)
+        output_folder(folder)
+    targets = {label: check_writable(path) for label, path in outputs.items()}
     seen = {}
     for label, path in inputs or ():
         seen.setdefault(_identity(Path(path)), (label, path))
     for label, path in outputs.items():
-        key = _identity(check_writable(path))
+        key = _identity(targets[label])
         if key in seen:
             first, first_path = seen[key]
             raise OutputError(f"{label} {path} would overwrite {first} {first_path}; choose another output path")

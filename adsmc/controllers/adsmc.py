@@ -241,9 +241,8 @@ class ADSMC(Controller):
         Raises
         ------
         InputError
-            An argument has the wrong shape or is not finite.
-        InputError
-            ``t`` is earlier than the previous call's.
+            An argument has the wrong shape or is not finite, or ``t`` is earlier than
+            the previous call's.
         SimulationError
             The torque is not finite.
         """

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..checks import POSITIVE, flag, number
 from ..checks import path as check_path
-from ..io import check_outputs, json_ready, output_folder, write_atomic
+from ..io import check_outputs, json_ready, write_atomic
 from ..robots import source_files
 from ..controllers import CONTROLLERS as CONTROLLER_CLASSES
 from ..controllers import default_gains
@@ -106,7 +106,6 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
     figures, html = flag("figures", figures), flag("html", html)
     duration = number("duration", duration, POSITIVE, "s")
     inputs = source_files(paper_model("paper_2dof"))  # the fixture's files: read, never written
-    check_outputs({"the JSON": json_path}, inputs)  # before the folder is made
     outputs = {"the JSON": json_path}
     for model in MODELS:
         for controller in CONTROLLERS:
@@ -114,9 +113,7 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
                 outputs[f"the figure of {controller} on {model}"] = out_dir / f"{model}_{controller}.png"
             if html:
                 outputs[f"the page of {controller} on {model}"] = out_dir / f"{model}_{controller}.html"
-    if figures or html:
-        output_folder(out_dir)
-    outputs = check_outputs(outputs, inputs)
+    outputs = check_outputs(outputs, inputs, out_dir if figures or html else None)
     rows, arm = [], paper_model("paper_2dof") if html else None
     for model, controller, result in paper_runs(duration):
         rows.append(_row(model, controller, result))
