@@ -63,12 +63,21 @@ def children(pid: int) -> list:
 
 
 def running(pid: int) -> bool:
-    """Whether ``pid`` runs (a zombie nobody reaped does not)."""
+    """Whether any thread of ``pid`` still runs. A zombie nobody reaped does not, but its
+    main thread turns zombie before the others have exited, and those still hold the
+    process's files (and so its locks): every thread is looked at."""
     try:
-        state = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0]
+        threads = list(Path(f"/proc/{pid}/task").iterdir())
     except OSError:
         return False
-    return state != "Z"
+    for thread in threads:
+        try:
+            state = (thread / "stat").read_text().rpartition(")")[2].split()[0]
+        except OSError:
+            continue
+        if state not in ("Z", "X"):
+            return True
+    return False
 
 
 #: a sweep whose samples take minutes each, on two workers
