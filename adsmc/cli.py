@@ -65,7 +65,8 @@ def _describe(robot) -> dict:
     return {
         "name": robot.name,
         "description": robot.description,
-        "urdf": str(robot.urdf_path),
+        "urdf": None if robot.urdf_path is None else str(robot.urdf_path),
+        "mjcf": None if robot.mjcf_path is None else str(robot.mjcf_path),
         "nq": robot.nq,
         "nv": robot.nv,
         "home": q.tolist(),
@@ -82,7 +83,7 @@ def _print_description(info: dict) -> None:
     info = {**info, "description": _one_line(info["description"]),
             "joints": [{**joint, "name": _one_line(joint["name"])} for joint in info["joints"]]}
     print(f"{info['name']}: {info['description']}")
-    print(f"  urdf: {info['urdf']}")
+    print(f"  mjcf: {info['mjcf']}" if info["mjcf"] else f"  urdf: {info['urdf']}")
     print(f"  nq = {info['nq']}, nv = {info['nv']}, moving mass {info['total_mass']:.4g} kg")
     print(f"  {'joint':<22} {'type':<10} {'lower':>8} {'upper':>8} {'v max':>7} {'effort':>7}")
     for joint in info["joints"]:

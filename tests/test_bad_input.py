@@ -117,8 +117,8 @@ def test_unknown_robot_name_is_refused():
     with pytest.raises(adsmc.UnknownRobotError) as caught:
         adsmc.load_robot("ur55")
     assert str(caught.value) == (
-        "unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), a path to a .urdf "
-        "or a path to a robot file (.toml)"
+        "unknown robot 'ur55': expected a bundled name (mjcf_arm, paper_2dof, ur5), a path to a .urdf, "
+        "an MJCF (.xml, .mjcf) or a robot file (.toml)"
     )
     assert isinstance(caught.value, LookupError)
 
@@ -127,7 +127,7 @@ def test_existing_file_of_another_kind_is_refused(tmp_path):
     path = write(tmp_path, "robot.sdf", "<sdf/>")
     with pytest.raises(adsmc.UnknownRobotError) as caught:
         adsmc.load_robot(path)
-    assert str(caught.value) == f"cannot load {path.resolve()}: expected a .urdf or a robot file (.toml)"
+    assert str(caught.value) == f"cannot load {path.resolve()}: expected a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"
 
 
 def test_home_of_the_wrong_length_is_refused(tmp_path):
@@ -159,9 +159,9 @@ def test_a_link_without_inertia_about_its_axis_is_refused(tmp_path):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, scenario, eq28)"),
+        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, scenario, mujoco, eq28)"),
         (VALID.replace("urdf =", "urfd ="),
-         "unknown key 'model.urfd' (expected one of: urdf, example_robot_data, package_dirs)"),
+         "unknown key 'model.urfd' (expected one of: urdf, mjcf, example_robot_data, package_dirs)"),
         (VALID + "[defaults]\nhoem = [0.0]\n", "unknown key 'defaults.hoem' (expected one of: home)"),
         (VALID.replace('name = "r"', "name = 5"), "key 'name' must be a string, got 5"),
         (VALID + "[defaults]\nhome = [0.0, \"up\"]\n", "key 'defaults.home' must be a list of finite numbers, got [0.0, 'up']"),
@@ -179,8 +179,8 @@ def test_a_link_without_inertia_about_its_axis_is_refused(tmp_path):
          "key 'scenario.viscous' must be a number >= 0 [N m s/rad] or a list of them (one per joint), got [1, True]"),
         (VALID + "[scenario]\ntorque_limit = \"max\"\n", "key 'scenario.torque_limit' must be \"urdf\" or a list of numbers > 0 [N m], got 'max'"),
         (VALID + 'example_robot_data = "x.urdf"\n',
-         "table 'model' must have exactly one of 'urdf', 'example_robot_data', got ['urdf', 'example_robot_data']"),
-        ('name = "r"\ndescription = "d"\n[model]\n', "table 'model' must have exactly one of 'urdf', 'example_robot_data', got neither"),
+         "table 'model' must have exactly one of 'urdf', 'mjcf', 'example_robot_data', got ['urdf', 'example_robot_data']"),
+        ('name = "r"\ndescription = "d"\n[model]\n', "table 'model' must have exactly one of 'urdf', 'mjcf', 'example_robot_data', got neither"),
     ],
 )
 def test_schema_errors_name_the_key(tmp_path, text, message):
@@ -411,15 +411,15 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["robots", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), "
-         "a path to a .urdf or a path to a robot file (.toml)"),
+        (["robots", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (mjcf_arm, paper_2dof, ur5), "
+         "a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         (["frobnicate"], "adsmc: error: argument command: invalid choice: 'frobnicate'"),
         (["robots", "--jsn"], "adsmc: error: unrecognized arguments: --jsn"),
         (["robots", "ur5", "--json", "/nonexistent-dir/out.json"],
          "adsmc: error: cannot write /nonexistent-dir/out.json: No such file or directory (/nonexistent-dir)"),
         ([], "adsmc: error: the following arguments are required: command"),
-        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (paper_2dof, ur5), "
-         "a path to a .urdf or a path to a robot file (.toml)"),
+        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (mjcf_arm, paper_2dof, ur5), "
+         "a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: invalid choice: 'pid'"),
         (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0 [s], got '-1'"),
         (["paper", "--duration", "abc"], "adsmc: error: argument --duration: expected a number > 0 [s], got 'abc'"),
@@ -439,7 +439,7 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--duration", "1"],
          "adsmc: error: --study sets the duration and the controllers; drop --duration and --controllers"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected a bundled "
-         "name (paper_2dof, ur5), a path to a .urdf or a path to a robot file (.toml)"),
+         "name (mjcf_arm, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         # empty strings were taken for a flag not given
         (["robots", "ur5", "--json", ""], "adsmc: error: argument --json: expected a file path, got ''"),
         (["run", ""], "adsmc: error: argument ROBOT: expected a robot, got ''"),

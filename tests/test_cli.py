@@ -7,14 +7,17 @@ import sys
 
 import pytest
 
+import adsmc
+
 from conftest import TREE_URDF, run_cli, run_script
 
 
 def test_robots_describes_every_bundled_robot():
     result = run_cli("robots")
     assert result.returncode == 0, result.stderr
-    assert result.stdout.startswith("paper_2dof: ")
-    assert "\nur5: Universal Robots UR5" in result.stdout
+    assert result.stdout.startswith("mjcf_arm: Hand-written 4-joint MJCF arm")
+    assert f"\n  mjcf: {adsmc.load_robot('mjcf_arm').mjcf_path}\n" in result.stdout
+    assert "\npaper_2dof: " in result.stdout and "\nur5: Universal Robots UR5" in result.stdout
     assert "shoulder_pan_joint" in result.stdout and "base_yaw" in result.stdout
     assert "| a5 | 2.05 | 0.15 |" in result.stdout  # the fixture against Table 1
 

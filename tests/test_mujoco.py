@@ -6,16 +6,18 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import adsmc
+from adsmc.robots.mujoco_bridge import Layout, dynamics_difference, mujoco_model
 from adsmc.sim.mujoco_plant import MuJoCoPlant
 
 from conftest import TREE_URDF
 
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the extra 'mujoco', part of the test extra")
 
-ROBOTS = ["ur5", "paper_2dof", TREE_URDF]  # the tree: continuous, revolute and prismatic joints
+ROBOTS = ["ur5", "paper_2dof", "mjcf_arm", TREE_URDF]  # the tree: continuous, revolute and prismatic joints
 #: example-robot-data robots loaded by path: continuous joints (kinova, bravo7, the continuous
 #: pendulum), unaligned axes (z1, so100), trees of legs (solo12, go2)
 BY_PATH = ["kinova_description/robots/kinova.urdf", "bravo7_description/urdf/bravo7_no_ee.urdf",
@@ -36,20 +38,20 @@ def random_states(robot, count, rng):
         yield q, rng.uniform(-3, 3, robot.nv)
 
 
-@pytest.mark.parametrize("name", ROBOTS + BY_PATH, ids=["ur5", "paper_2dof", "tree_arm"] + [p.split("/")[-1] for p in BY_PATH])
+@pytest.mark.parametrize("name", ROBOTS + BY_PATH, ids=["ur5", "paper_2dof", "mjcf_arm", "tree_arm"] + [p.split("/")[-1] for p in BY_PATH])
 def test_mujocos_mass_matrix_and_bias_forces_equal_pinocchios(name):
     """1000 random states; the tolerance is relative to the largest entry (the two
     engines sum the same terms in different orders)."""
     robot = adsmc.load_robot(example_robot_data_path(name) if name in BY_PATH else name)
-    plant = MuJoCoPlant(robot)
-    model, data = plant.model, mujoco.MjData(plant.model)
+    model = mujoco_model(robot)  # the engine's reading, without what a plant may add
+    layout, data = Layout(robot, model), mujoco.MjData(model)
     worst_m = worst_b = 0.0
     for q, v in random_states(robot, 1000, np.random.default_rng(7)):
-        plant._put(data, q, v)
+        layout.put(data, q, v)
         mujoco.mj_forward(model, data)
         full = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, full)
-        index = plant._v_address
+        index = layout.v_address
         M, bias = full[np.ix_(index, index)], data.qfrc_bias[index]
         M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
         worst_m = max(worst_m, np.abs(M - M_pin).max() / np.abs(M_pin).max())
@@ -60,8 +62,8 @@ def test_mujocos_mass_matrix_and_bias_forces_equal_pinocchios(name):
 def test_the_state_goes_to_mujoco_and_back_unchanged(tree_robot):
     plant = MuJoCoPlant(tree_robot)
     for q, v in random_states(tree_robot, 50, np.random.default_rng(1)):
-        plant._put(plant.data, q, v)
-        back_q, back_v = plant._get(plant.data)
+        plant.layout.put(plant.data, q, v)
+        back_q, back_v = plant.layout.get(plant.data)
         assert np.allclose(back_q, q, atol=1e-14) and np.array_equal(back_v, v)
 
 
@@ -106,7 +108,7 @@ def test_bad_arguments_are_refused(fixture_robot, kwargs, message):
 
 
 def test_what_mujoco_cannot_simulate_is_refused(fixture_robot):
-    with pytest.raises(adsmc.InputError, match="has no URDF for MuJoCo to load"):
+    with pytest.raises(adsmc.InputError, match="has no URDF or MJCF for MuJoCo to load"):
         MuJoCoPlant(adsmc.RobotDynamics(fixture_robot.model, name="built in code"))
     reference = adsmc.Sinusoid([0.0, 0.0], 0.1, 0.5)
     with pytest.raises(adsmc.InputError, match="cannot apply a mismatched disturbance d1"):
@@ -131,10 +133,26 @@ def test_without_mujoco_the_plant_says_how_to_install_it(fixture_robot, monkeypa
     assert isinstance(caught.value, ImportError)
 
 
-def test_a_robot_changed_in_code_is_refused_not_stepped_as_its_urdf(ur5):
-    """MuJoCo reads the URDF: a payload added in code would be silently missing."""
+def test_inertias_changed_in_code_are_given_to_mujoco(ur5, tree_robot):
+    """MuJoCo reads the file: a payload or scaled inertials added in code are copied into
+    its bodies, so it steps the robot the scenario describes, not the file's."""
+    payload = ur5.with_payload(5.0, "tool0")
+    plant = MuJoCoPlant(payload)
+    reference = adsmc.Sinusoid(ur5.home, 0.3, 0.5, robot=ur5)
+    on_mujoco = adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 2.0, plant=plant)
+    on_pinocchio = adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 2.0, plant=payload)
+    assert np.abs(on_mujoco.q - on_pinocchio.q).max() <= 1e-8
+    assert np.abs(on_mujoco.q - adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 2.0).q).max() > 1e-4  # it matters
+    for robot in (ur5.with_inertials([2.0, 0.5, 1.0, 3.0, 1.0, 1.0], [1.0, 2.0, 0.5, 1.0, 1.0, 4.0]),
+                  tree_robot.with_payload(1.0)):
+        plant = MuJoCoPlant(robot)
+        assert dynamics_difference(robot, plant.model, plant.layout, states=200) < 1e-12
+
+
+def test_a_robot_changed_in_code_otherwise_is_refused_not_stepped_as_its_file(ur5):
+    moon = ur5._copy(pin.Model(ur5.model), "ur5 on the moon")
+    moon.model.gravity.linear = np.array([0.0, 0.0, -1.62])
     with pytest.raises(adsmc.InputError) as caught:
-        MuJoCoPlant(ur5.with_payload(5.0, "tool0"))
-    assert "whose dynamics are not this robot's (relative difference" in str(caught.value)
-    with pytest.raises(adsmc.InputError, match="a payload or inertials changed in code"):
-        MuJoCoPlant(ur5.with_inertials([2.0] * 6, [1.0] * 6))
+        MuJoCoPlant(moon)
+    assert str(caught.value).startswith("MuJoCoPlant steps 'ur5 on the moon''s file (")
+    assert "whose dynamics are not this robot's even with its inertias copied (relative difference" in str(caught.value)

@@ -17,11 +17,11 @@ def write(tmp_path, text):
 
 def test_every_bundled_robot_file_is_valid_and_named_after_itself():
     files = sorted(bundled_dir("robots").glob("*.toml"))
-    assert [f.stem for f in files] == ["paper_2dof", "ur5"]
+    assert [f.stem for f in files] == ["mjcf_arm", "paper_2dof", "ur5"]
     for path in files:
         spec = read_robot_file(path)
         assert spec.name == path.stem
-        assert (spec.urdf is None) != (spec.example_robot_data is None)
+        assert [spec.urdf, spec.mjcf, spec.example_robot_data].count(None) == 2
 
 
 def test_paths_are_resolved_relative_to_the_robot_file(tmp_path, monkeypatch):

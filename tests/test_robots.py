@@ -20,11 +20,11 @@ def write(tmp_path, name, text):
 
 
 def test_bundled_robots_are_listed_and_load():
-    assert adsmc.bundled_robots() == ("paper_2dof", "ur5")
+    assert adsmc.bundled_robots() == ("mjcf_arm", "paper_2dof", "ur5")
     for name in adsmc.bundled_robots():
         robot = adsmc.load_robot(name)
         assert robot.name == name
-        assert robot.urdf_path.is_file()
+        assert (robot.urdf_path or robot.mjcf_path).is_file() and (robot.urdf_path is None) != (robot.mjcf_path is None)
         assert robot.home.shape == (robot.nq,)
 
 

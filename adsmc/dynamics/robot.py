@@ -23,11 +23,12 @@ class RobotDynamics(Dynamics):
     """Dynamics of the Pinocchio ``model``; build it with :func:`adsmc.load_robot`.
 
     ``model`` and ``data`` are the Pinocchio objects, public for code that calls
-    Pinocchio directly in a hot loop. ``urdf_path``, ``robot_file`` and ``package_dirs``
-    say where the model, its defaults and its meshes came from (the viewer needs them; no
-    output may overwrite them); ``home`` is the robot
+    Pinocchio directly in a hot loop. ``urdf_path`` or ``mjcf_path``, ``robot_file`` and
+    ``package_dirs`` say where the model, its defaults and its meshes came from (the
+    viewer and MuJoCo need them; no output may overwrite them); ``home`` is the robot
     file's default configuration, or the neutral one; ``scenario`` its default study
-    (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`).
+    (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`) and ``mujoco`` what
+    a MuJoCo plant adds (the ``[mujoco]`` table).
     """
 
     def __init__(
@@ -36,17 +37,20 @@ class RobotDynamics(Dynamics):
         *,
         name: str,
         urdf_path: Path | None = None,
+        mjcf_path: Path | None = None,
         robot_file: Path | None = None,
         package_dirs: tuple[Path, ...] = (),
         home=None,
         description: str = "",
         scenario: dict | None = None,
+        mujoco: dict | None = None,
     ):
         self.model = model
         self.data = model.createData()
         self.name = name
         self.description = description
         self.urdf_path = urdf_path
+        self.mjcf_path = mjcf_path
         self.robot_file = robot_file
         self.package_dirs = tuple(package_dirs)
         self.nq = model.nq
@@ -60,6 +64,7 @@ class RobotDynamics(Dynamics):
         self.friction = np.array(model.friction, dtype=float)
         self.home = self.neutral() if home is None else self._q(home)
         self.scenario = dict(scenario or {})
+        self.mujoco = dict(mujoco or {})
         self._lower_triangle = np.tril_indices(self.nv, -1)
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -159,11 +164,13 @@ class RobotDynamics(Dynamics):
             model,
             name=name,
             urdf_path=self.urdf_path,
+            mjcf_path=self.mjcf_path,
             robot_file=self.robot_file,
             package_dirs=self.package_dirs,
             home=self.home,
             description=self.description,
             scenario=self.scenario,
+            mujoco=self.mujoco,
         )
 
     def random_configuration(self, rng=None) -> np.ndarray:

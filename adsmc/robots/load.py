@@ -1,9 +1,11 @@
-"""Loading robots: bundled names, robot files and any fixed-base URDF.
+"""Loading robots: bundled names, robot files and any fixed-base URDF or MJCF.
 
 ``load_robot("ur5")`` reads ``robots/ur5.toml``; ``load_robot("arm.urdf")`` loads that
-URDF; ``load_robot("my_robot.toml")`` reads a robot file anywhere. A URDF is checked
-before Pinocchio sees it, so a broken one gets a message that names the file and the
-fault instead of a parser trace.
+URDF, ``load_robot("arm.xml")`` that MJCF; ``load_robot("my_robot.toml")`` reads a robot
+file anywhere. A URDF is checked before Pinocchio sees it, so a broken one gets a
+message that names the file and the fault instead of a parser trace; an MJCF is
+compiled by MuJoCo first and Pinocchio's reading of it checked against MuJoCo's
+(:mod:`adsmc.robots.mjcf`).
 """
 
 from __future__ import annotations
@@ -18,11 +20,15 @@ from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
 from ..native import native_message, native_stderr
+from .mjcf import check_parsed, compile_mjcf, parse_mjcf
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
 from .urdf import check_mass_matrix, check_urdf
 
-__all__ = ["bundled_robots", "load_robot", "source_files"]
+__all__ = ["MODEL_SUFFIXES", "bundled_robots", "load_robot", "source_files"]
+
+#: the model files load_robot reads by path: URDF and MJCF
+MODEL_SUFFIXES = (".urdf", ".xml", ".mjcf")
 
 
 def bundled_robots() -> tuple[str, ...]:
@@ -42,8 +48,9 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
     Parameters
     ----------
     name_or_path : str or path-like
-        A bundled name (see :func:`bundled_robots`), a path to a fixed-base ``.urdf``,
-        or a path to a robot file (``.toml``, schema in :mod:`adsmc.robots.robot_file`).
+        A bundled name (see :func:`bundled_robots`), a path to a fixed-base ``.urdf`` or
+        MJCF (``.xml``, ``.mjcf``; needs MuJoCo), or a path to a robot file (``.toml``,
+        schema in :mod:`adsmc.robots.robot_file`).
     package_dirs : list of paths, optional
         Folders that resolve ``package://`` URIs of the URDF's meshes (the viewer uses
         them; the dynamics do not). Added before those the robot file names.
@@ -56,12 +63,15 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
     Raises
     ------
     UnknownRobotError
-        The name is not bundled and not a path to a ``.urdf`` or ``.toml``.
+        The name is not bundled and not a path to a ``.urdf``, ``.xml``, ``.mjcf`` or ``.toml``.
     RobotNotFoundError
         A named file does not exist.
     ModelError
-        The URDF is malformed or unusable (floating base, no movable joint, bad numbers,
-        a singular mass matrix).
+        The URDF or MJCF is malformed or unusable (floating base, no movable joint, bad
+        numbers, a singular mass matrix, an MJCF construct adsmc cannot represent, an
+        MJCF Pinocchio and MuJoCo read differently).
+    MissingDependencyError
+        An MJCF, and MuJoCo is not installed.
     RobotFileError
         The robot file breaks its schema.
     """
@@ -70,30 +80,32 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
     extra_dirs = tuple(Path(os.path.realpath(check_path("package_dirs entry", p))) for p in (package_dirs or ()))
     path = check_path("robot", name_or_path)
     text = str(name_or_path)
-    if path.suffix.lower() == ".urdf":
-        urdf = Path(os.path.realpath(path))
+    if path.suffix.lower() in MODEL_SUFFIXES:
+        model_file = Path(os.path.realpath(path))
         # the name names output files: the stem, other characters as _ (a robot file's name must be so already)
-        name = re.sub(r"[^A-Za-z0-9_.+-]", "_", urdf.stem).lstrip(".") or "robot"
-        return _from_urdf(urdf, name=name, package_dirs=extra_dirs + (urdf.parent,))
+        name = re.sub(r"[^A-Za-z0-9_.+-]", "_", model_file.stem).lstrip(".") or "robot"
+        return _from_model_file(model_file, name=name, package_dirs=extra_dirs + (model_file.parent,))
     if path.suffix.lower() == ".toml":
         return _from_robot_file(read_robot_file(path), extra_dirs)
     if text in bundled_robots():
         return _from_robot_file(read_robot_file(bundled_dir("robots") / f"{text}.toml"), extra_dirs)
     if os.path.exists(path):  # never raises, whatever the name
         raise UnknownRobotError(
-            f"cannot load {os.path.realpath(path)}: expected a .urdf or a robot file (.toml)"
+            f"cannot load {os.path.realpath(path)}: expected a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"
         )
     raise UnknownRobotError(
         f"unknown robot {text!r}: expected a bundled name ({', '.join(bundled_robots())}), "
-        f"a path to a .urdf or a path to a robot file (.toml)"
+        f"a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"
     )
 
 
 def source_files(robot) -> list:
     """The files ``robot`` was read from, as (label, path) pairs: its robot file and its
-    URDF (none for a model built in code, such as eq. (28)). No output may be one of them."""
+    URDF or MJCF (none for a model built in code, such as eq. (28)). No output may be one
+    of them."""
     files = [(f"the robot file of {robot.name}", getattr(robot, "robot_file", None)),
-             (f"the URDF of {robot.name}", getattr(robot, "urdf_path", None))]
+             (f"the URDF of {robot.name}", getattr(robot, "urdf_path", None)),
+             (f"the MJCF of {robot.name}", getattr(robot, "mjcf_path", None))]
     return [(label, path) for label, path in files if path is not None]
 
 
@@ -113,27 +125,29 @@ def _example_robot_data_dir(subpath: str, robot_file: Path) -> Path:
 
 
 def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...]) -> RobotDynamics:
-    if spec.urdf is not None:
-        urdf = spec.urdf
-        package_dirs = spec.package_dirs + (urdf.parent,)
+    if spec.urdf is not None or spec.mjcf is not None:
+        model_file = spec.urdf or spec.mjcf
+        package_dirs = spec.package_dirs + (model_file.parent,)
     else:
         robots = _example_robot_data_dir(spec.example_robot_data, spec.path)
-        urdf = robots / spec.example_robot_data
+        model_file = robots / spec.example_robot_data
         # example-robot-data's meshes are referenced as package://example-robot-data/robots/...
         package_dirs = spec.package_dirs + (robots.parent.parent,)
-    return _from_urdf(
-        urdf,
+    return _from_model_file(
+        model_file,
         name=spec.name,
         package_dirs=extra_dirs + package_dirs,
         home=spec.home,
         description=spec.description,
         source=spec.path,
         scenario=spec.scenario,
+        mujoco=spec.mujoco,
+        mjcf=spec.mjcf is not None,
     )
 
 
-def _from_urdf(
-    urdf: Path,
+def _from_model_file(
+    path: Path,
     *,
     name: str,
     package_dirs: tuple[Path, ...],
@@ -141,7 +155,41 @@ def _from_urdf(
     description: str = "",
     source: Path | None = None,
     scenario: dict | None = None,
+    mujoco: dict | None = None,
+    mjcf: bool | None = None,
 ) -> RobotDynamics:
+    """The robot of the URDF or MJCF ``path`` (``mjcf``: which; None: by its suffix)."""
+    if mjcf is None:
+        mjcf = path.suffix.lower() != ".urdf"
+    if mjcf:
+        compiled = compile_mjcf(path)
+        model, kind = parse_mjcf(path, compiled), "MJCF"
+    else:
+        model, kind = _parse_urdf(path), "URDF"
+    if home is not None and len(home) != model.nq:
+        raise RobotFileError(
+            f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {path.name}), got {len(home)}"
+        )
+    robot = RobotDynamics(
+        model,
+        name=name,
+        urdf_path=None if mjcf else path,
+        mjcf_path=path if mjcf else None,
+        robot_file=source,
+        package_dirs=package_dirs,
+        home=home,
+        description=description or f"{kind} {path.name}",
+        scenario=scenario,
+        mujoco=mujoco,
+    )
+    check_mass_matrix(robot)
+    if mjcf:
+        check_parsed(path, robot, compiled)
+    return robot
+
+
+def _parse_urdf(urdf: Path):
+    """Pinocchio's model of the URDF ``urdf``, checked first (:func:`check_urdf`)."""
     check_urdf(urdf)
     try:
         with native_stderr() as urdfdom:
@@ -153,19 +201,4 @@ def _from_urdf(
         raise ModelError(f"{urdf}: urdfdom built the model without what it could not read ({urdfdom.condensed()}); "
                          "adsmc refuses a model read in part")
     urdfdom.show()
-    if home is not None and len(home) != model.nq:
-        raise RobotFileError(
-            f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {urdf.name}), got {len(home)}"
-        )
-    robot = RobotDynamics(
-        model,
-        name=name,
-        urdf_path=urdf,
-        robot_file=source,
-        package_dirs=package_dirs,
-        home=home,
-        description=description or f"URDF {urdf.name}",
-        scenario=scenario,
-    )
-    check_mass_matrix(robot)
-    return robot
+    return model

@@ -11,6 +11,7 @@ The schema (documented for users in ``robots/README.md``):
     One line: what the robot is and where its model comes from.
 ``[model]`` (table, required) -- exactly one of:
     ``urdf`` (string): path of a URDF, relative to the robot file;
+    ``mjcf`` (string): path of an MJCF (MuJoCo's format), relative to the robot file;
     ``example_robot_data`` (string): path of a URDF inside example-robot-data's
     ``robots`` folder, e.g. ``"ur_description/urdf/ur5_robot.urdf"``.
     Optional ``package_dirs`` (list of strings): folders that resolve ``package://``
@@ -23,6 +24,10 @@ The schema (documented for users in ``robots/README.md``):
     controllers' model does not know: ``payload_mass`` [kg] at ``payload_frame`` (a frame
     name), ``viscous`` [N·m·s/rad] and ``coulomb`` [N·m] friction (a number or one per
     joint), ``torque_limit`` (``"urdf"`` or one number per joint [N·m]).
+``[mujoco]`` (table, optional): what a MuJoCo plant has beyond the model (the
+    controllers do not know it): ``armature`` [kg·m², kg], ``damping`` [N·m·s/rad,
+    N·s/m] and ``frictionloss`` [N·m, N] (a number or one per joint, >= 0), and
+    ``limits`` (true: the position limits are MuJoCo constraints).
 ``[eq28]`` (table, optional; the paper's 2-DOF robot only)
     ``a_hat`` (8 numbers): the parameters of eq. (28), printed form of m11, realized by
     the robot's URDF, in SI units (written by ``python -m adsmc.paper.fixture``).
@@ -37,7 +42,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..checks import FINITE, NONNEGATIVE, POSITIVE, number, numbers, per_joint, text
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, flag, number, numbers, per_joint, text
 from ..checks import path as check_path
 from ..errors import RobotFileError, RobotNotFoundError
 from ..io import read_input, read_toml
@@ -86,6 +91,7 @@ _SCHEMA = {
     "description": (_text, True),
     "model": {
         "urdf": (_text, False),
+        "mjcf": (_text, False),
         "example_robot_data": (_text, False),
         "package_dirs": (_texts, False),
     },
@@ -102,6 +108,12 @@ _SCHEMA = {
         "coulomb": (_per_joint(NONNEGATIVE, "N m"), False),
         "torque_limit": (_torque_limit, False),
     },
+    "mujoco": {
+        "armature": (_per_joint(NONNEGATIVE, "kg m^2"), False),
+        "damping": (_per_joint(NONNEGATIVE, "N m s/rad"), False),
+        "frictionloss": (_per_joint(NONNEGATIVE, "N m"), False),
+        "limits": (lambda name, value: flag(name, value, RobotFileError), False),
+    },
     "eq28": {
         "a_hat": (_numbers(8), True),
     },
@@ -117,10 +129,12 @@ class RobotFile:
     name: str
     description: str
     urdf: Path | None = None
+    mjcf: Path | None = None
     example_robot_data: str | None = None
     package_dirs: tuple[Path, ...] = ()
     home: tuple[float, ...] | None = None
     scenario: dict = field(default_factory=dict)
+    mujoco: dict = field(default_factory=dict)
     eq28: dict = field(default_factory=dict)
 
 
@@ -153,10 +167,10 @@ def read_robot_file(path: str | Path) -> RobotFile:
     table = read_toml(path, data, RobotFileError)
     _check_table(path, table, _SCHEMA, "")
     model = table["model"]
-    sources = [key for key in ("urdf", "example_robot_data") if key in model]
+    sources = [key for key in ("urdf", "mjcf", "example_robot_data") if key in model]
     if len(sources) != 1:
         raise RobotFileError(
-            f"{path}: table 'model' must have exactly one of 'urdf', 'example_robot_data', "
+            f"{path}: table 'model' must have exactly one of 'urdf', 'mjcf', 'example_robot_data', "
             f"got {sources or 'neither'}"
         )
     if not _NAME.fullmatch(table["name"]) or table["name"] in (".", ".."):
@@ -175,9 +189,11 @@ def read_robot_file(path: str | Path) -> RobotFile:
         name=table["name"],
         description=table["description"],
         urdf=relative("model.urdf", model["urdf"]) if "urdf" in model else None,
+        mjcf=relative("model.mjcf", model["mjcf"]) if "mjcf" in model else None,
         example_robot_data=model.get("example_robot_data"),
         package_dirs=tuple(relative("model.package_dirs", p) for p in model.get("package_dirs", [])),
         home=tuple(float(x) for x in home) if home is not None else None,
         scenario=dict(table.get("scenario", {})),
+        mujoco=dict(table.get("mujoco", {})),
         eq28={key: value for key, value in table.get("eq28", {}).items()},
     )

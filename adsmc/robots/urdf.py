@@ -232,7 +232,7 @@ def check_mass_matrix(robot: RobotDynamics) -> None:
     """Refuse models whose mass matrix is singular: a joint that moves no inertia."""
     M = robot.mass_matrix(robot.neutral())
     if not np.isfinite(M).all():
-        raise ModelError(f"{robot.urdf_path}: the mass matrix at the neutral configuration is not finite "
+        raise ModelError(f"{robot.urdf_path or robot.mjcf_path}: the mass matrix at the neutral configuration is not finite "
                          "(masses or inertias beyond what floating point holds)")
     scale = max(float(np.max(np.abs(np.diag(M)))), 1e-300)
     if np.min(np.linalg.eigvalsh(M)) > 1e-12 * scale:
@@ -244,6 +244,6 @@ def check_mass_matrix(robot: RobotDynamics) -> None:
         "its joints' inertias are linearly dependent"
     )
     raise ModelError(
-        f"{robot.urdf_path}: the mass matrix is singular at the neutral configuration: {detail} "
+        f"{robot.urdf_path or robot.mjcf_path}: the mass matrix is singular at the neutral configuration: {detail} "
         f"(give every link a positive mass and inertia)"
     )

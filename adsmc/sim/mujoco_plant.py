@@ -1,15 +1,15 @@
 """MuJoCo as the plant: an independent physics engine steps the same robot the
-controllers' model came from (its URDF), under the torque the actuators apply.
+controllers' model came from (its URDF or MJCF), under the torque the actuators apply.
 
-MuJoCo reads the URDF itself, with ``<mujoco><compiler discardvisual="true"
-fusestatic="false" angle="radian"/></mujoco>`` added (static bodies kept, so tool frames
-stay; angles in radians) and the visual and collision geometry dropped: the dynamics
-need none, and MuJoCo cannot resolve ``package://`` meshes. What MuJoCo adds that the
-URDF does not say is the plant's, not the controllers' model's, and off unless asked for:
-``armature`` [kg·m²], joint ``damping`` [N·m·s/rad] and ``frictionloss`` [N·m], and the
-URDF's position limits as constraints (``limits``). The URDF's own damping and friction
-(which MuJoCo would import) are left to the scenario's ``friction``, as for the Pinocchio
-plant, so they are not applied twice.
+MuJoCo reads the robot's file itself (:func:`adsmc.robots.mujoco_bridge.mujoco_model`:
+geometry dropped from a URDF, contacts off). What MuJoCo adds that the model does not
+know is the plant's, not the controllers', and off unless asked for (arguments, or the
+robot file's ``[mujoco]`` table): ``armature`` [kg·m²] added to the model's own, joint
+``damping`` [N·m·s/rad] and ``frictionloss`` [N·m], and the position limits as
+constraints (``limits``). The file's own damping and friction (which MuJoCo would
+import) are left to the scenario's ``friction``, as for the Pinocchio plant, so they are
+not applied twice. A robot whose inertias were changed in code (a payload) has them
+copied into MuJoCo's bodies; any other difference between the engines is refused.
 
 Torques go in through ``qfrc_applied`` (the scenario clips them to its actuator limits
 first), with the scenario's friction torque and the matched disturbance d2 as M(q) d2,
@@ -19,59 +19,20 @@ both held over the control period like the torque. A mismatched disturbance d1 (
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ElementTree
-
 import numpy as np
 
 from ..checks import NONNEGATIVE, POSITIVE, choice, flag, instance, number, per_joint
 from ..dynamics.robot import RobotDynamics
-from ..errors import InputError, MissingDependencyError, ModelError
+from ..errors import InputError
+from ..robots.mujoco_bridge import SAME_DYNAMICS, Layout, copy_inertias, dynamics_difference, import_mujoco, mujoco_model
 from .plants import MAX_SUBSTEPS, Plant
 
-__all__ = ["INTEGRATORS", "MuJoCoPlant", "mujoco_model"]
+__all__ = ["INTEGRATORS", "MuJoCoPlant"]
 
 #: the integrators offered, by MuJoCo's names
 INTEGRATORS = ("Euler", "implicitfast", "RK4")
-
-
-def _mujoco():
-    try:
-        import mujoco
-    except ImportError:
-        raise MissingDependencyError("MuJoCoPlant needs MuJoCo: pip install 'adsmc[mujoco]'") from None
-    return mujoco
-
-
-def mujoco_model(robot: RobotDynamics):
-    """MuJoCo's model of ``robot``'s URDF for dynamics (module doc).
-
-    Returns
-    -------
-    mujoco.MjModel
-
-    Raises
-    ------
-    InputError
-        ``robot`` has no URDF (e.g. the closed-form eq. (28): no body to simulate).
-    ModelError
-        MuJoCo cannot compile it (its message, on one line).
-    """
-    mujoco = _mujoco()
-    instance("robot", robot, RobotDynamics, "an adsmc RobotDynamics (a robot loaded from a URDF)")
-    if robot.urdf_path is None:
-        raise InputError(f"robot {robot.name!r} has no URDF for MuJoCo to load")
-    root = ElementTree.parse(robot.urdf_path).getroot()
-    for link in root.findall("link"):
-        for element in link.findall("visual") + link.findall("collision"):
-            link.remove(element)
-    for old in root.findall("mujoco"):
-        root.remove(old)
-    extension = ElementTree.SubElement(root, "mujoco")
-    ElementTree.SubElement(extension, "compiler", discardvisual="true", fusestatic="false", angle="radian")
-    try:
-        return mujoco.MjModel.from_xml_string(ElementTree.tostring(root, encoding="unicode"))
-    except ValueError as error:
-        raise ModelError(f"{robot.urdf_path}: MuJoCo cannot load it: {' '.join(str(error).split())}") from None
+#: what the plant adds to the model, and its unit; robot files set them in ``[mujoco]``
+EXTRAS = {"armature": "kg m^2", "damping": "N m s/rad", "frictionloss": "N m"}
 
 
 class MuJoCoPlant(Plant):
@@ -80,17 +41,19 @@ class MuJoCoPlant(Plant):
     Parameters
     ----------
     robot : RobotDynamics
-        The robot as Pinocchio loaded it from its URDF; it names the joints and the
-        configuration space of the run.
+        The robot as Pinocchio loaded it from its URDF or MJCF; it names the joints and
+        the configuration space of the run.
     integrator : {"RK4", "Euler", "implicitfast"}
         MuJoCo's integrator.
     timestep : number, optional
         MuJoCo's step [s]; it must divide the control period. Default: one step per
         control period.
-    armature, damping, frictionloss : number or one per joint
-        What the plant has beyond the URDF [kg·m², N·m·s/rad, N·m], >= 0 (default 0).
-    limits : bool
-        Enforce the URDF's position limits as MuJoCo constraints.
+    armature, damping, frictionloss : number or one per joint, optional
+        What the plant has beyond the model [kg·m², N·m·s/rad, N·m], >= 0. Default: the
+        robot file's ``[mujoco]`` table, else 0.
+    limits : bool, optional
+        Enforce the position limits as MuJoCo constraints. Default: the robot file's
+        ``[mujoco] limits``, else False.
 
     Raises
     ------
@@ -100,9 +63,10 @@ class MuJoCoPlant(Plant):
         A bad argument; ModelError if MuJoCo cannot load the robot.
     """
 
-    def __init__(self, robot: RobotDynamics, integrator: str = "RK4", timestep: float | None = None, armature=0.0,
-                 damping=0.0, frictionloss=0.0, limits: bool = False):
-        mujoco = _mujoco()
+    def __init__(self, robot: RobotDynamics, integrator: str = "RK4", timestep: float | None = None, armature=None,
+                 damping=None, frictionloss=None, limits: bool | None = None):
+        mujoco = import_mujoco("MuJoCoPlant")
+        instance("robot", robot, RobotDynamics, "an adsmc RobotDynamics (a robot loaded from a URDF or MJCF)")
         self.dynamics = robot
         self.model = model = mujoco_model(robot)
         self.integrator = choice("integrator", integrator, INTEGRATORS)
@@ -112,90 +76,38 @@ class MuJoCoPlant(Plant):
         self._advance = {"Euler": mujoco.mj_Euler, "implicitfast": mujoco.mj_implicit,
                          "RK4": lambda m, d: mujoco.mj_RungeKutta(m, d, 4)}[integrator]
         self._forward, self._step = mujoco.mj_forward, mujoco.mj_step
-        self._q_address, self._v_address, self._circle = self._layout(mujoco, robot, model)
-        nv = robot.nv
-        model.dof_armature[self._v_address] = per_joint("armature", armature, nv, NONNEGATIVE, "kg m^2")
-        model.dof_damping[self._v_address] = per_joint("damping", damping, nv, NONNEGATIVE, "N m s/rad")
-        model.dof_frictionloss[self._v_address] = per_joint("frictionloss", frictionloss, nv, NONNEGATIVE, "N m")
-        limits = flag("limits", limits)
-        if not limits:
+        self.layout = layout = Layout(robot, model)
+        self._check_same_dynamics()
+        defaults = getattr(robot, "mujoco", {})
+        given = {"armature": armature, "damping": damping, "frictionloss": frictionloss}
+        extras = {name: per_joint(name, defaults.get(name, 0.0) if value is None else value, robot.nv, NONNEGATIVE,
+                                  EXTRAS[name]) for name, value in given.items()}
+        model.dof_armature[layout.v_address] += extras["armature"]
+        model.dof_damping[layout.v_address] = extras["damping"]
+        model.dof_frictionloss[layout.v_address] = extras["frictionloss"]
+        self.limits = flag("limits", defaults.get("limits", False) if limits is None else limits)
+        if not self.limits:
             model.jnt_limited[:] = 0
-        # nothing beyond the URDF: MuJoCo's dynamics are the model's (M and bias forces agree to 1e-12)
-        self._as_urdf = not limits and not (model.dof_armature.any() or model.dof_damping.any() or
-                                            model.dof_frictionloss.any())
+        self.extras = {name: value for name, value in extras.items() if value.any()}
+        # nothing beyond the model: MuJoCo's dynamics are the model's (M and bias forces agree to 1e-9)
+        self._as_model = not self.limits and not self.extras
         self.data, self._probe = mujoco.MjData(model), mujoco.MjData(model)
-        # MuJoCo's order is Pinocchio's for most robots: then states are copied whole
-        self._same_order = not self._circle and np.array_equal(self._q_address, np.arange(robot.nq)) and np.array_equal(
-            self._v_address, np.arange(robot.nv))
         self._h = None
-        self._check_same_dynamics(mujoco)
 
-    @staticmethod
-    def _layout(mujoco, robot, model):
-        """Where each of Pinocchio's coordinates and velocities is in MuJoCo's qpos and
-        qvel (joints matched by name), and Pinocchio's (cos, sin) pairs of continuous
-        joints, which MuJoCo holds as one angle."""
-        q_address, v_address, circle = np.empty(robot.nq, dtype=int), np.empty(robot.nv, dtype=int), []
-        for index in range(1, robot.model.njoints):
-            joint, name = robot.model.joints[index], robot.model.names[index]
-            found = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            if found < 0 or joint.nv != 1:
-                raise ModelError(f"MuJoCo's model of {robot.name!r} has no joint {name!r} with one degree of freedom")
-            v_address[joint.idx_v] = model.jnt_dofadr[found]
-            if joint.nq == 2:  # continuous: Pinocchio's (cos, sin), MuJoCo's angle
-                circle.append((joint.idx_q, model.jnt_qposadr[found]))
-                q_address[joint.idx_q: joint.idx_q + 2] = -1
-            else:
-                q_address[joint.idx_q] = model.jnt_qposadr[found]
-        if model.nv != robot.nv:
-            raise ModelError(f"MuJoCo's model of {robot.name!r} has {model.nv} degrees of freedom, Pinocchio's {robot.nv}")
-        return q_address, v_address, circle
-
-    def _check_same_dynamics(self, mujoco) -> None:
-        """Refuse a robot whose Pinocchio model is not its URDF's (a payload or scaled
-        inertials added in code): MuJoCo reads the URDF and would step another robot.
-        M and the bias forces are compared at three random states."""
-        robot, model, probe = self.dynamics, self.model, self._probe
-        armature = model.dof_armature.copy()
-        model.dof_armature[:] = 0.0
-        rng, worst = np.random.default_rng(0), 0.0
-        for _ in range(3):
-            q = robot.integrate(robot.neutral(), rng.uniform(-1.0, 1.0, robot.nv))
-            v = rng.uniform(-1.0, 1.0, robot.nv)
-            self._put(probe, q, v)
-            mujoco.mj_forward(model, probe)
-            full = np.zeros((model.nv, model.nv))
-            mujoco.mj_fullM(model, probe, full)
-            M, bias = full[np.ix_(self._v_address, self._v_address)], probe.qfrc_bias[self._v_address]
-            M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
-            worst = max(worst, np.abs(M - M_pin).max() / np.abs(M_pin).max(),
-                        np.abs(bias - bias_pin).max() / max(1.0, np.abs(bias_pin).max()))
-        model.dof_armature[:] = armature
-        if worst > 1e-9:
-            raise InputError(f"MuJoCoPlant steps {robot.name!r}'s URDF ({robot.urdf_path}), whose dynamics are not this "
-                             f"robot's (relative difference {worst:.2g}: a payload or inertials changed in code?); "
-                             "write the change into a URDF")
-
-    # -- state in Pinocchio's coordinates -------------------------------------------------
-    def _put(self, data, q, v) -> None:
-        if self._same_order:
-            data.qpos[:], data.qvel[:] = q, v
+    def _check_same_dynamics(self) -> None:
+        """MuJoCo's M and bias forces must be the robot's: a robot whose inertias were
+        changed in code has them copied into MuJoCo's bodies; any other difference is
+        refused."""
+        robot, model, layout = self.dynamics, self.model, self.layout
+        if dynamics_difference(robot, model, layout) <= SAME_DYNAMICS:
             return
-        plain = self._q_address >= 0
-        data.qpos[self._q_address[plain]] = q[plain]
-        for i, address in self._circle:
-            data.qpos[address] = np.arctan2(q[i + 1], q[i])
-        data.qvel[self._v_address] = v
-
-    def _get(self, data) -> tuple[np.ndarray, np.ndarray]:
-        if self._same_order:
-            return data.qpos.copy(), data.qvel.copy()
-        q = np.empty(self.dynamics.nq)
-        plain = self._q_address >= 0
-        q[plain] = data.qpos[self._q_address[plain]]
-        for i, address in self._circle:
-            q[i], q[i + 1] = np.cos(data.qpos[address]), np.sin(data.qpos[address])
-        return q, data.qvel[self._v_address].copy()
+        copy_inertias(robot, model, layout)
+        worst = dynamics_difference(robot, model, layout)
+        if worst > SAME_DYNAMICS:
+            source = robot.mjcf_path or robot.urdf_path
+            raise InputError(f"MuJoCoPlant steps {robot.name!r}'s file ({source}), whose dynamics are not this robot's "
+                             f"even with its inertias copied (relative difference {worst:.2g}); write the change into "
+                             "the file")
 
     def _force(self, t, q, v, tau) -> np.ndarray:
         """The generalised force held over a period: tau, friction, M(q) d2."""
@@ -206,13 +118,10 @@ class MuJoCoPlant(Plant):
         return force if d2 is None else force + self.dynamics.mass_matrix(q) @ d2
 
     def _set_force(self, data, t, q, v, tau) -> None:
-        if self._same_order:
+        if self.layout.same_order:
             data.qfrc_applied[:] = self._force(t, q, v, tau)
         else:
-            data.qfrc_applied[self._v_address] = self._force(t, q, v, tau)
-
-    def _acceleration_of(self, data) -> np.ndarray:
-        return data.qacc.copy() if self._same_order else data.qacc[self._v_address].copy()
+            data.qfrc_applied[self.layout.v_address] = self._force(t, q, v, tau)
 
     # -- Plant --------------------------------------------------------------------------
     def start(self, q0, v0, disturbance, friction) -> None:
@@ -222,17 +131,17 @@ class MuJoCoPlant(Plant):
         super().start(q0, v0, disturbance, friction)
         self._plain = friction is None and disturbance.d2 is None
         self.data.qfrc_applied[:] = 0.0
-        self._put(self.data, self.q, self.v)
+        self.layout.put(self.data, self.q, self.v)
 
     def acceleration_at(self, t, q, v, tau) -> np.ndarray:
         probe = self._probe
-        self._put(probe, q, v)
+        self.layout.put(probe, q, v)
         self._set_force(probe, t, q, v, tau)
         self._forward(self.model, probe)
-        return self._acceleration_of(probe)
+        return self.layout.tangent(probe.qacc)
 
     def _steps(self, model) -> bool:
-        return model is self.dynamics and self._as_urdf  # MuJoCo's forward dynamics equal Pinocchio's to 1e-12
+        return model is self.dynamics and self._as_model  # MuJoCo's forward dynamics are Pinocchio's
 
     def step(self, t, tau, dt) -> np.ndarray:
         if dt != self._h:
@@ -241,11 +150,11 @@ class MuJoCoPlant(Plant):
         model, data = self.model, self.data
         self._set_force(data, t, self.q, self.v, tau)
         self._forward(model, data)
-        first = self._acceleration_of(data)
+        first = self.layout.tangent(data.qacc)
         self._advance(model, data)
         for _ in range(self._substeps - 1):
             self._step(model, data)
-        self.q, self.v = self._get(data)
+        self.q, self.v = self.layout.get(data)
         return first
 
     def _check_timestep(self, dt: float) -> int:

@@ -32,7 +32,7 @@ __all__ = ["Frames", "RobotScene", "Recorder", "check_flags", "frames_of", "mesh
 
 
 def visual_model(robot: RobotDynamics) -> pin.GeometryModel:
-    """The visual geometry of ``robot``'s URDF, its meshes resolved through its
+    """The visual geometry of ``robot``'s URDF or MJCF, its meshes resolved through its
     ``package_dirs``.
 
     Raises
@@ -43,10 +43,14 @@ def visual_model(robot: RobotDynamics) -> pin.GeometryModel:
     packages = [str(p) for p in robot.package_dirs]
     try:
         with native_stderr() as loader:
-            model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL, package_dirs=packages)
+            if robot.mjcf_path is not None:
+                model = pin.buildGeomFromMJCF(robot.model, str(robot.mjcf_path), pin.GeometryType.VISUAL)
+            else:
+                model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
+                                              package_dirs=packages)
     except (ValueError, RuntimeError) as error:  # a mesh that cannot be found or read
         said = f" (the mesh loader: {loader.condensed()})" if loader.lines else ""
-        raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path}): "
+        raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path or robot.mjcf_path}): "
                          f"{native_message(str(error))}{said}") from None
     loader.show()
     return model
@@ -133,8 +137,8 @@ class Frames:
 def frames_of(robot: RobotDynamics, result, fps: float = 30.0) -> Frames:
     """The run ``result`` of ``robot``, one sample per display frame (the nearest recorded one)."""
     instance("robot", robot, RobotDynamics, "an adsmc RobotDynamics (adsmc.load_robot)")
-    if robot.urdf_path is None:
-        raise InputError(f"robot {robot.name!r} has no URDF, so no geometry to show")
+    if robot.urdf_path is None and robot.mjcf_path is None:
+        raise InputError(f"robot {robot.name!r} has no URDF or MJCF, so no geometry to show")
     for name in ("t", "q", "q_d"):
         if not isinstance(getattr(result, name, None), np.ndarray):
             raise InputError(f"result must be an adsmc Result (adsmc.simulate), got {type(result).__name__}")

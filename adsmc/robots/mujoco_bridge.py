@@ -1,0 +1,199 @@
+"""Between a robot loaded by Pinocchio and MuJoCo's model of the same file: MuJoCo's
+model of it, where each of Pinocchio's coordinates sits in MuJoCo's state, and how far
+apart the two engines' mass matrices and bias forces are.
+
+MuJoCo reads the robot's own file. A URDF gets ``<mujoco><compiler discardvisual="true"
+fusestatic="false" angle="radian"/></mujoco>`` (static bodies kept, so tool frames stay;
+angles in radians) and loses its visual and collision geometry: the dynamics need none,
+and MuJoCo cannot resolve ``package://`` meshes. An MJCF is MuJoCo's own format and is
+read as it is. Contacts are off in both: Pinocchio's rigid-body dynamics have none.
+
+MuJoCo is an optional dependency (``pip install 'adsmc[mujoco]'``), imported only here.
+Its warnings (of the compiler, of a step) become Python ``RuntimeWarning``s instead of
+lines on stdout and a ``MUJOCO_LOG.TXT`` written into the working folder.
+"""
+
+from __future__ import annotations
+
+import warnings
+import xml.etree.ElementTree as ElementTree
+
+import numpy as np
+
+from ..errors import InputError, MissingDependencyError, ModelError
+
+__all__ = ["Layout", "copy_inertias", "dynamics_difference", "import_mujoco", "mujoco_model"]
+
+#: the largest relative difference of M and bias forces at which two models are the same robot
+SAME_DYNAMICS = 1e-9
+
+
+def import_mujoco(needed_by: str):
+    """The ``mujoco`` module, or a MissingDependencyError that names ``needed_by`` and the
+    install command."""
+    try:
+        import mujoco
+    except ImportError:
+        raise MissingDependencyError(f"{needed_by} needs MuJoCo: pip install 'adsmc[mujoco]'") from None
+    if mujoco.get_mju_user_warning() is None:  # a handler the user installed is kept
+        mujoco.set_mju_user_warning(_warn)
+    return mujoco
+
+
+def _warn(message: str) -> None:
+    warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
+
+
+def mujoco_model(robot):
+    """MuJoCo's model of ``robot``'s URDF or MJCF, for dynamics (module doc).
+
+    Returns
+    -------
+    mujoco.MjModel
+
+    Raises
+    ------
+    InputError
+        ``robot`` has no model file (e.g. the closed-form eq. (28): no body to simulate).
+    ModelError
+        MuJoCo cannot compile it (its message, on one line).
+    """
+    mujoco = import_mujoco("MuJoCo's model of a robot")
+    mjcf, urdf = getattr(robot, "mjcf_path", None), getattr(robot, "urdf_path", None)
+    if mjcf is None and urdf is None:
+        raise InputError(f"robot {getattr(robot, 'name', robot)!r} has no URDF or MJCF for MuJoCo to load (a model "
+                         "built in code, such as eq. (28), has no body to simulate)")
+    try:
+        if mjcf is not None:
+            model = mujoco.MjModel.from_xml_path(str(mjcf))
+        else:
+            model = mujoco.MjModel.from_xml_string(_urdf_for_dynamics(urdf))
+    except ValueError as error:
+        raise ModelError(f"{mjcf or urdf}: MuJoCo cannot load it: {' '.join(str(error).split())}") from None
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    return model
+
+
+def _urdf_for_dynamics(urdf) -> str:
+    root = ElementTree.parse(urdf).getroot()
+    for link in root.findall("link"):
+        for element in link.findall("visual") + link.findall("collision"):
+            link.remove(element)
+    for old in root.findall("mujoco"):
+        root.remove(old)
+    extension = ElementTree.SubElement(root, "mujoco")
+    ElementTree.SubElement(extension, "compiler", discardvisual="true", fusestatic="false", angle="radian")
+    return ElementTree.tostring(root, encoding="unicode")
+
+
+class Layout:
+    """Where each of Pinocchio's coordinates and velocities of ``robot`` is in the qpos
+    and qvel of MuJoCo's ``model`` (joints matched by name), and Pinocchio's (cos, sin)
+    pairs of continuous joints, which MuJoCo holds as one angle.
+
+    Raises
+    ------
+    ModelError
+        A joint of ``robot`` is not in ``model`` with one degree of freedom, or the two
+        have different numbers of degrees of freedom.
+    """
+
+    def __init__(self, robot, model):
+        mujoco = import_mujoco("Layout")
+        self.nq, self.nv = robot.nq, robot.nv
+        q_address, v_address, circle = np.empty(robot.nq, dtype=int), np.empty(robot.nv, dtype=int), []
+        for index in range(1, robot.model.njoints):
+            joint, name = robot.model.joints[index], robot.model.names[index]
+            found = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if found < 0 or joint.nv != 1:
+                raise ModelError(f"MuJoCo's model of {robot.name!r} has no joint {name!r} with one degree of freedom")
+            v_address[joint.idx_v] = model.jnt_dofadr[found]
+            if joint.nq == 2:  # continuous: Pinocchio's (cos, sin), MuJoCo's angle
+                circle.append((joint.idx_q, model.jnt_qposadr[found]))
+                q_address[joint.idx_q: joint.idx_q + 2] = -1
+            else:
+                q_address[joint.idx_q] = model.jnt_qposadr[found]
+        if model.nv != robot.nv:
+            raise ModelError(f"MuJoCo's model of {robot.name!r} has {model.nv} degrees of freedom, Pinocchio's {robot.nv}")
+        self.q_address, self.v_address, self.circle = q_address, v_address, circle
+        self._plain = q_address >= 0
+        #: MuJoCo's order is Pinocchio's (most robots): states are then copied whole
+        self.same_order = (not circle and np.array_equal(q_address, np.arange(robot.nq))
+                           and np.array_equal(v_address, np.arange(robot.nv)))
+
+    def put(self, data, q, v) -> None:
+        """Set MuJoCo's ``data`` to Pinocchio's state (q, v)."""
+        if self.same_order:
+            data.qpos[:], data.qvel[:] = q, v
+            return
+        data.qpos[self.q_address[self._plain]] = q[self._plain]
+        for i, address in self.circle:
+            data.qpos[address] = np.arctan2(q[i + 1], q[i])
+        data.qvel[self.v_address] = v
+
+    def get(self, data) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio's state (q, v) of MuJoCo's ``data``, as new arrays."""
+        if self.same_order:
+            return data.qpos.copy(), data.qvel.copy()
+        q = np.empty(self.nq)
+        q[self._plain] = data.qpos[self.q_address[self._plain]]
+        for i, address in self.circle:
+            q[i], q[i + 1] = np.cos(data.qpos[address]), np.sin(data.qpos[address])
+        return q, data.qvel[self.v_address].copy()
+
+    def tangent(self, values) -> np.ndarray:
+        """MuJoCo's per-dof ``values`` (qacc, qfrc_*) in Pinocchio's velocity order."""
+        return values.copy() if self.same_order else values[self.v_address].copy()
+
+
+def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int = 0) -> float:
+    """The largest relative difference between ``robot``'s M(q) and bias forces n(q, v)
+    (Pinocchio) and MuJoCo's (``model``: ``mj_fullM``, ``qfrc_bias``) at ``states``
+    random states (q within the limits, |v| <= 1 rad/s); M relative to its largest
+    entry, n to max(1, its largest entry)."""
+    mujoco = import_mujoco("dynamics_difference")
+    data, rng, worst = mujoco.MjData(model), np.random.default_rng(seed), 0.0
+    full = np.zeros((model.nv, model.nv))
+    for _ in range(states):
+        q, v = robot.random_configuration(rng), rng.uniform(-1.0, 1.0, robot.nv)
+        layout.put(data, q, v)
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, full)
+        M, bias = full[np.ix_(layout.v_address, layout.v_address)], data.qfrc_bias[layout.v_address]
+        M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
+        worst = max(worst, np.abs(M - M_pin).max() / np.abs(M_pin).max(),
+                    np.abs(bias - bias_pin).max() / max(1.0, np.abs(bias_pin).max()))
+    return float(worst)
+
+
+def copy_inertias(robot, model, layout: Layout) -> None:
+    """Give MuJoCo's ``model`` the inertias of ``robot``'s Pinocchio model, for a robot
+    whose inertias were changed in code (a payload, scaled inertials): each moving body
+    gets the mass, centre of mass and inertia Pinocchio lumps on its joint, and the static
+    bodies welded to it none (Pinocchio has lumped them in).
+
+    Raises
+    ------
+    ModelError
+        A body moves on more than one joint, or a joint is offset in its body, where
+        Pinocchio's joint frame need not be MuJoCo's body frame.
+    """
+    mujoco = import_mujoco("copy_inertias")
+    for index in range(1, robot.model.njoints):
+        name = robot.model.names[index]
+        joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        body = model.jnt_bodyid[joint]
+        if model.body_jntnum[body] != 1 or np.abs(model.jnt_pos[joint]).max() > 0.0:
+            raise ModelError(f"cannot give MuJoCo the inertias of {robot.name!r} changed in code: joint {name!r} "
+                             "shares its body or sits off its origin")
+        inertia = robot.model.inertias[index]
+        moments, axes = np.linalg.eigh(np.asarray(inertia.inertia))
+        if np.linalg.det(axes) < 0:
+            axes[:, 0] = -axes[:, 0]
+        quaternion = np.empty(4)
+        mujoco.mju_mat2Quat(quaternion, np.ascontiguousarray(axes).ravel())
+        model.body_mass[body], model.body_ipos[body] = inertia.mass, inertia.lever
+        model.body_inertia[body], model.body_iquat[body] = np.maximum(moments, 0.0), quaternion
+        welded = (model.body_weldid == body) & (np.arange(model.nbody) != body)
+        model.body_mass[welded], model.body_inertia[welded] = 0.0, 0.0
+    mujoco.mj_setConst(model, mujoco.MjData(model))

@@ -1,0 +1,238 @@
+"""MJCF robots: load_robot reads MuJoCo's format through Pinocchio's MJCF parser, checked
+against MuJoCo's own reading; what the project cannot represent is refused by name; a
+URDF saved as MJCF by MuJoCo loads back with the URDF's dynamics."""
+
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import adsmc
+from adsmc.robots.mjcf import CHECKED_STATES
+from adsmc.robots.mujoco_bridge import Layout, dynamics_difference, mujoco_model
+
+from conftest import run_cli
+
+mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the extra 'mujoco', part of the test extra")
+
+ARM = """
+<mujoco model="two">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="a" pos="0 0 0.1">
+      <joint name="j1" axis="0 0 1" range="-2 2" armature="0.05" damping="0.5" actuatorfrcrange="-7 7"/>
+      <inertial pos="0.2 0 0" mass="1.5" diaginertia="0.002 0.02 0.02"/>
+      {extra}
+      <body name="b" pos="0.4 0 0">
+        <joint name="j2" axis="0 1 0"/>
+        <inertial pos="0.15 0 0" mass="1.0" diaginertia="0.001 0.01 0.01"/>
+      </body>
+    </body>
+  </worldbody>
+  {after}
+</mujoco>
+"""
+J1 = '<joint name="j1" axis="0 0 1" range="-2 2" armature="0.05" damping="0.5" actuatorfrcrange="-7 7"/>'
+
+
+def write(tmp_path, text, name="arm.xml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def arm(tmp_path, extra="", after="", name="arm.xml"):
+    return write(tmp_path, ARM.format(extra=extra, after=after), name)
+
+
+def test_the_bundled_mjcf_arm_is_read_as_mujoco_reads_it():
+    robot = adsmc.load_robot("mjcf_arm")
+    assert robot.joint_names == ("base_yaw", "shoulder", "elbow", "tool_slide")
+    assert robot.mjcf_path.name == "mjcf_arm.xml" and robot.urdf_path is None
+    assert np.array_equal(robot.model.armature, [0.05, 0.04, 0.02, 0.1])
+    assert np.array_equal(robot.damping, [0.4, 0.3, 0.2, 2.0])
+    assert np.array_equal(robot.effort_limit, [60.0, 80.0, 40.0, 30.0])
+    assert np.array_equal(robot.lower_position_limit, [-3.1, -2.0, -2.4, -0.05])
+    model = mujoco_model(robot)
+    # armature in both: M(q) of the two engines, 1000 random states, relative to the largest entry
+    assert dynamics_difference(robot, model, Layout(robot, model), states=1000) < 1e-12
+    assert robot.mujoco == {"armature": [0.01, 0.01, 0.005, 0.02]}  # the robot file's [mujoco] table
+    assert adsmc.MuJoCoPlant(robot).extras["armature"].tolist() == [0.01, 0.01, 0.005, 0.02]
+    assert "tool" in [frame.name for frame in robot.model.frames]  # its site: the payload's frame
+
+
+@pytest.mark.parametrize("suffix", [".xml", ".mjcf", ".XML"])
+def test_an_mjcf_loads_by_path(tmp_path, suffix):
+    robot = adsmc.load_robot(arm(tmp_path, name="two" + suffix))
+    assert robot.name == "two" and robot.joint_names == ("j1", "j2") and robot.description == f"MJCF two{suffix}"
+    assert robot.effort_limit[0] == 7.0 and robot.effort_limit[1] == np.inf
+    assert robot.lower_position_limit[0] == -2.0 and robot.upper_position_limit[1] == np.inf
+
+
+def test_limits_and_gravity_are_mujocos_where_pinocchios_parser_reads_them_otherwise(tmp_path):
+    """Pinocchio 4.1 ignores <option gravity> and converts a slide joint's range as if it
+    were an angle under angle="degree"; MuJoCo's reading is taken, and then M and the
+    bias forces agree."""
+    path = write(tmp_path, """
+        <mujoco>
+          <compiler angle="degree"/>
+          <option gravity="0 0 -3"/>
+          <worldbody>
+            <body name="a"><joint name="turn" axis="0 0 1" range="-90 90"/>
+              <inertial pos="0.2 0 0" mass="1" diaginertia="0.01 0.02 0.03"/>
+              <body name="b"><joint name="push" type="slide" axis="0 0 1" range="-0.1 0.2"/>
+                <inertial pos="0 0 0" mass="0.5" diaginertia="0.01 0.01 0.01"/></body></body>
+          </worldbody>
+        </mujoco>""")
+    robot = adsmc.load_robot(path)
+    assert np.allclose(robot.lower_position_limit, [-np.pi / 2, -0.1]) and np.allclose(robot.upper_position_limit, [np.pi / 2, 0.2])
+    assert np.array_equal(robot.model.gravity.linear, [0.0, 0.0, -3.0])
+    assert np.allclose(robot.gravity(np.zeros(2)), [0.0, 1.5])  # the vertical slide carries 0.5 kg at 3 m/s^2
+
+
+def test_motor_actuators_give_the_effort_limit(tmp_path):
+    robot = adsmc.load_robot(arm(tmp_path, after='<actuator><motor joint="j2" gear="10" ctrlrange="-2 2"/>'
+                                                  '<position joint="j1" kp="5" forcerange="-3 3"/></actuator>'))
+    assert robot.effort_limit.tolist() == [7.0, 20.0]  # j1's actuatorfrcrange wins over its actuator's forcerange
+
+
+@pytest.mark.parametrize("xml, says", [
+    (ARM.replace(J1, '<freejoint name="float"/>'), "free joints (a floating base) ('float')"),
+    (ARM.replace('<joint name="j2" axis="0 1 0"/>', '<joint name="j2" type="ball"/>'), "ball joints ('j2')"),
+    (ARM.replace('<joint name="j2" axis="0 1 0"/>', '<joint name="j2" axis="0 1 0"/><joint name="j3" axis="1 0 0"/>'),
+     "bodies on several joints ('b')"),
+    (ARM.format(extra="", after='<tendon><fixed name="couple"><joint joint="j1" coef="1"/><joint joint="j2" coef="-1"/>'
+                                '</fixed></tendon>'), "tendons ('couple')"),
+    (ARM.format(extra="", after='<equality><joint name="lock" joint1="j1" joint2="j2"/></equality>'),
+     "equality constraints ('lock')"),
+    (ARM.replace('<joint name="j2" axis="0 1 0"/>', '<joint name="j2" axis="0 1 0" stiffness="10"/>'),
+     "joint springs (stiffness) ('j2')"),
+    (ARM.replace('<body name="b" pos="0.4 0 0">', '<body name="b" pos="0.4 0 0" gravcomp="1">'),
+     "gravity compensation (gravcomp) ('b')"),
+    (ARM.replace('<compiler angle="radian"/>', '<compiler angle="radian"/><option density="1.2"/>'),
+     "fluid forces (option density, viscosity or wind)"),
+    (ARM.replace('<joint name="j2" axis="0 1 0"/>', '<joint axis="0 1 0"/>'), "unnamed joints (#1 in body 'b')"),
+])
+def test_what_adsmc_cannot_represent_is_refused_by_name(tmp_path, xml, says):
+    path = write(tmp_path, xml.format(extra="", after="") if "{extra}" in xml else xml)
+    with pytest.raises(adsmc.ModelError) as caught:
+        adsmc.load_robot(path)
+    assert str(caught.value) == (f"{path.resolve()}: adsmc cannot represent {says} in a fixed-base rigid-body model; "
+                                 "remove them from the MJCF")
+
+
+def test_several_unsupported_constructs_are_named_together(tmp_path):
+    xml = ARM.replace('<joint name="j2" axis="0 1 0"/>', '<joint name="j2" type="ball"/>').replace(J1, '<freejoint name="float"/>')
+    with pytest.raises(adsmc.ModelError, match=r"free joints \(a floating base\) \('float'\); ball joints \('j2'\) in"):
+        adsmc.load_robot(write(tmp_path, xml.format(extra="", after="")))
+
+
+def test_an_mjcf_the_two_engines_read_differently_is_refused(tmp_path):
+    """MuJoCo scales every mass to settotalmass; Pinocchio's parser does not."""
+    path = write(tmp_path, ARM.format(extra="", after="").replace('<compiler angle="radian"/>',
+                                                                  '<compiler angle="radian" settotalmass="10"/>'))
+    with pytest.warns(RuntimeWarning, match="MuJoCo: compiler attribute 'settotalmass' is deprecated"):
+        with pytest.raises(adsmc.ModelError) as caught:
+            adsmc.load_robot(path)
+    assert str(caught.value).startswith(f"{path.resolve()}: Pinocchio's MJCF parser and MuJoCo read different dynamics "
+                                        "(largest relative difference of M(q) and bias forces ")
+    assert str(caught.value).endswith(", allowed 1e-09); adsmc refuses a model the two engines disagree on")
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and CHECKED_STATES >= 10
+
+
+@pytest.mark.parametrize("text, says", [
+    ("<mujoco><worldbody><body name='a'></mujoco>", "MuJoCo cannot load it: XML parse error 14"),
+    ("<mujoco><worldbody><body name='a'><inertial mass='1' pos='0 0 0' diaginertia='1 1 1'/></body></worldbody></mujoco>",
+     "the MJCF has no movable joint"),
+    ("<robot name='r'/>", "not an MJCF: its root element is <robot>, not <mujoco> (a URDF must end in .urdf)"),
+    ("<sdf version='1.6'/>", "not an MJCF: its root element is <sdf>, not <mujoco>"),
+    ("", "MuJoCo cannot load it:"),
+    ("<mujoco><worldbody><frame pos='0 0 1'><body name='a'><joint name='j'/><inertial mass='1' pos='0 0 0' "
+     "diaginertia='1 1 1'/></body></frame></worldbody></mujoco>", "Pinocchio could not build the model: No such node (body)"),
+])
+def test_a_broken_mjcf_gets_one_line(tmp_path, text, says):
+    path = write(tmp_path, text)
+    with pytest.raises(adsmc.ModelError) as caught:
+        adsmc.load_robot(path)
+    assert str(caught.value).startswith(f"{path.resolve()}: ") and says in str(caught.value)
+    assert "\n" not in str(caught.value)
+
+
+def test_a_missing_or_odd_mjcf_path_is_refused(tmp_path):
+    with pytest.raises(adsmc.RobotNotFoundError, match=r"MJCF not found: .*nope\.xml"):
+        adsmc.load_robot(tmp_path / "nope.xml")
+    (tmp_path / "dir.xml").mkdir()
+    with pytest.raises(adsmc.ModelError, match=r"MJCF .*dir\.xml is a directory, not a regular file"):
+        adsmc.load_robot(tmp_path / "dir.xml")
+    result = run_cli("robots", tmp_path / "nope.xml")
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "MJCF not found" in result.stderr
+
+
+def test_without_mujoco_an_mjcf_says_how_to_install_it(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    with pytest.raises(adsmc.MissingDependencyError) as caught:
+        adsmc.load_robot(arm(tmp_path))
+    assert str(caught.value) == "loading an MJCF needs MuJoCo: pip install 'adsmc[mujoco]'"
+
+
+def angles(robot, q):
+    """q of ``robot`` with each continuous joint's (cos, sin) as its angle."""
+    out = []
+    for joint in robot.model.joints[1:]:
+        i = joint.idx_q
+        out.append(np.arctan2(q[i + 1], q[i]) if joint.nq == 2 else q[i])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["ur5", "paper_2dof", "tree"])
+def test_a_urdf_saved_as_mjcf_by_mujoco_loads_back_with_the_urdfs_dynamics(tmp_path, name, tree_robot):
+    """URDF -> MuJoCo -> mj_saveLastXML -> load_robot. MuJoCo writes 6 significant
+    digits, so M and the bias forces agree to 1e-5 relative, not to round-off."""
+    urdf_robot = tree_robot if name == "tree" else adsmc.load_robot(name)
+    model = mujoco_model(urdf_robot)
+    saved = tmp_path / f"{name}_saved.xml"
+    mujoco.mj_saveLastXML(str(saved), model)
+    robot = adsmc.load_robot(saved)
+    assert robot.joint_names == urdf_robot.joint_names and robot.nv == urdf_robot.nv
+    rng, worst = np.random.default_rng(3), 0.0
+    for _ in range(200):
+        q, v = urdf_robot.random_configuration(rng), rng.uniform(-2, 2, robot.nv)
+        q_saved = angles(urdf_robot, q)  # MuJoCo saves a continuous joint as a hinge without limits
+        M, M_saved = urdf_robot.mass_matrix(q), robot.mass_matrix(q_saved)
+        n, n_saved = urdf_robot.nonlinear_effects(q, v), robot.nonlinear_effects(q_saved, v)
+        worst = max(worst, np.abs(M - M_saved).max() / np.abs(M).max(), np.abs(n - n_saved).max() / max(1, np.abs(n).max()))
+    assert worst < 1e-5, worst
+
+
+def robot_file(tmp_path, body):
+    arm(tmp_path)
+    path = tmp_path / "two.toml"
+    path.write_text('name = "two"\ndescription = "d"\n[model]\nmjcf = "arm.xml"\n' + body)
+    return path
+
+
+def test_a_robot_file_names_an_mjcf_and_what_mujoco_adds(tmp_path):
+    robot = adsmc.load_robot(robot_file(tmp_path, "[mujoco]\narmature = 0.5\ndamping = [1.0, 2.0]\nlimits = true\n"))
+    assert robot.mjcf_path == (tmp_path / "arm.xml").resolve() and robot.robot_file == (tmp_path / "two.toml").resolve()
+    plant = adsmc.MuJoCoPlant(robot)
+    assert plant.limits and plant.extras["armature"].tolist() == [0.5, 0.5] and plant.extras["damping"].tolist() == [1.0, 2.0]
+    assert plant.model.dof_armature.tolist() == [0.55, 0.5]  # added to the MJCF's own
+    assert adsmc.MuJoCoPlant(robot, armature=0.0, damping=0.0, limits=False).extras == {}  # arguments win
+
+
+@pytest.mark.parametrize("body, says", [
+    ("[mujoco]\narmature = -1.0\n", "key 'mujoco.armature' must be"),
+    ("[mujoco]\nlimits = 1\n", "key 'mujoco.limits' must be True or False, got 1"),
+    ("[mujoco]\nstiffness = 1.0\n", "unknown key 'mujoco.stiffness' (expected one of: armature, damping, frictionloss, limits)"),
+    ("[mujoco]\ndamping = [1.0, 2.0, 3.0]\n", None),  # the length is checked against the robot by the plant
+])
+def test_a_bad_mujoco_table_is_refused(tmp_path, body, says):
+    path = robot_file(tmp_path, body)
+    if says is None:
+        with pytest.raises(adsmc.InputError, match=r"damping must be a number >= 0 \[N m s/rad\] or 2 of them \(one per joint\), got \[1.0, 2.0, 3.0\]"):
+            adsmc.MuJoCoPlant(adsmc.load_robot(path))
+        return
+    with pytest.raises(adsmc.RobotFileError) as caught:
+        adsmc.load_robot(path)
+    assert says in str(caught.value)
