@@ -28,6 +28,7 @@ from .errors import AdsmcError, InputError, StudyError
 from .interrupts import sigterm_as_exit
 from .io import check_file_name, check_outputs, json_ready, write_atomic
 from .robots import bundled_robots, load_robot, source_files
+from .sim.scenario import PLANTS
 from .studies.robot_scenario import robot_scenario, scenario_table
 
 __all__ = ["main"]
@@ -184,7 +185,8 @@ def _paper(args) -> int:
 
     if not args.no_figures:
         _figures_to_files()
-    run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html)
+    run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html,
+                    plant=args.plant)
     if args.json:
         print(f"wrote {args.json}")
     return 0
@@ -203,10 +205,11 @@ def _run(args) -> int:
     folder = Path(args.out) if args.out else None
     figures = {f"the figure of {name}": folder / f"{robot.name}_{name}.png" for name in names} if folder else {}
     check_outputs({**outputs, **figures}, inputs, folder)
-    scenario = robot_scenario(robot, args.duration)
+    scenario = robot_scenario(robot, args.duration).stepped_by(args.plant)
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
-    plant = scenario.description
-    print(f"{robot.name}: {rows[0][1].t[-1]:g} s; the plant has what the controllers' model does not: {plant}")
+    plant, engine = scenario.description, rows[0][1].info["plant"]
+    print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {_engine(engine)}; the plant has what the controllers' model does not: "
+          f"{plant}")
     print(scenario_table(rows))
     if folder:
         from .plots import save_figure
@@ -222,7 +225,8 @@ def _run(args) -> int:
             print(f"wrote {export_html(robot, result, pages[name])}")
     if args.json:
         document = json_ready(
-            {"robot": robot.name, "plant": plant, "runs": [{"controller": name, **result.metrics()} for name, result in rows]}
+            {"robot": robot.name, "plant": plant, "engine": engine,
+             "runs": [{"controller": name, **result.metrics()} for name, result in rows]}
         )
         write_atomic(args.json, json.dumps(document, indent=2) + "\n")
         print(f"wrote {args.json}")
@@ -233,6 +237,15 @@ def _run(args) -> int:
         print(f"playing the {name} run live")
         show(robot, result, loop=True, open_browser=args.open)
     return 0
+
+
+def _engine(described: dict) -> str:
+    """A plant's :meth:`~adsmc.sim.plants.Plant.describe` in words."""
+    if described["engine"] == "mujoco":
+        extras = [f"{name} {described[name]}" for name in ("armature", "damping", "frictionloss") if name in described]
+        extras += ["joint limits as constraints"] if described["limits"] else []
+        return f"MuJoCo {described['version']} ({described['integrator']}" + "".join(f", {x}" for x in extras) + ")"
+    return f"Pinocchio {described['version']} (RK4, {described['substeps']} step per period)"
 
 
 def _pages(given: str, names) -> dict:
@@ -249,8 +262,9 @@ def _sweep(args) -> int:
 
     _figures_to_files()
     if args.study:
-        if args.duration is not None or args.controllers is not None:
-            raise StudyError("--study sets the duration and the controllers; drop --duration and --controllers")
+        if args.duration is not None or args.controllers is not None or args.plant is not None:
+            raise StudyError("--study sets the duration, the controllers and the plant; drop --duration, --controllers "
+                             "and --plant")
         study = Study.from_file(args.study)
         if study.robot != args.robot:
             raise StudyError(f"the study file is for robot {study.robot!r}, the command names {args.robot!r}")
@@ -258,6 +272,8 @@ def _sweep(args) -> int:
         options = {"controllers": tuple((args.controllers or "adsmc,smc").split(","))}
         if args.duration is not None:
             options["duration"] = args.duration
+        if args.plant is not None:
+            options["plant"] = args.plant
         study = Study.default(args.robot, **options)
     outputs = sweep_outputs(args.out)
     check_outputs(outputs, [("--study", args.study)] if args.study else [])
@@ -266,7 +282,8 @@ def _sweep(args) -> int:
             result = sweep(study, args.samples, args.seed, out=args.out, executor=executor)
     else:
         result = sweep(study, args.samples, args.seed, out=args.out, workers=args.workers)
-    print(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, seed {args.seed}")
+    print(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, "
+          f"seed {args.seed}, plant stepped by {study.plant}")
     print(summary_table(result))
     written = [str(path) for label, path in outputs.items() if label != "its lock"]
     print(f"wrote {', '.join(written[:-1])} and {written[-1]}")
@@ -282,10 +299,13 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--duration", type=_seconds(), default=10.0, metavar="S", help="run length [s] (default 10)")
     paper.add_argument("--no-figures", action="store_true", help="skip the figures")
     paper.add_argument("--no-html", action="store_true", help="skip the offline HTML playback of each run")
+    paper.add_argument("--plant", choices=PLANTS, default="pinocchio",
+                       help="what steps the plant (default pinocchio; mujoco runs the URDF fixture only)")
     paper.set_defaults(run=_paper)
     run = commands.add_parser("run", help="run a robot's default scenario with each controller")
     run.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")
     run.add_argument("--controller", choices=(*CONTROLLERS, "all"), default="all")
+    run.add_argument("--plant", choices=PLANTS, default="pinocchio", help="what steps the plant (default pinocchio)")
     run.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default: the robot file's)")
     run.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write the metrics as JSON")
     run.add_argument("--out", type=_given("a folder"), metavar="DIR", help="write one figure per controller into DIR")
@@ -303,6 +323,7 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--controllers", type=_given("a list of controllers"), metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
     sweep.add_argument("--study", type=_given("a study file"), metavar="FILE", help="a study file (TOML) instead of the robot's default study")
     sweep.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default 10)")
+    sweep.add_argument("--plant", choices=PLANTS, help="what steps the plant (default pinocchio)")
     sweep.set_defaults(run=_sweep)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")

@@ -437,7 +437,14 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "/nonexistent-dir/study.toml"],
          "adsmc: error: study file not found: /nonexistent-dir/study.toml"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--duration", "1"],
-         "adsmc: error: --study sets the duration and the controllers; drop --duration and --controllers"),
+         "adsmc: error: --study sets the duration, the controllers and the plant; drop --duration, --controllers and --plant"),
+        (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--plant", "mujoco"],
+         "adsmc: error: --study sets the duration, the controllers and the plant; drop --duration, --controllers and --plant"),
+        (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--plant", "mujoco"],
+         "adsmc: error: study plant 'mujoco' needs a robot with a body; PaperTwoDof is eq. (28) in closed form: use its URDF "
+         "fixture paper_2dof"),
+        (["run", "ur5", "--plant", "bullet"], "adsmc: error: argument --plant: invalid choice: 'bullet'"),
+        (["paper", "--plant", "MuJoCo"], "adsmc: error: argument --plant: invalid choice: 'MuJoCo'"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected a bundled "
          "name (mjcf_arm, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         # empty strings were taken for a flag not given
@@ -465,7 +472,7 @@ def test_bad_command_lines_print_one_line_and_exit_2(args, message, tmp_path):
     assert result.returncode == 2
     assert result.stderr.startswith(message) and result.stderr.count("\n") == 1
     if not message.startswith(("adsmc: error: argument command", "adsmc: error: unrecognized", "adsmc: error: the following",
-                               "adsmc: error: argument --controller")):
+                               "adsmc: error: argument --controller", "adsmc: error: argument --plant")):
         assert result.stderr == message + "\n"
     assert "Traceback" not in result.stdout + result.stderr
 

@@ -2,6 +2,7 @@
 Pinocchio's for every robot it loads, and the closed loop on MuJoCo's RK4 follows the
 Pinocchio RK4 plant's trajectory."""
 
+import json
 import sys
 from pathlib import Path
 
@@ -13,7 +14,7 @@ import adsmc
 from adsmc.robots.mujoco_bridge import Layout, dynamics_difference, mujoco_model
 from adsmc.sim.mujoco_plant import MuJoCoPlant
 
-from conftest import TREE_URDF
+from conftest import TREE_URDF, run_cli
 
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the extra 'mujoco', part of the test extra")
 
@@ -111,9 +112,6 @@ def test_what_mujoco_cannot_simulate_is_refused(fixture_robot):
     with pytest.raises(adsmc.InputError, match="has no URDF or MJCF for MuJoCo to load"):
         MuJoCoPlant(adsmc.RobotDynamics(fixture_robot.model, name="built in code"))
     reference = adsmc.Sinusoid([0.0, 0.0], 0.1, 0.5)
-    with pytest.raises(adsmc.InputError, match="cannot apply a mismatched disturbance d1"):
-        adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 0.1, plant=MuJoCoPlant(fixture_robot),
-                       disturbance=adsmc.paper_disturbance(fixture_robot))
     with pytest.raises(adsmc.InputError, match="timestep must divide the control period dt = 0.001 s, got 0.0003 s"):
         adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), reference, 0.1,
                        plant=MuJoCoPlant(fixture_robot, timestep=3e-4))
@@ -156,3 +154,122 @@ def test_a_robot_changed_in_code_otherwise_is_refused_not_stepped_as_its_file(ur
         MuJoCoPlant(moon)
     assert str(caught.value).startswith("MuJoCoPlant steps 'ur5 on the moon''s file (")
     assert "whose dynamics are not this robot's even with its inertias copied (relative difference" in str(caught.value)
+
+
+def test_the_papers_disturbances_on_mujoco_follow_the_pinocchio_plant(fixture_robot):
+    """d1 (q' = v + d1) moves MuJoCo's configuration on by the trapezoidal rule after each
+    period, d2 is held over it (second order in dt, where the RK4 plant evaluates both at
+    each stage): on the paper's scenario on the fixture, ADSMC's run on MuJoCo ends within
+    1e-6 rad of the Pinocchio plant's; classic SMC, whose switching amplifies any
+    difference, within 1 % of its tracking error."""
+    scenario = adsmc.paper_scenario(fixture_robot, 3.0)
+    runs = {}
+    for name in ("adsmc", "smc"):
+        on_mujoco = scenario.replace(plant=MuJoCoPlant(fixture_robot)).run(scenario.controller(name))
+        runs[name] = on_pinocchio = scenario.run(scenario.controller(name))
+        deviation = np.abs(on_mujoco.q - on_pinocchio.q).max()
+        steady = np.abs(on_pinocchio.e[on_pinocchio.t > 1.0]).max()
+        assert deviation < (1e-6 if name == "adsmc" else 0.01 * steady), (name, deviation, steady)
+    without_d1 = scenario.replace(plant=MuJoCoPlant(fixture_robot), disturbance=adsmc.Disturbance(d2=scenario.disturbance.d2))
+    assert np.abs(without_d1.run(scenario.controller("smc")).q - runs["smc"].q).max() > 1e-3  # d1 was applied
+
+
+@pytest.mark.slow
+def test_mujocos_euler_is_first_order_and_richardsons_rule_estimates_its_error(ur5):
+    """MuJoCo's semi-implicit Euler (module doc of adsmc.sim.mujoco_plant): the deviation
+    from the RK4 plant halves with the step, and 2 |q_h - q_(h/2)| gives it to 1 %."""
+    reference = adsmc.Sinusoid(ur5.home, 0.3, 0.5, robot=ur5)
+    exact = adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 10.0).q
+    runs = {h: adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 10.0,
+                              plant=MuJoCoPlant(ur5, integrator="Euler", timestep=h)).q for h in (1e-3, 5e-4, 2.5e-4)}
+    error = {h: np.abs(q - exact).max() for h, q in runs.items()}
+    assert 1.95 < error[1e-3] / error[5e-4] < 2.05 and 1.95 < error[5e-4] / error[2.5e-4] < 2.05, error
+    estimate = 2 * np.abs(runs[1e-3] - runs[5e-4]).max()
+    assert abs(estimate - error[1e-3]) <= 0.01 * error[1e-3], (estimate, error)
+    assert error[1e-3] < 2e-5  # the figure the README gives: 1.04e-5 rad
+
+
+# -- choosing the engine: Scenario.stepped_by, the command line, studies --------------------
+
+
+def test_a_scenario_stepped_by_mujoco_keeps_its_payload_and_its_change(ur5):
+    from adsmc.studies.robot_scenario import robot_scenario
+
+    scenario = robot_scenario(ur5, 1.0)
+    assert scenario.stepped_by("pinocchio") is scenario
+    on_mujoco = scenario.stepped_by("mujoco")
+    assert isinstance(on_mujoco.plant, MuJoCoPlant) and on_mujoco.plant.dynamics is scenario.plant  # the 2 kg payload
+    a, b = (s.run(s.controller("adsmc")) for s in (scenario, on_mujoco))
+    assert a.info["plant"]["engine"] == "pinocchio" and b.info["plant"] == {
+        "engine": "mujoco", "version": mujoco.__version__, "integrator": "RK4", "timestep": "dt", "limits": False}
+    # the friction torque (Coulomb's sign(v) too) is held over the period in MuJoCo, evaluated at each RK4 stage in ours
+    assert np.abs(a.q - b.q).max() < 0.01 * np.abs(a.e).max()
+    without_friction = scenario.replace(friction=None)
+    a, b = (s.run(s.controller("adsmc")) for s in (without_friction, without_friction.stepped_by("mujoco")))
+    assert np.abs(a.q - b.q).max() < 1e-8  # the payload is MuJoCo's too
+    changed = scenario.replace(plant=ur5, plant_change=(0.5, scenario.plant)).stepped_by("mujoco")
+    assert isinstance(changed.plant_change[1], MuJoCoPlant)
+    with pytest.raises(adsmc.InputError, match="already a MuJoCoPlant"):
+        on_mujoco.stepped_by("mujoco")
+    with pytest.raises(adsmc.InputError, match="plant must be one of 'pinocchio', 'mujoco', got 'bullet'"):
+        scenario.stepped_by("bullet")
+    with pytest.raises(adsmc.InputError, match="has no URDF or MJCF for MuJoCo to load"):
+        adsmc.paper_scenario(adsmc.PaperTwoDof(), 1.0).stepped_by("mujoco")
+
+
+def test_adsmc_run_on_mujoco_records_its_plant_and_matches_pinocchio(tmp_path):
+    runs = {}
+    for engine in ("pinocchio", "mujoco"):
+        result = run_cli("run", "paper_2dof", "--plant", engine, "--duration", 0.5, "--json", tmp_path / f"{engine}.json")
+        assert result.returncode == 0, result.stderr
+        runs[engine] = json.loads((tmp_path / f"{engine}.json").read_text())
+    assert "paper_2dof: 0.5 s on MuJoCo " + mujoco.__version__ + " (RK4); the plant has" in result.stdout
+    assert runs["mujoco"]["engine"]["engine"] == "mujoco" and runs["pinocchio"]["engine"]["engine"] == "pinocchio"
+    for a, b in zip(runs["mujoco"]["runs"], runs["pinocchio"]["runs"]):
+        assert a["controller"] == b["controller"] and np.allclose(a["rmse"], b["rmse"], rtol=1e-6)
+
+
+def test_adsmc_paper_on_mujoco_runs_the_fixture_and_says_why(tmp_path):
+    result = run_cli("paper", "--plant", "mujoco", "--duration", 0.5, "--no-figures", "--no-html", "--json", tmp_path / "p.json")
+    assert result.returncode == 0, result.stderr
+    assert ("on the URDF fixture, stepped by MuJoCo " + mujoco.__version__ + " (RK4); eq. (28) in closed form has no body "
+            "for MuJoCo to simulate") in result.stdout
+    document = json.loads((tmp_path / "p.json").read_text())
+    assert {row["model"] for row in document["runs"]} == {"paper_2dof"} and document["plant"]["engine"] == "mujoco"
+    on_pinocchio = json.loads(json.dumps(adsmc.studies.paper_study.run_paper_study(
+        tmp_path / "unused", figures=False, html=False, duration=0.5, echo=lambda line: None)))
+    fixture = [row for row in on_pinocchio["runs"] if row["model"] == "paper_2dof"]
+    for a, b in zip(document["runs"], fixture):
+        assert np.allclose(a["rmse"], b["rmse"], rtol=1e-3)  # d1 and d2 enter MuJoCo at second order in dt
+    assert on_pinocchio["plant"]["engine"] == "pinocchio"
+
+
+def test_a_sweep_on_mujoco_records_its_plant_and_resumes_only_as_such(tmp_path):
+    out = tmp_path / "s.csv"
+    result = run_cli("sweep", "paper_2dof", "--plant", "mujoco", "--samples", 2, "--duration", 0.2, "--out", out, "--workers", 1)
+    assert result.returncode == 0, result.stderr
+    assert "seed 0, plant stepped by mujoco" in result.stdout
+    assert '"plant": "mujoco"' in out.read_text().splitlines()[0]
+    before = out.read_bytes()
+    again = run_cli("sweep", "paper_2dof", "--samples", 3, "--duration", 0.2, "--out", out, "--workers", 1)
+    assert again.returncode == 2 and "it holds another study or seed" in again.stderr and out.read_bytes() == before
+    on_pinocchio = run_cli("sweep", "paper_2dof", "--samples", 2, "--duration", 0.2, "--out", tmp_path / "p.csv", "--workers", 1)
+    assert on_pinocchio.returncode == 0
+    rows = [line.split(",") for line in out.read_text().splitlines()[2:]]
+    reference = [line.split(",") for line in (tmp_path / "p.csv").read_text().splitlines()[2:]]
+    header = out.read_text().splitlines()[1].split(",")
+    column = header.index(next(name for name in header if name.startswith("rmse")))
+    for a, b in zip(rows, reference):
+        assert a[:3] == b[:3] and abs(float(a[column]) - float(b[column])) <= 1e-4 * abs(float(b[column]))
+
+
+def test_a_study_names_its_plant(tmp_path):
+    from adsmc.studies.sweeps import Study
+
+    path = tmp_path / "study.toml"
+    path.write_text('robot = "paper_2dof"\nplant = "mujoco"\n[parameters]\nmass = 0.1\n')
+    assert Study.from_file(path).plant == "mujoco" and Study.from_file(path).describe()["plant"] == "mujoco"
+    with pytest.raises(adsmc.StudyError, match="study plant must be one of 'pinocchio', 'mujoco', got 'ode'"):
+        Study("paper_2dof", plant="ode")
+    with pytest.raises(adsmc.StudyError, match="PaperTwoDof is eq. \\(28\\) in closed form"):
+        Study.default("PaperTwoDof", plant="mujoco")

@@ -107,6 +107,11 @@ class Plant(ABC):
         """Whether this plant's dynamics are ``model``'s own."""
         return False
 
+    def describe(self) -> dict:
+        """What steps the robot, as plain data for the record: ``engine`` (here the
+        class's name), and where known its version, integrator and settings."""
+        return {"engine": type(self).__name__}
+
 
 class RigidBodyPlant(Plant):
     """The rigid-body dynamics ``dynamics`` (any :class:`adsmc.Dynamics`: Pinocchio for a
@@ -158,6 +163,12 @@ class RigidBodyPlant(Plant):
 
     def _steps(self, model) -> bool:
         return model is self.dynamics
+
+    def describe(self) -> dict:
+        import pinocchio
+
+        return {"engine": "pinocchio", "version": pinocchio.__version__, "integrator": "RK4 (adsmc)",
+                "substeps": self.substeps}
 
     # -- the right-hand side of (2) ---------------------------------------------------
     def _full_acceleration(self, t, q, v, tau) -> np.ndarray:

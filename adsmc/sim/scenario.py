@@ -27,9 +27,11 @@ from .result import Result
 from .sensors import Sensor
 from .trajectories import Reference
 
-__all__ = ["MODES", "Scenario"]
+__all__ = ["MODES", "PLANTS", "Scenario"]
 
 MODES = ("sampled", "continuous")
+#: the engines that may step a scenario's plant (:meth:`Scenario.stepped_by`)
+PLANTS = ("pinocchio", "mujoco")
 
 
 @dataclass(frozen=True, eq=False)
@@ -232,6 +234,40 @@ class Scenario:
         """
         return dataclasses.replace(self, **changes)
 
+    def stepped_by(self, engine: str) -> "Scenario":
+        """This scenario with its plant stepped by ``engine``: ``"pinocchio"`` (RK4 on
+        Pinocchio's ABA, as built) or ``"mujoco"`` (a :class:`adsmc.MuJoCoPlant` of the
+        same robot, payload and changed inertias included, with the robot file's
+        ``[mujoco]`` table; :attr:`plant_change` too).
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        InputError
+            An unknown engine, a plant already given as a Plant object, or a robot MuJoCo
+            cannot step (eq. (28) in closed form has no body: use its URDF fixture).
+        MissingDependencyError
+            ``"mujoco"`` without MuJoCo installed.
+        """
+        choice("plant", engine, PLANTS)
+        if engine == "pinocchio":
+            return self
+        from .mujoco_plant import MuJoCoPlant
+
+        def on_mujoco(plant):
+            if isinstance(plant, Plant):
+                raise InputError(f"the scenario's plant is already a {type(plant).__name__}; stepped_by() takes a "
+                                 "scenario whose plant is a Dynamics")
+            return MuJoCoPlant(plant)
+
+        changes = {"plant": on_mujoco(self.robot if self.plant is None else self.plant)}
+        if self.plant_change is not None:
+            changes["plant_change"] = (self.plant_change[0], on_mujoco(self.plant_change[1]))
+        return self.replace(**changes)
+
     def controller(self, name: str, **gains) -> Controller:
         """The controller ``name`` (``"adsmc"``, ``"smc"``, ``"ctc"``) on this scenario's
         robot, with the paper's gains, then the scenario's (:attr:`gains`), then ``gains``.
@@ -309,5 +345,6 @@ class Scenario:
             controller=type(controller).__name__,
             mode=self.mode,
             dt=self.dt,
-            info={"steps": self.steps, "substeps": self.substeps, "record_every": self.record_every},
+            info={"steps": self.steps, "substeps": self.substeps, "record_every": self.record_every,
+                  "plant": plant.describe()},
         )

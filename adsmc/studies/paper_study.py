@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import POSITIVE, flag, number
+from ..checks import POSITIVE, choice, flag, number
 from ..checks import path as check_path
 from ..io import check_outputs, json_ready, write_atomic
 from ..robots import source_files
@@ -22,6 +22,7 @@ from ..controllers import default_gains
 from ..paper import CHOICES, MODELS, TABLE2, paper_model, paper_scenario
 from ..paper.disturbance import D1_AMPLITUDE
 from ..paper.scenario import DURATION
+from ..sim.scenario import PLANTS
 
 __all__ = ["paper_runs", "paper_table", "run_paper_study"]
 
@@ -29,11 +30,12 @@ STEADY_AFTER = 1.0  # [s]: the RMSE is also split into t < 1 s (transient) and t
 CONTROLLERS = ("adsmc", "smc")
 
 
-def paper_runs(duration: float = DURATION, models=MODELS):
+def paper_runs(duration: float = DURATION, models=MODELS, plant: str = "pinocchio"):
     """Yield (model name, controller name, Result) for every model and both controllers,
-    each on the paper's scenario of that model."""
+    each on the paper's scenario of that model, its plant stepped by ``plant``
+    (:meth:`adsmc.Scenario.stepped_by`)."""
     for name in models:
-        scenario = paper_scenario(paper_model(name), duration)
+        scenario = paper_scenario(paper_model(name), duration).stepped_by(plant)
         for label in CONTROLLERS:
             yield name, label, scenario.run(scenario.controller(label))
 
@@ -87,10 +89,12 @@ def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
 
 
 def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures: bool = True, duration: float = DURATION,
-                    html: bool = True, echo=print) -> dict:
+                    html: bool = True, echo=print, plant: str = "pinocchio") -> dict:
     """Run the study, print the table and our choices, write into ``out_dir`` the figures
     and one offline HTML playback per run (eq. (28) runs drawn on the fixture's geometry,
-    the same arm) and, with ``json_path``, every printed number.
+    the same arm) and, with ``json_path``, every printed number. ``plant``: what steps
+    the plant, ``"pinocchio"`` or ``"mujoco"``; MuJoCo runs the URDF fixture only, since
+    eq. (28) in closed form has no body to simulate.
 
     Returns
     -------
@@ -105,18 +109,20 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
     out_dir = check_path("out_dir", out_dir)
     figures, html = flag("figures", figures), flag("html", html)
     duration = number("duration", duration, POSITIVE, "s")
+    models = MODELS if choice("plant", plant, PLANTS) == "pinocchio" else ("paper_2dof",)
     inputs = source_files(paper_model("paper_2dof"))  # the fixture's files: read, never written
     outputs = {"the JSON": json_path}
-    for model in MODELS:
+    for model in models:
         for controller in CONTROLLERS:
             if figures:
                 outputs[f"the figure of {controller} on {model}"] = out_dir / f"{model}_{controller}.png"
             if html:
                 outputs[f"the page of {controller} on {model}"] = out_dir / f"{model}_{controller}.html"
     outputs = check_outputs(outputs, inputs, out_dir if figures or html else None)
-    rows, arm = [], paper_model("paper_2dof") if html else None
-    for model, controller, result in paper_runs(duration):
+    rows, arm, engine = [], paper_model("paper_2dof") if html else None, None
+    for model, controller, result in paper_runs(duration, models, plant):
         rows.append(_row(model, controller, result))
+        engine = result.info["plant"]
         if figures:
             from ..plots import save_figure
 
@@ -125,15 +131,19 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
             from ..viz import export_html
 
             export_html(arm, result, outputs[f"the page of {controller} on {model}"], title=f"{result.controller} on {model}")
-    echo("The paper's study (Liu, Liu, Sheng 2020, Table 2) on eq. (28) and on the URDF fixture")
+    if plant == "pinocchio":
+        echo("The paper's study (Liu, Liu, Sheng 2020, Table 2) on eq. (28) and on the URDF fixture")
+    else:
+        echo(f"The paper's study (Liu, Liu, Sheng 2020, Table 2) on the URDF fixture, stepped by MuJoCo "
+             f"{engine['version']} ({engine['integrator']}); eq. (28) in closed form has no body for MuJoCo to simulate")
     echo(paper_table(rows, _split(duration)))
     echo("Our choices where the paper is silent:")
-    for choice in CHOICES:
-        echo(f"  - {choice}")
+    for item in CHOICES:
+        echo(f"  - {item}")
     written = [kind for kind, wanted in (("figures", figures), ("HTML playback", html)) if wanted]
     if written:
         echo(f"{' and '.join(written).capitalize()}: {out_dir}/")
-    document = json_ready({"runs": rows, "paper": TABLE2, "choices": list(CHOICES), "duration": duration})
+    document = json_ready({"runs": rows, "paper": TABLE2, "choices": list(CHOICES), "duration": duration, "plant": engine})
     if json_path is not None:
         write_atomic(json_path, json.dumps(document, indent=2) + "\n")
     return document

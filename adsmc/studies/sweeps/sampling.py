@@ -89,14 +89,15 @@ def _plant(study: Study, base: Scenario, values: dict):
 
 
 def sample_scenario(study: Study, base: Scenario, values: dict, noise_seed: int) -> Scenario:
-    """The base scenario with the sample's plant, disturbances and sensor."""
+    """The base scenario with the sample's plant, disturbances and sensor, the plant
+    stepped by the study's engine."""
     plant = _plant(study, base, values)
     changes = {"plant": plant, "sensor": Sensor(velocity="state", position_noise=values.get("position_noise", 0.0),
                                                 velocity_noise=values.get("velocity_noise", 0.0), seed=noise_seed)}
     if study.paper:
         changes["disturbance"] = paper_disturbance(plant, values.get("d1_scale", 1.0), values.get("d2_scale", 1.0),
                                                    values.get("disturbance_frequency", 0.5))
-    return base.replace(**changes)
+    return base.replace(**changes).stepped_by(study.plant)
 
 
 def _drawn(study: Study, seed: int, index: int, base: Scenario) -> tuple[dict, int]:

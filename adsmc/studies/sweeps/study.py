@@ -25,18 +25,19 @@ import math
 import os
 from dataclasses import dataclass, field
 
-from ...checks import FINITE, POSITIVE, Bound, number, numbers, text
+from ...checks import FINITE, POSITIVE, Bound, choice, number, numbers, text
 from ...checks import path as check_path
 from ...controllers import CONTROLLERS, gain_names
 from ...errors import StudyError
 from ...io import read_input, read_toml
 from ...paper import MODELS as PAPER_MODELS
+from ...sim.scenario import PLANTS
 
 __all__ = ["FRACTIONS", "RANGES", "Study"]
 
 FRACTIONS = ("table1", "mass", "inertia")  # one number each
 RANGES = ("d1_scale", "d2_scale", "disturbance_frequency", "position_noise", "velocity_noise")
-_KEYS = ("robot", "parameters", "controllers", "duration", "dt")
+_KEYS = ("robot", "parameters", "controllers", "duration", "dt", "plant")
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,9 @@ class Study:
         Distinct names among adsmc, smc, ctc.
     duration, dt : number
         Length [s] and control period [s] of each run.
+    plant : {"pinocchio", "mujoco"}
+        What steps the plant (:meth:`adsmc.Scenario.stepped_by`); MuJoCo needs a robot
+        with a body, not eq. (28) in closed form.
 
     Raises
     ------
@@ -65,6 +69,7 @@ class Study:
     controllers: tuple = ("adsmc", "smc")
     duration: float = 10.0
     dt: float = 1e-3
+    plant: str = "pinocchio"
 
     def __post_init__(self):
         if not isinstance(self.robot, str) or not self.robot:
@@ -77,6 +82,10 @@ class Study:
             object.__setattr__(self, name, number(f"study {name}", getattr(self, name), POSITIVE, "s", StudyError))
         if self.dt > self.duration:
             raise StudyError(f"study dt must be <= duration = {self.duration:g} s, got {self.dt:g}")
+        choice("study plant", self.plant, PLANTS, StudyError)
+        if self.plant == "mujoco" and self.robot == "PaperTwoDof":
+            raise StudyError("study plant 'mujoco' needs a robot with a body; PaperTwoDof is eq. (28) in closed form: "
+                             "use its URDF fixture paper_2dof")
         if not isinstance(self.parameters, dict):
             raise StudyError(f"study parameters must be a table of name = value, got {type(self.parameters).__name__}")
         object.__setattr__(self, "parameters", {name: self._checked(name, value) for name, value in self.parameters.items()})
@@ -105,7 +114,8 @@ class Study:
     @classmethod
     def from_file(cls, path) -> "Study":
         """A study from a TOML file (data only): ``robot`` (a path in it is relative to
-        the file), optional ``controllers``, ``duration``, ``dt`` and a ``[parameters]`` table.
+        the file), optional ``controllers``, ``duration``, ``dt``, ``plant`` and a
+        ``[parameters]`` table.
 
         Returns
         -------
@@ -131,7 +141,7 @@ class Study:
     def describe(self) -> dict:
         """The definition as plain data (the table's provenance)."""
         return {"robot": self.robot, "parameters": self.parameters, "controllers": list(self.controllers),
-                "duration": self.duration, "dt": self.dt}
+                "duration": self.duration, "dt": self.dt, "plant": self.plant}
 
     def _checked(self, name, value):
         if not isinstance(name, str):
