@@ -299,13 +299,15 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--duration", type=_seconds(), default=10.0, metavar="S", help="run length [s] (default 10)")
     paper.add_argument("--no-figures", action="store_true", help="skip the figures")
     paper.add_argument("--no-html", action="store_true", help="skip the offline HTML playback of each run")
-    paper.add_argument("--plant", choices=PLANTS, default="pinocchio",
-                       help="what steps the plant (default pinocchio; mujoco runs the URDF fixture only)")
+    paper.add_argument("--plant", choices=tuple(PLANTS), default="pinocchio",
+                       help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (the URDF "
+                            "fixture only) (default pinocchio)")
     paper.set_defaults(run=_paper)
     run = commands.add_parser("run", help="run a robot's default scenario with each controller")
     run.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")
     run.add_argument("--controller", choices=(*CONTROLLERS, "all"), default="all")
-    run.add_argument("--plant", choices=PLANTS, default="pinocchio", help="what steps the plant (default pinocchio)")
+    run.add_argument("--plant", choices=tuple(PLANTS), default="pinocchio",
+                     help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (default pinocchio)")
     run.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default: the robot file's)")
     run.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write the metrics as JSON")
     run.add_argument("--out", type=_given("a folder"), metavar="DIR", help="write one figure per controller into DIR")
@@ -323,7 +325,8 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--controllers", type=_given("a list of controllers"), metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
     sweep.add_argument("--study", type=_given("a study file"), metavar="FILE", help="a study file (TOML) instead of the robot's default study")
     sweep.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default 10)")
-    sweep.add_argument("--plant", choices=PLANTS, help="what steps the plant (default pinocchio)")
+    sweep.add_argument("--plant", choices=tuple(PLANTS),
+                       help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (default pinocchio)")
     sweep.set_defaults(run=_sweep)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")

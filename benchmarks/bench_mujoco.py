@@ -1,7 +1,9 @@
 """Cost of one sampled closed-loop step on UR5 (ADSMC at 1 kHz, recording included) with
 each plant, as a ratio to one ``pin.rnea`` call in the same process: the Pinocchio RK4
 plant and MuJoCo's RK4, Euler and implicitfast (targets: MuJoCo RK4 <= 13, Euler <= 7).
-The plants run in turns, three rounds; each row gives the lowest and the highest ratio.
+A step's cost is the difference of a 10 s and a 2 s run over their 8000 steps, so what a
+run costs once (building and checking the scenario) is left out. The plants run in
+turns, five rounds; each row gives the lowest and the highest ratio.
 
 Run: python benchmarks/bench_mujoco.py
 """
@@ -20,10 +22,35 @@ def rnea_time(robot) -> float:
     return min(timeit.repeat(lambda: pin.rnea(robot.model, robot.data, q, v, a), number=5000, repeat=7)) / 5000
 
 
-def step_time(robot, reference, plant, duration=5.0) -> float:
+def run_time(robot, reference, plant, duration) -> float:
     start = time.perf_counter()
     adsmc.simulate(robot, adsmc.ADSMC(robot), reference, duration, plant=plant)
-    return (time.perf_counter() - start) / (duration / 1e-3)
+    return time.perf_counter() - start
+
+
+def step_time(robot, reference, make) -> float:
+    long, short = run_time(robot, reference, make(), 10.0), run_time(robot, reference, make(), 2.0)
+    return (long - short) / 8000
+
+
+def floor_time(robot, reference, integrator) -> float:
+    """One period of compute + mj_step in a bare loop (the difference of 10 s and 2 s)."""
+    import mujoco
+
+    def bare(steps):
+        plant, controller = adsmc.MuJoCoPlant(robot, integrator=integrator), adsmc.ADSMC(robot)
+        model, data = plant.model, plant.data
+        model.opt.timestep = 1e-3
+        times = np.arange(steps) * 1e-3
+        Q_d, V_d, A_d = reference.sample(times)
+        data.qpos[:], data.qvel[:] = Q_d[0], V_d[0]
+        start = time.perf_counter()
+        for k in range(steps):
+            data.qfrc_applied[:] = controller.compute(times[k], data.qpos.copy(), data.qvel.copy(), Q_d[k], V_d[k], A_d[k])
+            mujoco.mj_step(model, data)
+        return time.perf_counter() - start
+
+    return (bare(10000) - bare(2000)) / 8000
 
 
 def main() -> None:
@@ -33,15 +60,38 @@ def main() -> None:
     plants.update({f"MuJoCo {name}": (lambda name=name: adsmc.MuJoCoPlant(robot, integrator=name))
                    for name in ("RK4", "Euler", "implicitfast")})
     for make in plants.values():  # compile and warm every path once
-        step_time(robot, reference, make(), duration=0.5)
-    ratios = {name: [] for name in plants}
-    for _ in range(3):
+        run_time(robot, reference, make(), 0.5)
+    ratios = {name: [] for name in [*plants, "floor: RK4", "floor: Euler"]}
+    for _ in range(5):
         for name, make in plants.items():
             rnea = rnea_time(robot)
-            ratios[name].append(step_time(robot, reference, make()) / rnea)
+            ratios[name].append(step_time(robot, reference, make) / rnea)
+        for integrator in ("RK4", "Euler"):
+            rnea = rnea_time(robot)
+            ratios[f"floor: {integrator}"].append(floor_time(robot, reference, integrator) / rnea)
     print(f"UR5, ADSMC, sampled at 1 kHz with recording; ratio to one pin.rnea ({rnea_time(robot) * 1e6:.2f} µs):")
     for name, values in ratios.items():
         print(f"  {name:<20} {min(values):5.1f} - {max(values):5.1f}")
+    plants = ("pinocchio", "mujoco", "mujoco-euler")
+    rates = {plant: [] for plant in plants}
+    for _ in range(3):  # in turns, so that each round's ratios share the machine's state
+        for plant in plants:
+            rates[plant].append(sweep_rate(plant))
+    print("Sweep on one worker, UR5's default study, 2 s runs: runs per second, and the ratio to the Pinocchio plant "
+          "in the same round (lowest - highest of 3 rounds):")
+    for plant in plants:
+        ratios = [rate / base for rate, base in zip(rates[plant], rates["pinocchio"])]
+        print(f"  {plant:<14} {min(rates[plant]):5.2f} - {max(rates[plant]):5.2f} runs/s, {min(ratios):4.2f} - {max(ratios):4.2f}x")
+
+
+def sweep_rate(plant: str, samples: int = 8) -> float:
+    from adsmc.studies.sweeps import Study, sweep
+
+    study = Study.default("ur5", duration=2.0, plant=plant)
+    sweep(study, 1, seed=99, workers=1, progress=False)  # warm: the base scenario, numba's cache
+    start = time.perf_counter()
+    sweep(study, samples, seed=1, workers=1, progress=False)
+    return samples * len(study.controllers) / (time.perf_counter() - start)
 
 
 if __name__ == "__main__":

@@ -207,11 +207,13 @@ def test_a_scenario_stepped_by_mujoco_keeps_its_payload_and_its_change(ur5):
     without_friction = scenario.replace(friction=None)
     a, b = (s.run(s.controller("adsmc")) for s in (without_friction, without_friction.stepped_by("mujoco")))
     assert np.abs(a.q - b.q).max() < 1e-8  # the payload is MuJoCo's too
+    assert scenario.stepped_by("mujoco-euler").plant.integrator == "Euler"
+    assert scenario.stepped_by("mujoco-implicitfast").plant.integrator == "implicitfast"
     changed = scenario.replace(plant=ur5, plant_change=(0.5, scenario.plant)).stepped_by("mujoco")
     assert isinstance(changed.plant_change[1], MuJoCoPlant)
     with pytest.raises(adsmc.InputError, match="already a MuJoCoPlant"):
         on_mujoco.stepped_by("mujoco")
-    with pytest.raises(adsmc.InputError, match="plant must be one of 'pinocchio', 'mujoco', got 'bullet'"):
+    with pytest.raises(adsmc.InputError, match="plant must be one of 'pinocchio', 'mujoco', 'mujoco-euler', 'mujoco-implicitfast', got 'bullet'"):
         scenario.stepped_by("bullet")
     with pytest.raises(adsmc.InputError, match="has no URDF or MJCF for MuJoCo to load"):
         adsmc.paper_scenario(adsmc.PaperTwoDof(), 1.0).stepped_by("mujoco")
@@ -269,7 +271,7 @@ def test_a_study_names_its_plant(tmp_path):
     path = tmp_path / "study.toml"
     path.write_text('robot = "paper_2dof"\nplant = "mujoco"\n[parameters]\nmass = 0.1\n')
     assert Study.from_file(path).plant == "mujoco" and Study.from_file(path).describe()["plant"] == "mujoco"
-    with pytest.raises(adsmc.StudyError, match="study plant must be one of 'pinocchio', 'mujoco', got 'ode'"):
+    with pytest.raises(adsmc.StudyError, match="study plant must be one of 'pinocchio', 'mujoco', 'mujoco-euler', 'mujoco-implicitfast', got 'ode'"):
         Study("paper_2dof", plant="ode")
     with pytest.raises(adsmc.StudyError, match="PaperTwoDof is eq. \\(28\\) in closed form"):
         Study.default("PaperTwoDof", plant="mujoco")

@@ -44,21 +44,36 @@ class _Record:
 
 def _check(kernel, t, q, v) -> None:
     if not kernel.bounded(q, v, DIVERGED):
-        raise SimulationError(
-            f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
-        )
+        _diverged(t, q, v)
+
+
+def _diverged(t, q, v):
+    raise SimulationError(
+        f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
+    )
 
 
 def sampled(scenario, controller, plant) -> dict:
-    """The sampled loop of ``scenario``. Returns the recorded columns."""
+    """The sampled loop of ``scenario``. Returns the recorded columns.
+
+    Per control period it measures, computes, clips, steps the plant and records what
+    only the period knows (state, torque, the observer's estimate); the time, the
+    reference and the tracking error are recorded a chunk or the run at a time, and the
+    true lumped disturbance is zero at once where nothing disturbs the model."""
     from . import rk4_kernel as kernel  # numba loads only when a simulation runs
 
     model, sensor, reference, dt = controller.dynamics, scenario.sensor, scenario.reference, scenario.dt
-    limit = scenario.actuator_limits
+    limit, compute, step = scenario.actuator_limits, controller.compute, plant.step
     steps, observer = scenario.steps, controller.has_observer
     exact = sensor.ideal and sensor.velocity == "state"  # the controller sees (q, v) itself
     record = _Record(steps, scenario.record_every, plant.dynamics.nq, plant.dynamics.nv)
-    every, difference = record.every, plant.dynamics.difference_unchecked
+    every = record.every
+    disturbance = scenario.disturbance
+    # the plant moves as the model predicts, measured exactly, undisturbed: nothing to estimate
+    estimate_zero = (observer and exact and scenario.plant_change is None and scenario.plant_friction is None
+                     and disturbance.d1 is None and disturbance.d2 is None and plant._steps(model))
+    if estimate_zero:
+        record.d_true[:] = 0.0
     rng = np.random.default_rng(sensor.seed)
     delayed = []  # measurements waiting out the sensor's delay
     change = scenario.plant_change
@@ -67,27 +82,42 @@ def sampled(scenario, controller, plant) -> dict:
         if c == 0:  # the reference, sampled a chunk at a time so long runs stay small
             times = np.arange(k, min(k + CHUNK, steps + 1) + 1) * dt
             Q_d, V_d, A_d = reference.sample(times[:-1])
-        t, q_d = times[c], Q_d[c]
+            first, kept = -(-k // every), slice((-k) % every, None, every)  # the chunk's recorded samples
+            count = len(times[:-1][kept])
+            record.t[first: first + count], record.q_d[first: first + count] = times[:-1][kept], Q_d[kept]
+            record.v_d[first: first + count] = V_d[kept]
+        t = times[c]
         if change is not None and t >= change[0]:
             plant = scenario.changed_plant(plant)
-            difference, change = plant.dynamics.difference_unchecked, None
+            step, change = plant.step, None
         q, v = plant.q, plant.v
         q_m, v_m = (q, v) if exact else _measure(sensor, plant, t, rng, delayed)
-        tau = saturate(controller.compute(t, q_m, v_m, q_d, V_d[c], A_d[c]), limit)
+        tau = compute(t, q_m, v_m, Q_d[c], V_d[c], A_d[c])
+        if limit is not None:
+            tau = saturate(tau, limit)
         last = k == steps
-        a = plant.acceleration(t, tau) if last else plant.step(t, tau, dt)
+        a = plant.acceleration(t, tau) if last else step(t, tau, dt)
         if k % every == 0:
             i = k // every
-            record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau
-            record.q_d[i], record.v_d[i], record.e[i] = q_d, V_d[c], difference(q_d, q)
+            record.q[i], record.v[i], record.tau[i] = q, v, tau
             if observer:
                 record.d_hat[i], record.gamma_hat[i] = controller.d_hat, controller.gamma_hat
-                measured = None if q_m is q and v_m is v else (q_m, v_m)
-                record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, measured)
+                if not estimate_zero:
+                    measured = None if q_m is q and v_m is v else (q_m, v_m)
+                    record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, measured)
         if last:
             break
-        _check(kernel, times[c + 1], plant.q, plant.v)
+        if not kernel.bounded(plant.q, plant.v, DIVERGED):
+            _diverged(times[c + 1], plant.q, plant.v)
+    record.e[:] = _errors(plant.dynamics, record.q_d, record.q)
     return record.columns()
+
+
+def _errors(dynamics, Q_d, Q) -> np.ndarray:
+    """The tracking error q (-) q_d of each row."""
+    if dynamics.nq == dynamics.nv:  # revolute and prismatic joints: a vector space
+        return Q - Q_d
+    return np.array([dynamics.difference_unchecked(q_d, q) for q_d, q in zip(Q_d, Q)])
 
 
 def _measure(sensor, plant, t, rng, delayed):

@@ -123,17 +123,16 @@ class MuJoCoPlant(Plant):
 
     def _force(self, t, q, v, tau) -> np.ndarray:
         """The generalised force held over a period: tau, friction, M(q) d2."""
-        if self._plain:
-            return tau
         force = tau if self.friction is None else tau + self.friction.torque(v)
         d2 = self.d2(t, q, v)
         return force if d2 is None else force + self.dynamics.mass_matrix(q) @ d2
 
     def _set_force(self, data, t, q, v, tau) -> None:
+        force = tau if self._plain else self._force(t, q, v, tau)
         if self.layout.same_order:
-            data.qfrc_applied[:] = self._force(t, q, v, tau)
+            data.qfrc_applied[:] = force
         else:
-            data.qfrc_applied[self.layout.v_address] = self._force(t, q, v, tau)
+            data.qfrc_applied[self.layout.v_address] = force
 
     # -- Plant --------------------------------------------------------------------------
     def start(self, q0, v0, disturbance, friction) -> None:
@@ -163,14 +162,18 @@ class MuJoCoPlant(Plant):
         if dt != self._h:
             self._substeps = self._check_timestep(dt)
             self.model.opt.timestep, self._h = dt / self._substeps, dt
-        model, data, q, v = self.model, self.data, self.q, self.v
+        model, data, q, v, layout = self.model, self.data, self.q, self.v, self.layout
         self._set_force(data, t, q, v, tau)
-        self._forward(model, data)
-        first = self.layout.tangent(data.qacc)
-        self._advance(model, data)
-        for _ in range(self._substeps - 1):
+        if self._substeps == 1 and self.integrator != "RK4":  # mj_step leaves qacc at the start's: one call
             self._step(model, data)
-        self.q, self.v = self.layout.get(data)
+            first = layout.tangent(data.qacc)
+        else:
+            self._forward(model, data)
+            first = layout.tangent(data.qacc)
+            self._advance(model, data)
+            if self._substeps > 1:
+                self._step(model, data, self._substeps - 1)
+        self.q, self.v = layout.get(data)
         if self.disturbance.d1 is not None:  # q' = v + d1: the configuration moved on by the trapezoidal rule
             shift = 0.5 * dt * (self.d1(t, q, v) + self.d1(t + dt, self.q, self.v))
             self.q = self.dynamics.integrate(self.q, shift)

@@ -30,8 +30,8 @@ from .trajectories import Reference
 __all__ = ["MODES", "PLANTS", "Scenario"]
 
 MODES = ("sampled", "continuous")
-#: the engines that may step a scenario's plant (:meth:`Scenario.stepped_by`)
-PLANTS = ("pinocchio", "mujoco")
+#: what may step a scenario's plant (:meth:`Scenario.stepped_by`), and MuJoCo's integrator
+PLANTS = {"pinocchio": None, "mujoco": "RK4", "mujoco-euler": "Euler", "mujoco-implicitfast": "implicitfast"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -236,9 +236,10 @@ class Scenario:
 
     def stepped_by(self, engine: str) -> "Scenario":
         """This scenario with its plant stepped by ``engine``: ``"pinocchio"`` (RK4 on
-        Pinocchio's ABA, as built) or ``"mujoco"`` (a :class:`adsmc.MuJoCoPlant` of the
-        same robot, payload and changed inertias included, with the robot file's
-        ``[mujoco]`` table; :attr:`plant_change` too).
+        Pinocchio's ABA, as built) or ``"mujoco"``, ``"mujoco-euler"``,
+        ``"mujoco-implicitfast"`` (a :class:`adsmc.MuJoCoPlant` of the same robot with
+        MuJoCo's RK4, Euler or implicitfast, payload and changed inertias included, with
+        the robot file's ``[mujoco]`` table; :attr:`plant_change` too).
 
         Returns
         -------
@@ -252,8 +253,8 @@ class Scenario:
         MissingDependencyError
             ``"mujoco"`` without MuJoCo installed.
         """
-        choice("plant", engine, PLANTS)
-        if engine == "pinocchio":
+        integrator = PLANTS[choice("plant", engine, tuple(PLANTS))]
+        if integrator is None:
             return self
         from .mujoco_plant import MuJoCoPlant
 
@@ -261,7 +262,7 @@ class Scenario:
             if isinstance(plant, Plant):
                 raise InputError(f"the scenario's plant is already a {type(plant).__name__}; stepped_by() takes a "
                                  "scenario whose plant is a Dynamics")
-            return MuJoCoPlant(plant)
+            return MuJoCoPlant(plant, integrator=integrator)
 
         changes = {"plant": on_mujoco(self.robot if self.plant is None else self.plant)}
         if self.plant_change is not None:

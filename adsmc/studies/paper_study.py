@@ -109,7 +109,7 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
     out_dir = check_path("out_dir", out_dir)
     figures, html = flag("figures", figures), flag("html", html)
     duration = number("duration", duration, POSITIVE, "s")
-    models = MODELS if choice("plant", plant, PLANTS) == "pinocchio" else ("paper_2dof",)
+    models = MODELS if choice("plant", plant, tuple(PLANTS)) == "pinocchio" else ("paper_2dof",)
     inputs = source_files(paper_model("paper_2dof"))  # the fixture's files: read, never written
     outputs = {"the JSON": json_path}
     for model in models:

@@ -54,7 +54,7 @@ class Study:
         Distinct names among adsmc, smc, ctc.
     duration, dt : number
         Length [s] and control period [s] of each run.
-    plant : {"pinocchio", "mujoco"}
+    plant : {"pinocchio", "mujoco", "mujoco-euler", "mujoco-implicitfast"}
         What steps the plant (:meth:`adsmc.Scenario.stepped_by`); MuJoCo needs a robot
         with a body, not eq. (28) in closed form.
 
@@ -82,10 +82,10 @@ class Study:
             object.__setattr__(self, name, number(f"study {name}", getattr(self, name), POSITIVE, "s", StudyError))
         if self.dt > self.duration:
             raise StudyError(f"study dt must be <= duration = {self.duration:g} s, got {self.dt:g}")
-        choice("study plant", self.plant, PLANTS, StudyError)
-        if self.plant == "mujoco" and self.robot == "PaperTwoDof":
-            raise StudyError("study plant 'mujoco' needs a robot with a body; PaperTwoDof is eq. (28) in closed form: "
-                             "use its URDF fixture paper_2dof")
+        choice("study plant", self.plant, tuple(PLANTS), StudyError)
+        if self.plant != "pinocchio" and self.robot == "PaperTwoDof":
+            raise StudyError(f"study plant {self.plant!r} needs a robot with a body; PaperTwoDof is eq. (28) in closed "
+                             "form: use its URDF fixture paper_2dof")
         if not isinstance(self.parameters, dict):
             raise StudyError(f"study parameters must be a table of name = value, got {type(self.parameters).__name__}")
         object.__setattr__(self, "parameters", {name: self._checked(name, value) for name, value in self.parameters.items()})
