@@ -236,3 +236,16 @@ def test_a_bad_mujoco_table_is_refused(tmp_path, body, says):
     with pytest.raises(adsmc.RobotFileError) as caught:
         adsmc.load_robot(path)
     assert says in str(caught.value)
+
+
+def test_an_mjcf_robot_is_drawn_from_its_own_geometry(tmp_path):
+    from adsmc.viz.scene import visual_model
+
+    robot = adsmc.load_robot("mjcf_arm")
+    geometry = visual_model(robot)
+    # the base's cylinder on the universe, then one shape per moving body
+    assert geometry.ngeoms == 5 and sorted(g.parentJoint for g in geometry.geometryObjects) == [0, 1, 2, 3, 4]
+    reference = adsmc.Sinusoid(robot.home, [0.2, 0.2, 0.2, 0.02], 0.5, robot=robot)
+    result = adsmc.simulate(robot, adsmc.ADSMC(robot), reference, 0.2)
+    page = adsmc.viz.export_html(robot, result, tmp_path / "arm.html")
+    assert page.stat().st_size > 800_000  # the viewer's code and the five shapes, robot and ghost
