@@ -50,16 +50,15 @@ def main() -> None:
         kernel.slopes(v, v, v, v, a, a, a, a, out, mean)
 
     def recording():
-        for _ in range(8):
+        for _ in range(5):  # q, v, tau, d_hat, gamma_hat; time, reference and error go in a chunk at a time
             row[0] = q
 
     parts = {
         "controller.compute": lambda: controller.compute(next(clock), q, v, q_d, v_d, a_d),
         "4 x pin.aba (RK4 stages)": lambda: [pin.aba(robot.model, robot.data, q, v, a) for _ in range(4)],
         "RK4 arithmetic (5 compiled calls)": rk4_arithmetic,
-        "recording (8 row copies)": recording,
+        "recording (5 row copies)": recording,
         "divergence check": lambda: kernel.bounded(q, v, 1e6),
-        "pin.difference (error)": lambda: pin.difference(robot.model, q_d, q),
     }
     total = 0.0
     for name, function in parts.items():
