@@ -24,7 +24,7 @@ import numpy as np
 
 from . import checks
 from .controllers import CONTROLLERS
-from .errors import AdsmcError, InputError, StudyError
+from .errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from .interrupts import sigterm_as_exit
 from .io import check_file_name, check_outputs, json_ready, write_atomic
 from .robots import bundled_robots, load_robot, source_files
@@ -111,8 +111,18 @@ def _paper_fixture_table(robot) -> str:
 
 
 def _robots(args) -> int:
-    robots = [load_robot(name) for name in args.robots or bundled_robots()]
+    if args.robots:
+        robots, missing = [load_robot(name) for name in args.robots], []
+    else:  # every bundled robot this installation can load (an MJCF needs the extra mujoco)
+        robots, missing = [], []
+        for name in bundled_robots():
+            try:
+                robots.append(load_robot(name))
+            except MissingDependencyError as error:
+                missing.append(f"{name}: not loaded: {error}")
     check_outputs({"--json": args.json}, [pair for robot in robots for pair in source_files(robot)])
+    for line in missing:
+        print(line)
     infos = []
     for robot in robots:
         info = _describe(robot)
@@ -340,7 +350,7 @@ def main(argv=None) -> int:
     try:
         with sigterm_as_exit():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop
             return args.run(args)
-    except (AdsmcError, OSError) as error:
+    except (AdsmcError, OSError, Warning) as error:  # a Warning: one that a filter (python -W error) made an error
         print(f"adsmc: error: {_one_line(str(error))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -2,8 +2,12 @@
 against MuJoCo's own reading; what the project cannot represent is refused by name; a
 URDF saved as MJCF by MuJoCo loads back with the URDF's dynamics."""
 
+import contextlib
+import os
+import subprocess
 import sys
 import textwrap
+import warnings
 
 import numpy as np
 import pytest
@@ -225,17 +229,15 @@ def test_a_robot_file_names_an_mjcf_and_what_mujoco_adds(tmp_path):
     ("[mujoco]\narmature = -1.0\n", "key 'mujoco.armature' must be"),
     ("[mujoco]\nlimits = 1\n", "key 'mujoco.limits' must be True or False, got 1"),
     ("[mujoco]\nstiffness = 1.0\n", "unknown key 'mujoco.stiffness' (expected one of: armature, damping, frictionloss, limits)"),
-    ("[mujoco]\ndamping = [1.0, 2.0, 3.0]\n", None),  # the length is checked against the robot by the plant
+    # the length is checked against the robot once it is loaded, whichever plant runs
+    ("[mujoco]\ndamping = [1.0, 2.0, 3.0]\n",
+     "key 'mujoco.damping' must be a number >= 0 or 2 of them (one per joint), got [1.0, 2.0, 3.0]"),
 ])
 def test_a_bad_mujoco_table_is_refused(tmp_path, body, says):
     path = robot_file(tmp_path, body)
-    if says is None:
-        with pytest.raises(adsmc.InputError, match=r"damping must be a number >= 0 \[N m s/rad\] or 2 of them \(one per joint\), got \[1.0, 2.0, 3.0\]"):
-            adsmc.MuJoCoPlant(adsmc.load_robot(path))
-        return
     with pytest.raises(adsmc.RobotFileError) as caught:
         adsmc.load_robot(path)
-    assert says in str(caught.value)
+    assert str(caught.value).startswith(f"{path.resolve()}: ") and says in str(caught.value)
 
 
 def test_an_mjcf_robot_is_drawn_from_its_own_geometry(tmp_path):
@@ -249,3 +251,123 @@ def test_an_mjcf_robot_is_drawn_from_its_own_geometry(tmp_path):
     result = adsmc.simulate(robot, adsmc.ADSMC(robot), reference, 0.2)
     page = adsmc.viz.export_html(robot, result, tmp_path / "arm.html")
     assert page.stat().st_size > 800_000  # the viewer's code and the five shapes, robot and ghost
+
+
+# -- what an outside trial found (each loaded silently wrong, crashed or hung before) --------
+
+
+@pytest.mark.parametrize("xml, says", [
+    (ARM.replace('name="j2"', 'name="universe"'),  # Pinocchio's parser corrupted its heap: the process aborted
+     "a joint named 'universe' (Pinocchio's name for the world) (rename it)"),
+    (ARM.replace('armature="0.05"', 'armature="nan"'), "numbers that are not finite (dof_armature)"),
+    (ARM.replace('<compiler angle="radian"/>', '<compiler angle="radian"/><option gravity="0 0 nan"/>'),
+     "numbers that are not finite (option gravity)"),
+    (ARM.replace('range="-2 2"', 'range="2 -2"'), "limits whose lower end is above the upper ('j1')"),
+])
+def test_what_an_outside_trial_loaded_wrong_is_refused(tmp_path, xml, says):
+    path = write(tmp_path, xml.format(extra="", after=""))
+    with pytest.warns() if "nan" in xml else contextlib.nullcontext():  # MuJoCo warns of a NaN in the file
+        with pytest.raises(adsmc.ModelError) as caught:
+            adsmc.load_robot(path)
+    assert says in str(caught.value)
+
+
+def test_a_light_link_beside_a_heavy_one_is_checked_on_its_own_scale(tmp_path):
+    """Pinocchio ignores eulerseq; relative to the heavy link's entries the light link's
+    1e-6 kg made the difference 1e-11, within 1e-9: each entry is now compared on its own
+    joints' scale."""
+    path = write(tmp_path, """
+        <mujoco><compiler angle="radian" eulerseq="XYZ"/><worldbody>
+          <body name="b1" pos="0 0 0.1"><joint name="j1" axis="0 1 0"/>
+            <inertial pos="0.2 0 0" mass="1000" diaginertia="100 100 100"/>
+            <body name="b2" pos="0.4 0 0" euler="0.9 1.1 0.7"><joint name="j2" axis="0 1 0"/>
+              <inertial pos="0.15 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/></body></body>
+        </worldbody></mujoco>""")
+    with pytest.raises(adsmc.ModelError, match="Pinocchio's MJCF parser and MuJoCo read different dynamics"):
+        adsmc.load_robot(path)
+    adsmc.load_robot(write(tmp_path, path.read_text().replace(' eulerseq="XYZ"', ""), "same.xml"))  # xyz: both agree
+
+
+def test_mjcf_actuators_do_not_act_in_the_plant(tmp_path):
+    """A position servo and an affine bias act at zero control: MuJoCo's actuators are off,
+    the plant's torque is the controllers' alone."""
+    robot = adsmc.load_robot(arm(tmp_path, after='<actuator><position joint="j1" kp="200"/><velocity joint="j2" kv="5"/>'
+                                                  '<general joint="j2" biastype="affine" biasprm="3 -40 0"/></actuator>'))
+    reference = adsmc.Sinusoid(robot.home, 0.2, 0.5)
+    on_pinocchio = adsmc.simulate(robot, adsmc.ComputedTorque(robot), reference, 0.5)
+    on_mujoco = adsmc.simulate(robot, adsmc.ComputedTorque(robot), reference, 0.5, plant=adsmc.MuJoCoPlant(robot))
+    assert np.abs(on_mujoco.q - on_pinocchio.q).max() < 1e-12  # the servo alone moved it by 0.18 rad
+
+
+def test_an_include_and_an_asset_are_inputs_no_output_may_overwrite(tmp_path):
+    (tmp_path / "part.xml").write_text('<mujoco><option gravity="0 0 -9.81"/></mujoco>')
+    main = arm(tmp_path, after='<include file="part.xml"/>', name="main.xml")
+    before = (tmp_path / "part.xml").read_bytes()
+    result = run_cli("run", main, "--plant", "mujoco", "--duration", 0.1, "--controller", "ctc", "--json", tmp_path / "part.xml")
+    assert result.returncode == 2 and "a file main.xml includes" in result.stderr
+    assert (tmp_path / "part.xml").read_bytes() == before
+    robot = adsmc.load_robot(main)
+    labels = dict((str(path), label) for label, path in adsmc.robots.source_files(robot))
+    assert labels[str((tmp_path / "part.xml").resolve())] == "a file main.xml includes"
+
+
+@pytest.mark.parametrize("element", ['<include file="pipe.xml"/>', '<asset><mesh name="m" file="pipe.stl"/></asset>'])
+def test_a_fifo_the_mjcf_names_is_refused_not_waited_on(tmp_path, element):
+    name = "pipe.xml" if "include" in element else "pipe.stl"
+    os.mkfifo(tmp_path / name)
+    path = arm(tmp_path, after=element)
+    with pytest.raises(adsmc.ModelError) as caught:  # MuJoCo would block on it for good
+        adsmc.load_robot(path)
+    assert str(caught.value) == f"arm.xml names a file, {(tmp_path / name).resolve()} is a FIFO, not a regular file"
+
+
+def test_a_payload_frame_that_names_two_frames_is_refused(tmp_path):
+    robot = adsmc.load_robot(arm(tmp_path, extra='<site name="j1"/>'))  # a joint and a site named j1
+    with pytest.raises(adsmc.InputError) as caught:
+        robot.with_payload(1.0, "j1")
+    assert str(caught.value) == "payload frame 'j1' names 2 frames of 'arm' (joint, op_frame); rename one in the model file"
+
+
+@pytest.mark.parametrize("integrator", ["Euler", "implicitfast", "RK4"])
+def test_a_run_that_makes_mujoco_reset_its_state_is_a_diverged_run(tmp_path, integrator):
+    """MuJoCo resets its state, time included, on a non-finite or huge acceleration (with
+    a warning); the run was going on from the reset state as if nothing had happened."""
+    robot = adsmc.load_robot(arm(tmp_path))
+
+    class Kick(adsmc.ComputedTorque):
+        def compute(self, t, q, v, q_d, v_d, a_d):
+            return super().compute(t, q, v, q_d, v_d, a_d) + (1e11 if abs(t - 0.1) < 1e-9 else 0.0)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(adsmc.SimulationError, match="diverged"):
+            adsmc.simulate(robot, Kick(robot), adsmc.Sinusoid(robot.home, 0.2, 0.5), 0.3,
+                           plant=adsmc.MuJoCoPlant(robot, integrator=integrator))
+
+
+def test_warnings_made_errors_never_abort_the_process(tmp_path):
+    """MuJoCo's warning handler runs inside C, where an exception aborted the process
+    (SIGABRT): a warning a filter makes an error is raised once MuJoCo has returned, and
+    the command line prints it in one line."""
+    path = write(tmp_path, ARM.format(extra="", after="").replace('armature="0.05"', 'armature="nan"'))
+    script = (f"import warnings, adsmc\nwarnings.simplefilter('error')\ntry:\n    adsmc.load_robot({str(path)!r})\n"
+              "except RuntimeWarning as warning:\n    print('raised:', warning)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout == "raised: MuJoCo: XML contains a 'NaN'. Please check it carefully.\n"
+    cli = subprocess.run([sys.executable, "-W", "error", "-m", "adsmc.cli", "robots", str(path)], capture_output=True,
+                         text=True, timeout=120)
+    assert cli.returncode == 2 and cli.stderr == "adsmc: error: MuJoCo: XML contains a 'NaN'. Please check it carefully.\n"
+
+
+def test_an_asymmetric_force_range_gives_its_smaller_side(tmp_path):
+    robot = adsmc.load_robot(write(tmp_path, ARM.format(extra="", after="").replace('actuatorfrcrange="-7 7"',
+                                                                                    'actuatorfrcrange="-5 3"')))
+    assert robot.effort_limit[0] == 3.0  # the symmetric saturation never exceeds either side
+
+
+def test_a_urdf_named_as_an_mjcf_in_a_robot_file_is_told_so(tmp_path):
+    (tmp_path / "r.urdf").write_text("<robot name='r'/>")
+    path = tmp_path / "r.toml"
+    path.write_text('name = "r"\ndescription = "d"\n[model]\nmjcf = "r.urdf"\n')
+    with pytest.raises(adsmc.ModelError, match=r"its root element is <robot>, not <mujoco> \(a URDF: name it in \[model\] urdf\)"):
+        adsmc.load_robot(path)

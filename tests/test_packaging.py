@@ -44,3 +44,5 @@ def test_wheel_installs_and_finds_its_data_from_another_folder(tmp_path):
     cli = subprocess.run([str(environment / "bin" / "adsmc"), "robots"], cwd=elsewhere, capture_output=True, text=True, timeout=300)
     assert cli.returncode == 0, cli.stderr
     assert "ur5: Universal Robots UR5" in cli.stdout
+    # the bundled MJCF needs the extra mujoco, which this installation does not have
+    assert "mjcf_arm: not loaded: loading an MJCF needs MuJoCo: pip install 'adsmc[mujoco]'\n" in cli.stdout

@@ -128,7 +128,12 @@ class RobotDynamics(Dynamics):
         if not model.existFrame(name):
             known = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
             raise InputError(f"payload frame {name!r} is not in {self.name!r} (body frames: {known})")
-        placed = model.frames[model.getFrameId(name)]
+        matching = [f for f in model.frames if f.name == name]
+        if len(matching) > 1:  # e.g. an MJCF joint and site of one name
+            kinds = ", ".join(str(f.type).rpartition(".")[2].lower() for f in matching)
+            raise InputError(f"payload frame {name!r} names {len(matching)} frames of {self.name!r} ({kinds}); "
+                             "rename one in the model file")
+        placed = matching[0]
         sphere = pin.Inertia.FromSphere(mass, radius)
         model.inertias[placed.parentJoint] = model.inertias[placed.parentJoint] + placed.placement.act(sphere)
         return self._copy(model, f"{self.name} + {mass:g} kg at {name}")

@@ -16,11 +16,12 @@ from pathlib import Path
 
 import pinocchio as pin
 
+from ..checks import NONNEGATIVE, per_joint
 from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
 from ..native import native_message, native_stderr
-from .mjcf import check_parsed, compile_mjcf, parse_mjcf
+from .mjcf import check_parsed, compile_mjcf, mjcf_files, parse_mjcf
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
 from .urdf import check_mass_matrix, check_urdf
@@ -100,13 +101,14 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
 
 
 def source_files(robot) -> list:
-    """The files ``robot`` was read from, as (label, path) pairs: its robot file and its
-    URDF or MJCF (none for a model built in code, such as eq. (28)). No output may be one
-    of them."""
+    """The files ``robot`` was read from, as (label, path) pairs: its robot file, its URDF
+    or MJCF and the files an MJCF includes or names as assets (none for a model built in
+    code, such as eq. (28)). No output may be one of them."""
+    mjcf = getattr(robot, "mjcf_path", None)
     files = [(f"the robot file of {robot.name}", getattr(robot, "robot_file", None)),
              (f"the URDF of {robot.name}", getattr(robot, "urdf_path", None)),
-             (f"the MJCF of {robot.name}", getattr(robot, "mjcf_path", None))]
-    return [(label, path) for label, path in files if path is not None]
+             (f"the MJCF of {robot.name}", mjcf)]
+    return [(label, path) for label, path in files if path is not None] + (mjcf_files(mjcf) if mjcf else [])
 
 
 def _example_robot_data_dir(subpath: str, robot_file: Path) -> Path:
@@ -185,6 +187,9 @@ def _from_model_file(
     check_mass_matrix(robot)
     if mjcf:
         check_parsed(path, robot, compiled)
+    for key in ("armature", "damping", "frictionloss"):  # one number or one per joint: the length is known now
+        if key in robot.mujoco:
+            per_joint(f"{source}: key 'mujoco.{key}'", robot.mujoco[key], robot.nv, NONNEGATIVE, error=RobotFileError)
     return robot
 
 

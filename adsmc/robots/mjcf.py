@@ -4,22 +4,28 @@ MJCF parser and checked against MuJoCo's own reading of the same file.
 Pinocchio's parser has had bugs (degrees of freedom, floating-base parents, armature,
 root pose), so nothing it reads is taken on trust:
 
-- MuJoCo compiles the file first; what the project's rigid-body model cannot represent
-  faithfully is refused by name: free and ball joints, bodies on several joints (which
-  Pinocchio makes one composite joint), tendons, equality constraints, flexes, joint
-  springs, gravity compensation, fluid forces, unnamed joints.
-- The limits (position; effort from ``actuatorfrcrange`` or the joint's actuators) and
-  gravity are MuJoCo's: Pinocchio 4.1 reads neither gravity nor, under
+- The file and every file it names (``<include>``, meshes, textures) must be UTF-8 or
+  regular files; MuJoCo compiles them first, and what the project's rigid-body model
+  cannot represent faithfully is refused by name: free and ball joints, bodies on several
+  joints (which Pinocchio makes one composite joint), tendons, equality constraints,
+  flexes, joint springs, gravity compensation, fluid forces, unnamed joints, a joint
+  named ``universe`` (Pinocchio's name for the world), non-finite numbers and limits
+  whose lower end is above the upper.
+- The limits (position; effort from ``actuatorfrcrange`` or the joint's actuators, the
+  smaller side of an asymmetric range) and gravity are MuJoCo's: Pinocchio 4.1 reads neither gravity nor, under
   ``<compiler angle="degree"/>``, a slide joint's range as MuJoCo does.
 - Pinocchio's M(q) and bias forces must equal MuJoCo's (``mj_fullM``, ``qfrc_bias``,
-  armature included) at random states, to
-  :data:`~adsmc.robots.mujoco_bridge.SAME_DYNAMICS`; otherwise the file is refused.
+  armature included) at random states, each entry on its own joints' scale, to
+  :data:`~adsmc.robots.mujoco_bridge.SAME_DYNAMICS`
+  (:func:`~adsmc.robots.mujoco_bridge.dynamics_difference`); otherwise the file is
+  refused.
 
 MJCF actuators are not used: the controllers' torques act on the joints directly.
 """
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -29,9 +35,9 @@ import pinocchio as pin
 from ..errors import ModelError, RobotNotFoundError
 from ..io import read_input
 from ..native import native_message, native_stderr
-from .mujoco_bridge import SAME_DYNAMICS, Layout, dynamics_difference, import_mujoco
+from .mujoco_bridge import SAME_DYNAMICS, Layout, dynamics_difference, import_mujoco, raise_held_warnings
 
-__all__ = ["CHECKED_STATES", "check_parsed", "compile_mjcf", "parse_mjcf"]
+__all__ = ["CHECKED_STATES", "check_parsed", "compile_mjcf", "mjcf_files", "parse_mjcf"]
 
 #: random states at which a loaded MJCF's dynamics are compared with MuJoCo's
 CHECKED_STATES = 20
@@ -47,14 +53,23 @@ def compile_mjcf(path: Path):
         MuJoCo cannot compile it, or it holds an unsupported construct (named).
     """
     mujoco = import_mujoco("loading an MJCF")
-    root = _root_tag(read_input(path, "MJCF", ModelError, RobotNotFoundError))
+    data = read_input(path, "MJCF", ModelError, RobotNotFoundError)
+    root = _root_tag(data)
     if root is not None and root != "mujoco":  # MuJoCo would read a URDF too, Pinocchio's MJCF parser not
-        raise ModelError(f"{path}: not an MJCF: its root element is <{root}>, not <mujoco>"
-                         + (" (a URDF must end in .urdf)" if root == "robot" else ""))
+        hint = "" if root != "robot" else (" (a URDF: name it in [model] urdf" if path.suffix.lower() == ".urdf"
+                                             else " (a URDF must end in .urdf") + ")"
+        raise ModelError(f"{path}: not an MJCF: its root element is <{root}>, not <mujoco>{hint}")
+    _check_utf8(path, data)
+    for _, named in mjcf_files(path):  # MuJoCo would block on a FIFO, or read a device
+        if os.path.exists(named):  # a missing one MuJoCo names itself
+            content = read_input(named, f"{path.name} names a file,", ModelError)
+            if named.suffix.lower() == ".xml":
+                _check_utf8(named, content)
     try:
         model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as error:
         raise ModelError(f"{path}: MuJoCo cannot load it: {' '.join(str(error).split())}") from None
+    raise_held_warnings()
 
     def names(kind, indices):
         return ", ".join(repr(mujoco.mj_id2name(model, kind, int(i)) or f"#{i}") for i in indices)
@@ -72,6 +87,17 @@ def compile_mjcf(path: Path):
         ("unnamed joints", ", ".join(f"#{i} in body {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.jnt_bodyid[i]))!r}"
                                      for i in range(model.njnt) if not mujoco.mj_id2name(model, joint, i))),
     ]
+    universe = [i for i in range(model.njnt) if mujoco.mj_id2name(model, joint, i) == "universe"]
+    if universe:
+        unsupported.append(("a joint named 'universe' (Pinocchio's name for the world)", "rename it"))
+    # with autolimits MuJoCo takes a reversed range for no limit at all
+    unsupported.append(("limits whose lower end is above the upper",
+                        names(joint, np.flatnonzero(model.jnt_range[:, 0] > model.jnt_range[:, 1]))))
+    fields = ("body_mass", "body_inertia", "body_ipos", "body_pos", "body_quat", "jnt_range", "jnt_axis", "jnt_pos",
+              "dof_armature", "dof_damping", "dof_frictionloss")
+    not_finite = [name for name in fields if not np.isfinite(getattr(model, name)).all()]
+    not_finite += ["option gravity"] if not np.isfinite(model.opt.gravity).all() else []
+    unsupported.append(("numbers that are not finite", ", ".join(not_finite)))
     if model.opt.density or model.opt.viscosity or np.any(model.opt.wind):
         unsupported.append(("fluid forces", "option density, viscosity or wind"))
     found = [f"{what} ({which})" for what, which in unsupported if which]
@@ -81,6 +107,56 @@ def compile_mjcf(path: Path):
     if model.nv == 0:
         raise ModelError(f"{path}: the MJCF has no movable joint")
     return model
+
+
+def _check_utf8(path: Path, data: bytes) -> None:
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ModelError(f"{path}: not UTF-8 (byte {error.start}); adsmc reads MJCF files in UTF-8") from None
+
+
+#: attributes of MJCF asset elements that name files, by element
+_ASSET_FILES = {"mesh": ("file",), "skin": ("file",), "hfield": ("file",),
+                "texture": ("file", "fileback", "filedown", "filefront", "fileleft", "fileright", "fileup")}
+
+
+def mjcf_files(path: Path) -> list:
+    """The files the MJCF ``path`` names, as (label, path) pairs: its ``<include>``s
+    (recursively) and the asset files of its meshes, skins, height fields and textures,
+    resolved as MuJoCo resolves them (relative to the main file's folder, through
+    ``<compiler meshdir texturedir assetdir>``). Inputs that no output may overwrite; a
+    file that cannot be parsed names nothing (MuJoCo then says why)."""
+    here, found, queue, seen = path.parent, [], [path], set()
+    elements = []
+    while queue:
+        current = queue.pop()
+        if current in seen or not os.path.isfile(current):
+            continue
+        seen.add(current)
+        try:
+            root = ElementTree.parse(current).getroot()
+        except (ElementTree.ParseError, OSError, RecursionError):
+            continue
+        for include in root.iter("include"):
+            if include.get("file"):
+                named = Path(os.path.realpath(here / include.get("file")))
+                found.append((f"a file {path.name} includes", named))
+                queue.append(named)
+        elements.extend(root.iter())
+    compiler = {}
+    for element in elements:
+        if element.tag == "compiler":
+            compiler.update(element.attrib)
+    folders = {"texture": compiler.get("texturedir", compiler.get("assetdir", "")),
+               "mesh": compiler.get("meshdir", compiler.get("assetdir", ""))}
+    for element in elements:
+        for attribute in _ASSET_FILES.get(element.tag, ()):
+            if element.get(attribute):
+                folder = folders["texture" if element.tag == "texture" else "mesh"]
+                named = Path(os.path.realpath(here / folder / element.get(attribute)))
+                found.append((f"an asset of {path.name}", named))
+    return found
 
 
 def _root_tag(data: bytes) -> str | None:
@@ -128,9 +204,10 @@ def parse_mjcf(path: Path, model) -> pin.Model:
 
 
 def _effort_limits(mujoco, model) -> np.ndarray:
-    """The largest torque [N·m, N] each dof can get: the joint's ``actuatorfrcrange``, or
-    else what its joint actuators give (``forcerange``, or a motor's ``ctrlrange`` times
-    its gear); infinite where MJCF says nothing."""
+    """The largest torque [N·m, N] each dof can get either way (the smaller side of an
+    asymmetric range): the joint's ``actuatorfrcrange``, or else what its joint actuators
+    give (``forcerange``, or a motor's ``ctrlrange`` times its gear); infinite where the
+    MJCF says nothing."""
     effort = np.full(model.nv, np.inf)
     from_actuators = np.zeros(model.nv)
     for i in range(model.nu):
@@ -139,17 +216,17 @@ def _effort_limits(mujoco, model) -> np.ndarray:
         dof = model.jnt_dofadr[model.actuator_trnid[i, 0]]
         gear = abs(model.actuator_gear[i, 0])
         if model.actuator_forcelimited[i]:
-            bound = np.abs(model.actuator_forcerange[i]).max()
+            bound = np.abs(model.actuator_forcerange[i]).min()
         elif model.actuator_ctrllimited[i] and model.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_FIXED \
                 and model.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_NONE:  # a motor
-            bound = np.abs(model.actuator_ctrlrange[i]).max() * abs(model.actuator_gainprm[i, 0]) * gear
+            bound = np.abs(model.actuator_ctrlrange[i]).min() * abs(model.actuator_gainprm[i, 0]) * gear
         else:
             bound = np.inf
         from_actuators[dof] += bound
     limited = from_actuators > 0
     effort[limited] = from_actuators[limited]
     for j in np.flatnonzero(model.jnt_actfrclimited):
-        effort[model.jnt_dofadr[j]] = np.abs(model.jnt_actfrcrange[j]).max()
+        effort[model.jnt_dofadr[j]] = np.abs(model.jnt_actfrcrange[j]).min()
     return effort
 
 

@@ -6,7 +6,8 @@ MuJoCo reads the robot's own file. A URDF gets ``<mujoco><compiler discardvisual
 fusestatic="false" angle="radian"/></mujoco>`` (static bodies kept, so tool frames stay;
 angles in radians) and loses its visual and collision geometry: the dynamics need none,
 and MuJoCo cannot resolve ``package://`` meshes. An MJCF is MuJoCo's own format and is
-read as it is. Contacts are off in both: Pinocchio's rigid-body dynamics have none.
+read as it is. Contacts and the MJCF's actuators are off: Pinocchio's rigid-body
+dynamics have no contacts, and the plant's torque is the controllers'.
 
 MuJoCo is an optional dependency (``pip install 'adsmc[mujoco]'``), imported only here.
 Its warnings (of the compiler, of a step) become Python ``RuntimeWarning``s instead of
@@ -22,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError, MissingDependencyError, ModelError
 
-__all__ = ["Layout", "copy_inertias", "dynamics_difference", "import_mujoco", "mujoco_model"]
+__all__ = ["Layout", "copy_inertias", "dynamics_difference", "import_mujoco", "mujoco_model", "raise_held_warnings"]
 
 #: the largest relative difference of M and bias forces at which two models are the same robot
 SAME_DYNAMICS = 1e-9
@@ -40,8 +41,26 @@ def import_mujoco(needed_by: str):
     return mujoco
 
 
+#: MuJoCo's warnings that a filter turned into errors, to raise once MuJoCo has returned
+_held: list = []
+
+
 def _warn(message: str) -> None:
-    warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
+    """MuJoCo's warning as a RuntimeWarning. This runs inside MuJoCo's C code, where an
+    exception would abort the process: a warning that a filter turns into an error is
+    held and raised by :func:`raise_held_warnings` once MuJoCo has returned (a plant's
+    step reports what its warnings mean, a diverged run, itself)."""
+    try:
+        warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
+    except Exception:  # an error filter: never raise into C
+        _held.append(message)
+
+
+def raise_held_warnings() -> None:
+    """Issue again, now in Python, the warnings MuJoCo gave while a filter made them
+    errors: the filter's exception is raised here."""
+    while _held:
+        warnings.warn(f"MuJoCo: {_held.pop(0)}", RuntimeWarning, stacklevel=2)
 
 
 def mujoco_model(robot):
@@ -70,7 +89,9 @@ def mujoco_model(robot):
             model = mujoco.MjModel.from_xml_string(_urdf_for_dynamics(urdf))
     except ValueError as error:
         raise ModelError(f"{mjcf or urdf}: MuJoCo cannot load it: {' '.join(str(error).split())}") from None
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    raise_held_warnings()
+    # no contacts (Pinocchio's rigid-body dynamics have none), no MJCF actuators: the plant's torque is the controllers'
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_ACTUATION
     return model
 
 
@@ -149,8 +170,10 @@ class Layout:
 def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int = 0) -> float:
     """The largest relative difference between ``robot``'s M(q) and bias forces n(q, v)
     (Pinocchio) and MuJoCo's (``model``: ``mj_fullM``, ``qfrc_bias``) at ``states``
-    random states (q within the limits, |v| <= 1 rad/s); M relative to its largest
-    entry, n to max(1, its largest entry)."""
+    random states (q within the limits, |v| <= 1 rad/s). Each entry is compared on its
+    own joints' scale, so a light link beside a heavy one is checked as closely: M_ij
+    relative to sqrt(M_ii M_jj), n_i relative to max(|n_i|, M_ii x 1 rad/s^2) (the torque
+    that accelerates joint i at 1 rad/s^2). Infinite if anything is not finite."""
     mujoco = import_mujoco("dynamics_difference")
     data, rng, worst = mujoco.MjData(model), np.random.default_rng(seed), 0.0
     full = np.zeros((model.nv, model.nv))
@@ -161,9 +184,14 @@ def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int
         mujoco.mj_fullM(model, data, full)
         M, bias = full[np.ix_(layout.v_address, layout.v_address)], data.qfrc_bias[layout.v_address]
         M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
-        worst = max(worst, np.abs(M - M_pin).max() / np.abs(M_pin).max(),
-                    np.abs(bias - bias_pin).max() / max(1.0, np.abs(bias_pin).max()))
-    return float(worst)
+        diagonal = np.abs(np.diag(M_pin))
+        with np.errstate(all="ignore"):
+            errors = np.concatenate([(np.abs(M - M_pin) / np.sqrt(np.outer(diagonal, diagonal))).ravel(),
+                                     np.abs(bias - bias_pin) / np.maximum(np.abs(bias_pin), diagonal)])
+        if not np.isfinite(errors).all():
+            return np.inf
+        worst = max(worst, float(errors.max()))
+    return worst
 
 
 def copy_inertias(robot, model, layout: Layout) -> None:

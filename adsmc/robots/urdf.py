@@ -210,9 +210,11 @@ def _check_tree(urdf, root, joints) -> None:
 
 
 def _check_joints(urdf, joints) -> None:
-    """Joint limits that mean something, and no mimic joint."""
+    """Joint limits that mean something, no mimic joint, no joint named as the world."""
     for joint in joints:
         name, limit, mimic = joint.get("name"), joint.find("limit"), joint.find("mimic")
+        if name == "universe":
+            raise ModelError(f"{urdf}: joint 'universe' has the name Pinocchio gives the world; rename it")
         if mimic is not None:
             raise ModelError(
                 f"{urdf}: joint {name!r} mimics joint {mimic.get('joint')!r}; adsmc does not model mimic joints (Pinocchio "

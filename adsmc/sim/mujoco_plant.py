@@ -35,7 +35,7 @@ import numpy as np
 from ..checks import NONNEGATIVE, POSITIVE, choice, flag, instance, number, per_joint
 from ..dynamics.base import Dynamics
 from ..dynamics.robot import RobotDynamics
-from ..errors import InputError
+from ..errors import InputError, SimulationError
 from ..robots.mujoco_bridge import SAME_DYNAMICS, Layout, copy_inertias, dynamics_difference, import_mujoco, mujoco_model
 from .plants import MAX_SUBSTEPS, Plant
 
@@ -139,6 +139,7 @@ class MuJoCoPlant(Plant):
         super().start(q0, v0, disturbance, friction)
         self._plain = friction is None and disturbance.d2 is None
         self._reset(self.model, self.data)  # nothing of an earlier run (time, warm starts, forces) carries over
+        self._time = 0.0
         self.layout.put(self.data, self.q, self.v)
 
     def acceleration_at(self, t, q, v, tau) -> np.ndarray:
@@ -173,12 +174,22 @@ class MuJoCoPlant(Plant):
             self._advance(model, data)
             if self._substeps > 1:
                 self._step(model, data, self._substeps - 1)
+        if abs(data.time - self._time - dt) > 0.5 * self.model.opt.timestep:
+            self._diverged(t)
+        self._time = data.time
         self.q, self.v = layout.get(data)
         if self.disturbance.d1 is not None:  # q' = v + d1: the configuration moved on by the trapezoidal rule
             shift = 0.5 * dt * (self.d1(t, q, v) + self.d1(t + dt, self.q, self.v))
             self.q = self.dynamics.integrate(self.q, shift)
             self.layout.put(data, self.q, self.v)
         return first
+
+    def _diverged(self, t: float):
+        """MuJoCo met a non-finite or huge acceleration (or position, velocity) and reset
+        its state to the model's initial one, time included (with a warning): the run
+        diverged; it must not go on from the reset state."""
+        raise SimulationError(f"the closed loop diverged between t = {t:.6g} s and the next sample: MuJoCo found a "
+                              f"non-finite or huge acceleration and reset its state")
 
     def _check_timestep(self, dt: float) -> int:
         """MuJoCo steps per control period ``dt``."""
