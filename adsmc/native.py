@@ -10,7 +10,7 @@ import re
 import sys
 import tempfile
 
-__all__ = ["NativeOutput", "native_message", "native_stderr"]
+__all__ = ["NativeOutput", "build_model", "native_message", "native_stderr"]
 
 
 class NativeOutput:
@@ -61,3 +61,28 @@ def native_stderr():
             sink.seek(0)
             text = sink.read().decode("utf-8", errors="replace")
             output.lines = [line.strip() for line in text.splitlines() if line.strip()]
+
+
+def build_model(build, path, library: str):
+    """``build(str(path))`` -- one of Pinocchio's parsers -- with what ``library`` (the C++
+    code under it) prints on standard error captured.
+
+    Returns
+    -------
+    (pinocchio.Model, NativeOutput)
+        The model, and what was printed: the caller inspects it, or shows it.
+
+    Raises
+    ------
+    ModelError
+        The parser failed: its message and what ``library`` printed, on one line.
+    """
+    from .errors import ModelError
+
+    try:
+        with native_stderr() as printed:
+            model = build(str(path))
+    except Exception as error:  # Pinocchio raises ValueError/RuntimeError with its own text
+        said = f" ({library}: {printed.condensed()})" if printed.lines else ""
+        raise ModelError(f"{path}: Pinocchio could not build the model: {native_message(str(error))}{said}") from None
+    return model, printed

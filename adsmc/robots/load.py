@@ -20,7 +20,7 @@ from ..checks import NONNEGATIVE, per_joint
 from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
-from ..native import native_message, native_stderr
+from ..native import build_model
 from .mjcf import check_parsed, compile_mjcf, mjcf_files, parse_mjcf
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
@@ -196,12 +196,7 @@ def _from_model_file(
 def _parse_urdf(urdf: Path):
     """Pinocchio's model of the URDF ``urdf``, checked first (:func:`check_urdf`)."""
     check_urdf(urdf)
-    try:
-        with native_stderr() as urdfdom:
-            model = pin.buildModelFromUrdf(str(urdf))
-    except Exception as error:  # Pinocchio raises ValueError/RuntimeError with its own text
-        said = f" (urdfdom: {urdfdom.condensed()})" if urdfdom.lines else ""
-        raise ModelError(f"{urdf}: Pinocchio could not build the model: {native_message(str(error))}{said}") from None
+    model, urdfdom = build_model(pin.buildModelFromUrdf, urdf, "urdfdom")
     if any(line.startswith("Error") for line in urdfdom.lines):  # urdfdom drops what it cannot read, and goes on
         raise ModelError(f"{urdf}: urdfdom built the model without what it could not read ({urdfdom.condensed()}); "
                          "adsmc refuses a model read in part")

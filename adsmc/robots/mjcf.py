@@ -34,7 +34,7 @@ import pinocchio as pin
 
 from ..errors import ModelError, RobotNotFoundError
 from ..io import read_input
-from ..native import native_message, native_stderr
+from ..native import build_model
 from .mujoco_bridge import SAME_DYNAMICS, Layout, dynamics_difference, import_mujoco, raise_held_warnings
 
 __all__ = ["CHECKED_STATES", "check_parsed", "compile_mjcf", "mjcf_files", "parse_mjcf"]
@@ -180,13 +180,8 @@ def parse_mjcf(path: Path, model) -> pin.Model:
         Pinocchio cannot parse it, or reads joints MuJoCo does not have.
     """
     mujoco = import_mujoco("loading an MJCF")
-    try:
-        with native_stderr() as parser:
-            robot = pin.buildModelFromMJCF(str(path))
-    except Exception as error:  # Pinocchio raises ValueError/RuntimeError with its own text
-        said = f" ({parser.condensed()})" if parser.lines else ""
-        raise ModelError(f"{path}: Pinocchio could not build the model: {native_message(str(error))}{said}") from None
-    parser.show()
+    robot, printed = build_model(pin.buildModelFromMJCF, path, "the MJCF parser")
+    printed.show()
     if robot.nv != model.nv:
         raise ModelError(f"{path}: Pinocchio's MJCF parser reads {robot.nv} degrees of freedom, MuJoCo {model.nv}")
     robot.gravity = pin.Motion(np.asarray(model.opt.gravity, dtype=float), np.zeros(3))
