@@ -255,7 +255,10 @@ def _engine(described: dict) -> str:
         extras = [f"{name} {described[name]}" for name in ("armature", "damping", "frictionloss") if name in described]
         extras += ["joint limits as constraints"] if described["limits"] else []
         return f"MuJoCo {described['version']} ({described['integrator']}" + "".join(f", {x}" for x in extras) + ")"
-    return f"Pinocchio {described['version']} (RK4, {described['substeps']} step per period)"
+    if described["engine"] == "pinocchio":
+        steps = described["substeps"]
+        return f"Pinocchio {described['version']} (RK4, {steps} step{'s' if steps > 1 else ''} per period)"
+    return str(described["engine"])  # a Plant of the user's
 
 
 def _pages(given: str, names) -> dict:

@@ -72,16 +72,17 @@ def main() -> None:
     print(f"UR5, ADSMC, sampled at 1 kHz with recording; ratio to one pin.rnea ({rnea_time(robot) * 1e6:.2f} µs):")
     for name, values in ratios.items():
         print(f"  {name:<20} {min(values):5.1f} - {max(values):5.1f}")
-    plants = ("pinocchio", "mujoco", "mujoco-euler")
-    rates = {plant: [] for plant in plants}
+    engines = ("pinocchio", "mujoco", "mujoco-euler")
+    rates = {engine: [] for engine in engines}
     for _ in range(3):  # in turns, so that each round's ratios share the machine's state
-        for plant in plants:
-            rates[plant].append(sweep_rate(plant))
+        for engine in engines:
+            rates[engine].append(sweep_rate(engine))
     print("Sweep on one worker, UR5's default study, 2 s runs: runs per second, and the ratio to the Pinocchio plant "
           "in the same round (lowest - highest of 3 rounds):")
-    for plant in plants:
-        ratios = [rate / base for rate, base in zip(rates[plant], rates["pinocchio"])]
-        print(f"  {plant:<14} {min(rates[plant]):5.2f} - {max(rates[plant]):5.2f} runs/s, {min(ratios):4.2f} - {max(ratios):4.2f}x")
+    for engine in engines:
+        speedups = [rate / base for rate, base in zip(rates[engine], rates["pinocchio"])]
+        print(f"  {engine:<14} {min(rates[engine]):5.2f} - {max(rates[engine]):5.2f} runs/s, "
+              f"{min(speedups):4.2f} - {max(speedups):4.2f}x")
 
 
 def sweep_rate(plant: str, samples: int = 8) -> float:

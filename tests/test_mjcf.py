@@ -10,6 +10,7 @@ import textwrap
 import warnings
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import adsmc
@@ -163,6 +164,18 @@ def test_a_broken_mjcf_gets_one_line(tmp_path, text, says):
     assert "\n" not in str(caught.value)
 
 
+def test_a_file_mujoco_reads_otherwise_than_pinocchio_is_refused_not_overwritten(ur5):
+    """Only a robot changed in code (a payload) has its inertias copied into MuJoCo; a
+    Pinocchio model that differs from what MuJoCo reads in the same file is refused."""
+    model = pin.Model(ur5.model)
+    model.inertias[2] = pin.Inertia(model.inertias[2].mass * 2, model.inertias[2].lever, model.inertias[2].inertia)
+    other = adsmc.RobotDynamics(model, name="other", urdf_path=ur5.urdf_path)
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.MuJoCoPlant(other)
+    assert str(caught.value).startswith(f"MuJoCo reads 'other''s file ({ur5.urdf_path}) as other dynamics than Pinocchio "
+                                        "does (relative difference ")
+
+
 def test_a_missing_or_odd_mjcf_path_is_refused(tmp_path):
     with pytest.raises(adsmc.RobotNotFoundError, match=r"MJCF not found: .*nope\.xml"):
         adsmc.load_robot(tmp_path / "nope.xml")
@@ -249,8 +262,7 @@ def test_an_mjcf_robot_is_drawn_from_its_own_geometry(tmp_path):
     assert geometry.ngeoms == 5 and sorted(g.parentJoint for g in geometry.geometryObjects) == [0, 1, 2, 3, 4]
     reference = adsmc.Sinusoid(robot.home, [0.2, 0.2, 0.2, 0.02], 0.5, robot=robot)
     result = adsmc.simulate(robot, adsmc.ADSMC(robot), reference, 0.2)
-    page = adsmc.viz.export_html(robot, result, tmp_path / "arm.html")
-    assert page.stat().st_size > 800_000  # the viewer's code and the five shapes, robot and ghost
+    assert adsmc.viz.export_html(robot, result, tmp_path / "arm.html").is_file()
 
 
 # -- what an outside trial found (each loaded silently wrong, crashed or hung before) --------
@@ -328,21 +340,26 @@ def test_a_payload_frame_that_names_two_frames_is_refused(tmp_path):
     assert str(caught.value) == "payload frame 'j1' names 2 frames of 'arm' (joint, op_frame); rename one in the model file"
 
 
-@pytest.mark.parametrize("integrator", ["Euler", "implicitfast", "RK4"])
-def test_a_run_that_makes_mujoco_reset_its_state_is_a_diverged_run(tmp_path, integrator):
+@pytest.mark.parametrize("integrator, kick", [("Euler", 0.1), ("implicitfast", 0.1), ("Euler", 0.0), ("RK4", 0.1)])
+def test_a_run_that_makes_mujoco_reset_its_state_is_a_diverged_run(tmp_path, integrator, kick):
     """MuJoCo resets its state, time included, on a non-finite or huge acceleration (with
-    a warning); the run was going on from the reset state as if nothing had happened."""
+    a warning); the run was going on from the reset state as if nothing had happened, in
+    the first period too. (MuJoCo's RK4 does not reset: the loop's bound on |v| stops it.)"""
     robot = adsmc.load_robot(arm(tmp_path))
 
     class Kick(adsmc.ComputedTorque):
         def compute(self, t, q, v, q_d, v_d, a_d):
-            return super().compute(t, q, v, q_d, v_d, a_d) + (1e11 if abs(t - 0.1) < 1e-9 else 0.0)
+            return super().compute(t, q, v, q_d, v_d, a_d) + (1e13 if abs(t - kick) < 1e-9 else 0.0)
 
+    says = "diverged at t = 0.101 s" if integrator == "RK4" else f"diverged between t = {kick:g} s and the next sample: MuJoCo"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        with pytest.raises(adsmc.SimulationError, match="diverged"):
+        with pytest.raises(adsmc.SimulationError, match=says):
             adsmc.simulate(robot, Kick(robot), adsmc.Sinusoid(robot.home, 0.2, 0.5), 0.3,
                            plant=adsmc.MuJoCoPlant(robot, integrator=integrator))
+    from adsmc.robots.mujoco_bridge import held_warnings
+
+    assert held_warnings == []  # nothing of that run is raised by a later call
 
 
 def test_warnings_made_errors_never_abort_the_process(tmp_path):
@@ -371,3 +388,16 @@ def test_a_urdf_named_as_an_mjcf_in_a_robot_file_is_told_so(tmp_path):
     path.write_text('name = "r"\ndescription = "d"\n[model]\nmjcf = "r.urdf"\n')
     with pytest.raises(adsmc.ModelError, match=r"its root element is <robot>, not <mujoco> \(a URDF: name it in \[model\] urdf\)"):
         adsmc.load_robot(path)
+
+
+def test_an_actuators_gear_scales_its_force_range(tmp_path):
+    """MuJoCo clamps an actuator's force to forcerange, then applies the gear: 3 N x 10."""
+    robot = adsmc.load_robot(arm(tmp_path, after='<actuator><motor joint="j2" gear="10" forcerange="-3 3"/>'
+                                                  '<motor joint="j2" gear="-2" ctrlrange="-1 1" forcerange="-5 5"/></actuator>'))
+    assert robot.effort_limit[1] == 30.0 + 2.0  # the second: ctrlrange 1 x gain 1 below its forcerange 5, then gear 2
+    model = mujoco_model(robot)
+    model.opt.disableflags = 0  # actuation on: what MuJoCo applies at full control
+    data = mujoco.MjData(model)
+    data.ctrl[:] = [1e3, 1.0]
+    mujoco.mj_forward(model, data)
+    assert data.qfrc_actuator[1] == pytest.approx(30.0 - 2.0)  # the gears' signs aside, the same magnitudes

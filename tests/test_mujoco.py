@@ -42,7 +42,8 @@ def random_states(robot, count, rng):
 @pytest.mark.parametrize("name", ROBOTS + BY_PATH, ids=["ur5", "paper_2dof", "mjcf_arm", "tree_arm"] + [p.split("/")[-1] for p in BY_PATH])
 def test_mujocos_mass_matrix_and_bias_forces_equal_pinocchios(name):
     """1000 random states; the tolerance is relative to the largest entry (the two
-    engines sum the same terms in different orders)."""
+    engines sum the same terms in different orders; dynamics_difference, which the
+    loaders use, compares each entry on its own joints' scale)."""
     robot = adsmc.load_robot(example_robot_data_path(name) if name in BY_PATH else name)
     model = mujoco_model(robot)  # the engine's reading, without what a plant may add
     layout, data = Layout(robot, model), mujoco.MjData(model)
@@ -158,10 +159,10 @@ def test_a_robot_changed_in_code_otherwise_is_refused_not_stepped_as_its_file(ur
 
 def test_the_papers_disturbances_on_mujoco_follow_the_pinocchio_plant(fixture_robot):
     """d1 (q' = v + d1) moves MuJoCo's configuration on by the trapezoidal rule after each
-    period, d2 is held over it (second order in dt, where the RK4 plant evaluates both at
-    each stage): on the paper's scenario on the fixture, ADSMC's run on MuJoCo ends within
-    1e-6 rad of the Pinocchio plant's; classic SMC, whose switching amplifies any
-    difference, within 1 % of its tracking error."""
+    period, d2 is held over it where the RK4 plant evaluates both at each stage (a
+    deviation first order in dt): on the paper's scenario on the fixture, ADSMC's run on
+    MuJoCo stays within 1e-6 rad of the Pinocchio plant's; classic SMC, whose switching
+    amplifies any difference, within 1 % of its tracking error."""
     scenario = adsmc.paper_scenario(fixture_robot, 3.0)
     runs = {}
     for name in ("adsmc", "smc"):
@@ -227,6 +228,7 @@ def test_adsmc_run_on_mujoco_records_its_plant_and_matches_pinocchio(tmp_path):
         runs[engine] = json.loads((tmp_path / f"{engine}.json").read_text())
     assert "paper_2dof: 0.5 s on MuJoCo " + mujoco.__version__ + " (RK4); the plant has" in result.stdout
     assert runs["mujoco"]["engine"]["engine"] == "mujoco" and runs["pinocchio"]["engine"]["engine"] == "pinocchio"
+    assert len(runs["mujoco"]["runs"]) == len(runs["pinocchio"]["runs"]) == 3
     for a, b in zip(runs["mujoco"]["runs"], runs["pinocchio"]["runs"]):
         assert a["controller"] == b["controller"] and np.allclose(a["rmse"], b["rmse"], rtol=1e-6)
 
@@ -241,8 +243,9 @@ def test_adsmc_paper_on_mujoco_runs_the_fixture_and_says_why(tmp_path):
     on_pinocchio = json.loads(json.dumps(adsmc.studies.paper_study.run_paper_study(
         tmp_path / "unused", figures=False, html=False, duration=0.5, echo=lambda line: None)))
     fixture = [row for row in on_pinocchio["runs"] if row["model"] == "paper_2dof"]
+    assert len(document["runs"]) == len(fixture) == 2
     for a, b in zip(document["runs"], fixture):
-        assert np.allclose(a["rmse"], b["rmse"], rtol=1e-3)  # d1 and d2 enter MuJoCo at second order in dt
+        assert np.allclose(a["rmse"], b["rmse"], rtol=1e-3)  # d1 and d2 enter MuJoCo otherwise, to first order in dt
     assert on_pinocchio["plant"]["engine"] == "pinocchio"
 
 
@@ -260,6 +263,7 @@ def test_a_sweep_on_mujoco_records_its_plant_and_resumes_only_as_such(tmp_path):
     rows = [line.split(",") for line in out.read_text().splitlines()[2:]]
     reference = [line.split(",") for line in (tmp_path / "p.csv").read_text().splitlines()[2:]]
     header = out.read_text().splitlines()[1].split(",")
+    assert len(rows) == len(reference) == 4  # 2 samples x 2 controllers
     column = header.index(next(name for name in header if name.startswith("rmse")))
     for a, b in zip(rows, reference):
         assert a[:3] == b[:3] and abs(float(a[column]) - float(b[column])) <= 1e-4 * abs(float(b[column]))
@@ -275,3 +279,18 @@ def test_a_study_names_its_plant(tmp_path):
         Study("paper_2dof", plant="ode")
     with pytest.raises(adsmc.StudyError, match="PaperTwoDof is eq. \\(28\\) in closed form"):
         Study.default("PaperTwoDof", plant="mujoco")
+
+
+def test_d2_is_an_acceleration_on_mujoco_with_the_armature_it_adds(fixture_robot):
+    """MuJoCo's M has the armature the plant adds: d2 goes in through that M, so a plant
+    with 0.3 kg·m² more on each joint moves as the Pinocchio plant of the same robot
+    (through M(q) alone it ended 1.5 rad away)."""
+    model = pin.Model(fixture_robot.model)
+    model.armature = model.armature + 0.3
+    heavy = adsmc.RobotDynamics(model, name="heavy")
+    reference, d2 = adsmc.Sinusoid([0.0, 0.0], 0.3, 0.5), adsmc.Disturbance(d2=lambda t, q, v: np.array([2.0, -1.0]))
+    controller = adsmc.ComputedTorque(fixture_robot)
+    on_mujoco = adsmc.simulate(fixture_robot, controller, reference, 2.0, plant=MuJoCoPlant(fixture_robot, armature=0.3),
+                               disturbance=d2)
+    on_pinocchio = adsmc.simulate(fixture_robot, controller, reference, 2.0, plant=heavy, disturbance=d2)
+    assert np.abs(on_mujoco.q - on_pinocchio.q).max() < 1e-6  # measured 1.7e-7: d2 held over the period

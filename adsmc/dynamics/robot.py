@@ -65,6 +65,9 @@ class RobotDynamics(Dynamics):
         self.home = self.neutral() if home is None else self._q(home)
         self.scenario = dict(scenario or {})
         self.mujoco = dict(mujoco or {})
+        #: True for a copy whose inertias were changed in code (:meth:`with_payload`,
+        #: :meth:`with_inertials`): its file no longer describes them
+        self.inertias_changed = False
         self._lower_triangle = np.tril_indices(self.nv, -1)
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -165,7 +168,8 @@ class RobotDynamics(Dynamics):
         return self._copy(model, f"{self.name} with scaled inertials")
 
     def _copy(self, model: pin.Model, name: str) -> "RobotDynamics":
-        return RobotDynamics(
+        """This robot with the inertias of ``model``, changed in code (so marked)."""
+        changed = RobotDynamics(
             model,
             name=name,
             urdf_path=self.urdf_path,
@@ -177,6 +181,8 @@ class RobotDynamics(Dynamics):
             scenario=self.scenario,
             mujoco=self.mujoco,
         )
+        changed.inertias_changed = True
+        return changed
 
     def random_configuration(self, rng=None) -> np.ndarray:
         """A configuration drawn uniformly within the position limits (clipped to ±pi for

@@ -200,24 +200,22 @@ def parse_mjcf(path: Path, model) -> pin.Model:
 
 def _effort_limits(mujoco, model) -> np.ndarray:
     """The largest torque [N·m, N] each dof can get either way (the smaller side of an
-    asymmetric range): the joint's ``actuatorfrcrange``, or else what its joint actuators
-    give (``forcerange``, or a motor's ``ctrlrange`` times its gear); infinite where the
+    asymmetric range): the joint's ``actuatorfrcrange``, or else the sum over its joint
+    actuators of what each can give, |gear| times its ``forcerange`` or a motor's
+    ``ctrlrange`` times its gain, the smaller where both bound it; infinite where the
     MJCF says nothing."""
     effort = np.full(model.nv, np.inf)
     from_actuators = np.zeros(model.nv)
     for i in range(model.nu):
         if model.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_JOINT:
             continue
-        dof = model.jnt_dofadr[model.actuator_trnid[i, 0]]
-        gear = abs(model.actuator_gear[i, 0])
-        if model.actuator_forcelimited[i]:
-            bound = np.abs(model.actuator_forcerange[i]).min()
-        elif model.actuator_ctrllimited[i] and model.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_FIXED \
-                and model.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_NONE:  # a motor
-            bound = np.abs(model.actuator_ctrlrange[i]).min() * abs(model.actuator_gainprm[i, 0]) * gear
-        else:
-            bound = np.inf
-        from_actuators[dof] += bound
+        bounds = [np.inf]
+        if model.actuator_forcelimited[i]:  # MuJoCo clamps the force, then applies the gear
+            bounds.append(np.abs(model.actuator_forcerange[i]).min())
+        if model.actuator_ctrllimited[i] and model.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_FIXED \
+                and model.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_NONE:  # a motor: force = gain ctrl
+            bounds.append(np.abs(model.actuator_ctrlrange[i]).min() * abs(model.actuator_gainprm[i, 0]))
+        from_actuators[model.jnt_dofadr[model.actuator_trnid[i, 0]]] += min(bounds) * abs(model.actuator_gear[i, 0])
     limited = from_actuators > 0
     effort[limited] = from_actuators[limited]
     for j in np.flatnonzero(model.jnt_actfrclimited):

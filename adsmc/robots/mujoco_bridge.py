@@ -23,7 +23,8 @@ import numpy as np
 
 from ..errors import InputError, MissingDependencyError, ModelError
 
-__all__ = ["Layout", "copy_inertias", "dynamics_difference", "import_mujoco", "mujoco_model", "raise_held_warnings"]
+__all__ = ["SAME_DYNAMICS", "Layout", "copy_inertias", "dynamics_difference", "held_warnings", "import_mujoco", "mujoco_model",
+           "raise_held_warnings"]
 
 #: the largest relative difference of M and bias forces at which two models are the same robot
 SAME_DYNAMICS = 1e-9
@@ -42,7 +43,7 @@ def import_mujoco(needed_by: str):
 
 
 #: MuJoCo's warnings that a filter turned into errors, to raise once MuJoCo has returned
-_held: list = []
+held_warnings: list = []
 
 
 def _warn(message: str) -> None:
@@ -53,14 +54,14 @@ def _warn(message: str) -> None:
     try:
         warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
     except Exception:  # an error filter: never raise into C
-        _held.append(message)
+        held_warnings.append(message)
 
 
 def raise_held_warnings() -> None:
     """Issue again, now in Python, the warnings MuJoCo gave while a filter made them
     errors: the filter's exception is raised here."""
-    while _held:
-        warnings.warn(f"MuJoCo: {_held.pop(0)}", RuntimeWarning, stacklevel=2)
+    while held_warnings:
+        warnings.warn(f"MuJoCo: {held_warnings.pop(0)}", RuntimeWarning, stacklevel=2)
 
 
 def mujoco_model(robot):
@@ -126,8 +127,10 @@ class Layout:
         for index in range(1, robot.model.njoints):
             joint, name = robot.model.joints[index], robot.model.names[index]
             found = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            if found < 0 or joint.nv != 1:
-                raise ModelError(f"MuJoCo's model of {robot.name!r} has no joint {name!r} with one degree of freedom")
+            if found < 0:
+                raise ModelError(f"MuJoCo's model of {robot.name!r} has no joint {name!r}")
+            if joint.nv != 1 or int(model.jnt_type[found]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
+                raise ModelError(f"joint {name!r} of {robot.name!r} must have one degree of freedom in both engines")
             v_address[joint.idx_v] = model.jnt_dofadr[found]
             if joint.nq == 2:  # continuous: Pinocchio's (cos, sin), MuJoCo's angle
                 circle.append((joint.idx_q, model.jnt_qposadr[found]))
@@ -184,7 +187,9 @@ def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int
         mujoco.mj_fullM(model, data, full)
         M, bias = full[np.ix_(layout.v_address, layout.v_address)], data.qfrc_bias[layout.v_address]
         M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
-        diagonal = np.abs(np.diag(M_pin))
+        diagonal = np.diag(M_pin)
+        if not (diagonal > 0).all():  # a joint that moves no inertia: no scale to compare on
+            return np.inf
         with np.errstate(all="ignore"):
             errors = np.concatenate([(np.abs(M - M_pin) / np.sqrt(np.outer(diagonal, diagonal))).ravel(),
                                      np.abs(bias - bias_pin) / np.maximum(np.abs(bias_pin), diagonal)])
@@ -194,7 +199,7 @@ def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int
     return worst
 
 
-def copy_inertias(robot, model, layout: Layout) -> None:
+def copy_inertias(robot, model) -> None:
     """Give MuJoCo's ``model`` the inertias of ``robot``'s Pinocchio model, for a robot
     whose inertias were changed in code (a payload, scaled inertials): each moving body
     gets the mass, centre of mass and inertia Pinocchio lumps on its joint, and the static

@@ -44,13 +44,9 @@ class _Record:
 
 def _check(kernel, t, q, v) -> None:
     if not kernel.bounded(q, v, DIVERGED):
-        _diverged(t, q, v)
-
-
-def _diverged(t, q, v):
-    raise SimulationError(
-        f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
-    )
+        raise SimulationError(
+            f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
+        )
 
 
 def sampled(scenario, controller, plant) -> dict:
@@ -71,7 +67,7 @@ def sampled(scenario, controller, plant) -> dict:
     disturbance = scenario.disturbance
     # the plant moves as the model predicts, measured exactly, undisturbed: nothing to estimate
     estimate_zero = (observer and exact and scenario.plant_change is None and scenario.plant_friction is None
-                     and disturbance.d1 is None and disturbance.d2 is None and plant._steps(model))
+                     and disturbance.d1 is None and disturbance.d2 is None and plant.moves_as(model))
     if estimate_zero:
         record.d_true[:] = 0.0
     rng = np.random.default_rng(sensor.seed)
@@ -107,8 +103,7 @@ def sampled(scenario, controller, plant) -> dict:
                     record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, measured)
         if last:
             break
-        if not kernel.bounded(plant.q, plant.v, DIVERGED):
-            _diverged(times[c + 1], plant.q, plant.v)
+        _check(kernel, times[c + 1], plant.q, plant.v)
     record.e[:] = _errors(plant.dynamics, record.q_d, record.q)
     return record.columns()
 

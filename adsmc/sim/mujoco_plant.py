@@ -16,8 +16,9 @@ first), with the scenario's friction torque and the matched disturbance d2 as M(
 both held over the control period like the torque. A mismatched disturbance d1 (q' = v
 + d1) has no place in MuJoCo's state, whose configuration moves with its velocity: after
 each control period the configuration is moved on by the trapezoidal rule,
-q <- q (+) dt (d1(t) + d1(t + dt)) / 2 (second order in dt; MuJoCo's own steps inside the
-period do not see it).
+q <- q (+) dt (d1(t) + d1(t + dt)) / 2. MuJoCo's own steps inside the period do not see
+the shift, and d2 is held where the RK4 plant evaluates it at each stage: the deviation
+from the Pinocchio plant is first order in dt (it halves with dt).
 
 MuJoCo's ``Euler`` is semi-implicit (v first, then q with the new v). Against the exact
 flow, a step of h moves q on by (h^2 / 2) dv/dt too far and v by (h^2 / 2) d2v/dt2 too
@@ -36,13 +37,17 @@ from ..checks import NONNEGATIVE, POSITIVE, choice, flag, instance, number, per_
 from ..dynamics.base import Dynamics
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, SimulationError
-from ..robots.mujoco_bridge import SAME_DYNAMICS, Layout, copy_inertias, dynamics_difference, import_mujoco, mujoco_model
+from ..robots.mujoco_bridge import (SAME_DYNAMICS, Layout, copy_inertias, dynamics_difference, held_warnings, import_mujoco,
+                                    mujoco_model, raise_held_warnings)
 from .plants import MAX_SUBSTEPS, Plant
 
 __all__ = ["INTEGRATORS", "MuJoCoPlant"]
 
 #: the integrators offered, by MuJoCo's names
 INTEGRATORS = ("Euler", "implicitfast", "RK4")
+#: MuJoCo's clock at the start of a run [s]: it resets its state, time to 0, on a non-finite
+#: or huge acceleration, and a clock that never reads 0 in a run tells when it did
+CLOCK_START = 1.0
 #: what the plant adds to the model, and its unit; robot files set them in ``[mujoco]``
 EXTRAS = {"armature": "kg m^2", "damping": "N m s/rad", "frictionloss": "N m"}
 
@@ -101,6 +106,7 @@ class MuJoCoPlant(Plant):
         if not self.limits:
             model.jnt_limited[:] = 0
         self.extras = {name: value for name, value in extras.items() if value.any()}
+        self._armature = extras["armature"]
         # nothing beyond the model: MuJoCo's dynamics are the model's (M and bias forces agree to 1e-9)
         self._as_model = not self.limits and not self.extras
         self.data, self._probe = mujoco.MjData(model), mujoco.MjData(model)
@@ -108,24 +114,32 @@ class MuJoCoPlant(Plant):
 
     def _check_same_dynamics(self) -> None:
         """MuJoCo's M and bias forces must be the robot's: a robot whose inertias were
-        changed in code has them copied into MuJoCo's bodies; any other difference is
-        refused."""
+        changed in code (``with_payload``, ``with_inertials``) has them copied into
+        MuJoCo's bodies; any other difference is refused, a file MuJoCo reads otherwise
+        than Pinocchio too (it is not overwritten: the engine stays independent)."""
         robot, model, layout = self.dynamics, self.model, self.layout
-        if dynamics_difference(robot, model, layout) <= SAME_DYNAMICS:
+        source = robot.mjcf_path or robot.urdf_path
+        worst = dynamics_difference(robot, model, layout)
+        if worst <= SAME_DYNAMICS:
             return
-        copy_inertias(robot, model, layout)
+        if not robot.inertias_changed:
+            raise InputError(f"MuJoCo reads {robot.name!r}'s file ({source}) as other dynamics than Pinocchio does "
+                             f"(relative difference {worst:.2g}, allowed {SAME_DYNAMICS:g}); MuJoCoPlant steps only a "
+                             "robot both engines agree on")
+        copy_inertias(robot, model)
         worst = dynamics_difference(robot, model, layout)
         if worst > SAME_DYNAMICS:
-            source = robot.mjcf_path or robot.urdf_path
             raise InputError(f"MuJoCoPlant steps {robot.name!r}'s file ({source}), whose dynamics are not this robot's "
                              f"even with its inertias copied (relative difference {worst:.2g}); write the change into "
                              "the file")
 
     def _force(self, t, q, v, tau) -> np.ndarray:
-        """The generalised force held over a period: tau, friction, M(q) d2."""
+        """The generalised force held over a period: tau, friction, and M_p(q) d2 with the
+        plant's own mass matrix (the model's and the armature MuJoCo adds), so that d2 is
+        the acceleration it is on the Pinocchio plant."""
         force = tau if self.friction is None else tau + self.friction.torque(v)
         d2 = self.d2(t, q, v)
-        return force if d2 is None else force + self.dynamics.mass_matrix(q) @ d2
+        return force if d2 is None else force + self.dynamics.mass_matrix(q) @ d2 + self._armature * d2
 
     def _set_force(self, data, t, q, v, tau) -> None:
         force = tau if self._plain else self._force(t, q, v, tau)
@@ -139,7 +153,7 @@ class MuJoCoPlant(Plant):
         super().start(q0, v0, disturbance, friction)
         self._plain = friction is None and disturbance.d2 is None
         self._reset(self.model, self.data)  # nothing of an earlier run (time, warm starts, forces) carries over
-        self._time = 0.0
+        self.data.time = self._time = CLOCK_START  # a reset sets it to 0, in the first period too
         self.layout.put(self.data, self.q, self.v)
 
     def acceleration_at(self, t, q, v, tau) -> np.ndarray:
@@ -156,7 +170,7 @@ class MuJoCoPlant(Plant):
                 "timestep": "dt" if self.timestep is None else self.timestep, "limits": self.limits,
                 **{name: value.tolist() for name, value in self.extras.items()}}
 
-    def _steps(self, model) -> bool:
+    def moves_as(self, model) -> bool:
         return model is self.dynamics and self._as_model  # MuJoCo's forward dynamics are Pinocchio's
 
     def step(self, t, tau, dt) -> np.ndarray:
@@ -176,6 +190,8 @@ class MuJoCoPlant(Plant):
                 self._step(model, data, self._substeps - 1)
         if abs(data.time - self._time - dt) > 0.5 * self.model.opt.timestep:
             self._diverged(t)
+        if held_warnings:
+            raise_held_warnings()
         self._time = data.time
         self.q, self.v = layout.get(data)
         if self.disturbance.d1 is not None:  # q' = v + d1: the configuration moved on by the trapezoidal rule
@@ -188,6 +204,7 @@ class MuJoCoPlant(Plant):
         """MuJoCo met a non-finite or huge acceleration (or position, velocity) and reset
         its state to the model's initial one, time included (with a warning): the run
         diverged; it must not go on from the reset state."""
+        held_warnings.clear()  # what MuJoCo warned of: this error says it
         raise SimulationError(f"the closed loop diverged between t = {t:.6g} s and the next sample: MuJoCo found a "
                               f"non-finite or huge acceleration and reset its state")
 

@@ -95,7 +95,7 @@ class Plant(ABC):
 
     def _unpredicted_acceleration(self, model: Dynamics, t: float, q, v, tau, a, measured) -> np.ndarray:
         """a - M^-1 (tau - n) of ``model`` at the measured state."""
-        if measured is None and self.friction is None and self._steps(model):
+        if measured is None and self.friction is None and self.moves_as(model):
             # the plant moves as the model predicts, measured exactly, no friction: what
             # the model fails to predict is d2 (no forward dynamics needed)
             d2 = self.d2(t, q, v)
@@ -103,8 +103,10 @@ class Plant(ABC):
         q_m, v_m = (q, v) if measured is None else measured
         return a - model.forward_dynamics_unchecked(q_m, v_m, tau)
 
-    def _steps(self, model: Dynamics) -> bool:
-        """Whether this plant's dynamics are ``model``'s own."""
+    def moves_as(self, model: Dynamics) -> bool:
+        """Whether this plant moves as ``model`` predicts: its dynamics are the model's
+        own, nothing added (then what the model fails to predict needs no forward
+        dynamics)."""
         return False
 
     def describe(self) -> dict:
@@ -161,7 +163,7 @@ class RigidBodyPlant(Plant):
         self.q, self.v = q, v
         return first
 
-    def _steps(self, model) -> bool:
+    def moves_as(self, model) -> bool:
         return model is self.dynamics
 
     def describe(self) -> dict:

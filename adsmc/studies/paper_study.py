@@ -93,8 +93,9 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
     """Run the study, print the table and our choices, write into ``out_dir`` the figures
     and one offline HTML playback per run (eq. (28) runs drawn on the fixture's geometry,
     the same arm) and, with ``json_path``, every printed number. ``plant``: what steps
-    the plant, ``"pinocchio"`` or ``"mujoco"``; MuJoCo runs the URDF fixture only, since
-    eq. (28) in closed form has no body to simulate.
+    the plant, ``"pinocchio"`` or one of MuJoCo's (``"mujoco"``, ``"mujoco-euler"``,
+    ``"mujoco-implicitfast"``: :data:`adsmc.sim.scenario.PLANTS`); MuJoCo runs the URDF
+    fixture only, since eq. (28) in closed form has no body to simulate.
 
     Returns
     -------
