@@ -1,15 +1,19 @@
-"""The ``adsmc`` command.
+"""adsmc: the paper's adaptive sliding mode controller (ADSMC) on any fixed-base robot, with its baselines, studies and playback.
 
-``adsmc paper [--out DIR] [--json PATH] [--duration S] [--no-figures] [--no-html]``
-reproduces the paper's study (Table 2) on eq. (28) and on the URDF fixture, with figures
-and an offline HTML playback of each run.
-``adsmc run ROBOT [--controller adsmc|smc|ctc|all] [--duration S] [--json PATH] [--out DIR]
-[--html PATH] [--view [--open]]`` runs the robot file's default scenario, prints the
-comparison, writes playback pages and plays a run live in the browser.
+``adsmc paper [--out DIR] [--json PATH] [--duration S] [--no-figures] [--no-html]
+[--plant P]`` reproduces the paper's study (Table 2) on eq. (28) and on the URDF fixture,
+with figures and an offline HTML playback of each run.
+``adsmc run ROBOT [--controller adsmc|smc|ctc|all] [--plant P] [--duration S] [--json
+PATH] [--out DIR] [--html PATH] [--view [--open]]`` runs the robot file's default
+scenario, prints the comparison, writes playback pages and plays a run live in the
+browser.
 ``adsmc sweep ROBOT --samples N --out PATH [--seed S] [--dask local|ADDRESS] [--workers K]
-[--controllers adsmc,smc,ctc] [--study FILE] [--duration S]`` runs a Monte Carlo study.
+[--controllers adsmc,smc,ctc] [--study FILE] [--duration S] [--plant P]`` runs a Monte
+Carlo study.
 ``adsmc robots [ROBOT ...] [--json PATH]`` loads and describes robots: every bundled one
-by default, or the names, URDFs and robot files given.
+by default, or the names, URDFs, MJCFs and robot files given.
+``--plant`` is pinocchio (our RK4 on Pinocchio's dynamics), mujoco, mujoco-euler or
+mujoco-implicitfast; ``adsmc --version`` prints the version.
 Bad arguments and bad robots print one line on stderr and exit with status 2.
 """
 
@@ -22,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import checks
+from . import __version__, checks
 from .controllers import CONTROLLERS
 from .errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from .interrupts import sigterm_as_exit
@@ -305,6 +309,7 @@ def _sweep(args) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="adsmc", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"adsmc {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     paper = commands.add_parser("paper", help="reproduce the paper's study (Table 2) on both paper models")
     paper.add_argument("--out", default="adsmc-paper", type=_given("a folder"), metavar="DIR", help="folder for the figures (default ./adsmc-paper)")

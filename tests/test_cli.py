@@ -3,7 +3,9 @@ console script (slow: a real subprocess)."""
 
 import json
 import subprocess
+import re
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -93,3 +95,10 @@ def test_module_entry_point_matches_the_console_script():
     script = run_script("robots", "paper_2dof")
     assert module.returncode == script.returncode == 0 and module.stdout == script.stdout
     assert module.stdout.startswith("paper_2dof: ")
+
+
+def test_version_is_the_packages():
+    result = run_cli("--version")
+    assert result.returncode == 0 and result.stdout == f"adsmc {adsmc.__version__}\n"
+    project = (Path(__file__).parents[1] / "pyproject.toml").read_text()
+    assert re.search(r'^version = "([^"]+)"$', project, re.MULTILINE).group(1) == adsmc.__version__

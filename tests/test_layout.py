@@ -19,7 +19,7 @@ ROOT = PACKAGE.parent
 LAYERS = [
     ("adsmc.errors",),
     ("adsmc.checks",),
-    ("adsmc.io", "adsmc.interrupts", "adsmc.native", "adsmc.resources"),
+    ("adsmc.io", "adsmc.interrupts", "adsmc.native", "adsmc.optional", "adsmc.resources"),
     ("adsmc.dynamics",),
     ("adsmc.robots",),
     ("adsmc.controllers",),

@@ -200,3 +200,30 @@ def test_a_plant_change_takes_effect_at_its_time(ur5):
     assert runs[1].robot == "ur5"
     with pytest.raises(adsmc.InputError, match=r"plant_change time must be in \(0, duration = 1\) s, got 2"):
         adsmc.simulate(ur5, adsmc.ComputedTorque(ur5), reference, 1.0, plant_change=(2, ur5))
+
+
+def test_a_result_is_a_table_pandas_reads(fixture_robot, tree_robot):
+    pandas = pytest.importorskip("pandas", reason="pandas is the extra 'pandas', part of the test extra")
+    result = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.05)
+    frame = result.to_dataframe()
+    assert isinstance(frame, pandas.DataFrame) and len(frame) == 51
+    names = fixture_robot.joint_names
+    assert list(frame.columns) == ["t", *[f"{column}_{joint}" for column in ("q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true")
+                                          for joint in names], "gamma_hat"]
+    assert np.array_equal(frame[f"tau_{names[1]}"].to_numpy(), result.tau[:, 1])
+    assert np.array_equal(frame["gamma_hat"].to_numpy(), result.gamma_hat)
+    # continuous joints: more coordinates than joints; no observer: no estimate columns
+    tree = adsmc.simulate(tree_robot, adsmc.ComputedTorque(tree_robot),
+                          adsmc.Sinusoid(tree_robot.home, 0.1, 1.0, robot=tree_robot), 0.05).to_dataframe()
+    assert [c for c in tree.columns if c.startswith("q_") and not c.startswith("q_d")] == [f"q_{i}" for i in range(tree_robot.nq)]
+    assert not [c for c in tree.columns if c.startswith(("d_hat", "d_true", "gamma"))]
+
+
+def test_without_pandas_to_dataframe_says_how_to_install_it(fixture_robot, monkeypatch):
+    import sys
+
+    result = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.01)
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    with pytest.raises(adsmc.MissingDependencyError) as caught:
+        result.to_dataframe()
+    assert str(caught.value) == "Result.to_dataframe needs pandas: pip install 'adsmc[pandas]'"

@@ -112,6 +112,17 @@ def test_the_parquet_table_holds_the_csv_rows_and_the_study(tmp_path):
                 assert stored[name] == value and type(stored[name]) is type(value), name  # floats bit-exact
 
 
+def test_a_sweep_is_a_table_pandas_reads(tmp_path):
+    pytest.importorskip("pandas", reason="pandas is the extra 'pandas', part of the test extra")
+    study = Study("PaperTwoDof", {"table1": 1.0, "adsmc.delta": [-2.0, 0.02]}, duration=0.2)
+    result = sweep(study, 3, seed=1, workers=1, progress=False, plot=False)
+    frame = result.to_dataframe()
+    assert list(frame.columns) == result.columns and len(frame) == len(result.rows) == 6
+    assert frame["sample"].tolist() == [row["sample"] for row in result.rows]
+    column = next(name for name in result.columns if name.startswith("rmse_"))
+    assert np.array_equal(frame[column].to_numpy(), result.column(column), equal_nan=True)  # NaN where a run failed
+
+
 def test_resuming_another_study_is_refused(tmp_path):
     out = tmp_path / "s.csv"
     sweep(Study.default("PaperTwoDof", duration=0.2), 1, out=out, workers=1, progress=False, plot=False)

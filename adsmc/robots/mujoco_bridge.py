@@ -21,7 +21,8 @@ import xml.etree.ElementTree as ElementTree
 
 import numpy as np
 
-from ..errors import InputError, MissingDependencyError, ModelError
+from ..errors import InputError, ModelError
+from ..optional import require
 
 __all__ = ["SAME_DYNAMICS", "Layout", "copy_inertias", "dynamics_difference", "held_warnings", "import_mujoco", "mujoco_model",
            "raise_held_warnings"]
@@ -33,10 +34,7 @@ SAME_DYNAMICS = 1e-9
 def import_mujoco(needed_by: str):
     """The ``mujoco`` module, or a MissingDependencyError that names ``needed_by`` and the
     install command."""
-    try:
-        import mujoco
-    except ImportError:
-        raise MissingDependencyError(f"{needed_by} needs MuJoCo: pip install 'adsmc[mujoco]'") from None
+    mujoco = require("mujoco", "mujoco", needed_by, "MuJoCo")
     if mujoco.get_mju_user_warning() is None:  # a handler the user installed is kept
         mujoco.set_mju_user_warning(_warn)
     return mujoco

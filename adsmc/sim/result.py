@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..optional import require
 from .metrics import metrics
 
 __all__ = ["Result"]
@@ -53,6 +54,35 @@ class Result:
             ``band`` or ``after`` leaves nothing to measure.
         """
         return metrics(self, band=band, after=after)
+
+    def to_dataframe(self):
+        """The run as a table, one row per recorded sample (pandas: the extra ``pandas``).
+
+        Columns: ``t`` [s]; per joint ``q_<joint>``, ``v_<joint>``, ``tau_<joint>``,
+        ``q_d_<joint>``, ``v_d_<joint>``, ``e_<joint>`` and, with an observer,
+        ``d_hat_<joint>``, ``d_true_<joint>`` and ``gamma_hat``. A configuration with more
+        coordinates than joints (a continuous joint's cos and sin) has ``q_0``, ``q_1``,
+        ... and ``q_d_0``, ... instead.
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        MissingDependencyError
+            pandas is not installed.
+        """
+        pandas = require("pandas", "pandas", "Result.to_dataframe")
+        columns = {"t": self.t}
+        for name in ("q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true"):
+            values = getattr(self, name)
+            if values is not None:
+                labels = self.joint_names if values.shape[1] == len(self.joint_names) else range(values.shape[1])
+                columns.update({f"{name}_{label}": values[:, i] for i, label in enumerate(labels)})
+        if self.gamma_hat is not None:
+            columns["gamma_hat"] = self.gamma_hat
+        return pandas.DataFrame(columns)
 
     def plot(self, zoom=None):
         """The paper's Figures 3-4 for this run (see :func:`adsmc.plots.plot_result`).

@@ -15,6 +15,7 @@ import numpy as np
 
 from ...errors import StudyError
 from ...io import read_input, write_atomic
+from ...optional import require
 from .study import Study
 
 __all__ = ["HEADER", "METRICS", "Columns", "SweepResult", "parquet_available", "provenance", "read_finished", "sorted_rows",
@@ -93,6 +94,22 @@ class SweepResult:
         for row in self.rows:
             writer.writerow([repr(row[c]) if isinstance(row[c], float) else row[c] for c in self.columns])
         return out.getvalue()
+
+    def to_dataframe(self):
+        """The table as a pandas DataFrame (the extra ``pandas``), its columns in order,
+        one row per (sample, controller).
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        MissingDependencyError
+            pandas is not installed.
+        """
+        pandas = require("pandas", "pandas", "SweepResult.to_dataframe")
+        return pandas.DataFrame(self.rows, columns=self.columns)
 
     def failures(self) -> list:
         """The rows of runs that failed."""
