@@ -1,20 +1,12 @@
 """adsmc: the paper's adaptive sliding mode controller (ADSMC) on any fixed-base robot, with its baselines, studies and playback.
 
-``adsmc paper [--out DIR] [--json PATH] [--duration S] [--no-figures] [--no-html]
-[--plant P]`` reproduces the paper's study (Table 2) on eq. (28) and on the URDF fixture,
-with figures and an offline HTML playback of each run.
-``adsmc run ROBOT [--controller adsmc|smc|ctc|all] [--plant P] [--duration S] [--json
-PATH] [--out DIR] [--html PATH] [--view [--open]]`` runs the robot file's default
-scenario, prints the comparison, writes playback pages and plays a run live in the
-browser.
-``adsmc sweep ROBOT --samples N --out PATH [--seed S] [--dask local|ADDRESS] [--workers K]
-[--controllers adsmc,smc,ctc] [--study FILE] [--duration S] [--plant P]`` runs a Monte
-Carlo study.
-``adsmc robots [ROBOT ...] [--json PATH]`` loads and describes robots: every bundled one
-by default, or the names, URDFs, MJCFs and robot files given.
-``--plant`` is pinocchio (our RK4 on Pinocchio's dynamics), mujoco, mujoco-euler or
-mujoco-implicitfast; ``adsmc --version`` prints the version.
-Bad arguments and bad robots print one line on stderr and exit with status 2.
+``adsmc paper`` reproduces the paper's study (Table 2) on eq. (28) and on the URDF
+fixture, with figures and playback pages; ``adsmc run ROBOT`` runs a robot file's default
+scenario with each controller; ``adsmc sweep ROBOT`` runs a Monte Carlo study on
+processes or Dask; ``adsmc robots`` loads and describes robots. ``--plant`` chooses what
+steps the plant, ``--gain CONTROLLER.NAME=VALUE`` sets a gain; ``adsmc COMMAND --help``
+lists every option with its default. Bad arguments and bad robots print one line on
+stderr and exit with status 2.
 """
 
 from __future__ import annotations
@@ -175,6 +167,28 @@ def _integer(minimum: int):
     return _argument(_plain(int), lambda x: checks.integer("value", x, minimum), f"an integer >= {minimum}")
 
 
+def _gain(text: str) -> tuple:
+    """An argparse type: ``CONTROLLER.NAME=VALUE``, the value a number; the gain's name
+    and value are checked by the controller."""
+    target, equals, value = text.partition("=")
+    controller, dot, name = target.partition(".")
+    if not equals or not dot or not name or controller not in CONTROLLERS:
+        raise argparse.ArgumentTypeError(f"expected CONTROLLER.NAME=VALUE with CONTROLLER one of {', '.join(CONTROLLERS)}, "
+                                         f"got {text!r}")
+    try:
+        return controller, name, checks.number("value", _plain(float)(value), checks.FINITE)
+    except (ValueError, InputError):
+        raise argparse.ArgumentTypeError(f"expected CONTROLLER.NAME=VALUE with a finite number as VALUE, got {text!r}") from None
+
+
+def _gains(given) -> dict:
+    """The ``--gain`` options as {controller: {gain: value}} (a later one wins)."""
+    gains = {}
+    for controller, name, value in given or ():
+        gains.setdefault(controller, {})[name] = value
+    return gains
+
+
 def _given(what: str):
     """An argparse type for text that must not be empty (``--json ""`` is a mistake, not
     a request for no output)."""
@@ -200,7 +214,7 @@ def _paper(args) -> int:
     if not args.no_figures:
         _figures_to_files()
     run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html,
-                    plant=args.plant)
+                    plant=args.plant, gains=_gains(args.gain))
     if args.json:
         print(f"wrote {args.json}")
     return 0
@@ -219,7 +233,7 @@ def _run(args) -> int:
     folder = Path(args.out) if args.out else None
     figures = {f"the figure of {name}": folder / f"{robot.name}_{name}.png" for name in names} if folder else {}
     check_outputs({**outputs, **figures}, inputs, folder)
-    scenario = robot_scenario(robot, args.duration).stepped_by(args.plant)
+    scenario = robot_scenario(robot, args.duration).stepped_by(args.plant).with_gains(_gains(args.gain))
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant, engine = scenario.description, rows[0][1].info["plant"]
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {_engine(engine)}; the plant has what the controllers' model does not: "
@@ -240,7 +254,7 @@ def _run(args) -> int:
     if args.json:
         document = json_ready(
             {"robot": robot.name, "plant": plant, "engine": engine,
-             "runs": [{"controller": name, **result.metrics()} for name, result in rows]}
+             "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics()} for name, result in rows]}
         )
         write_atomic(args.json, json.dumps(document, indent=2) + "\n")
         print(f"wrote {args.json}")
@@ -279,9 +293,9 @@ def _sweep(args) -> int:
 
     _figures_to_files()
     if args.study:
-        if args.duration is not None or args.controllers is not None or args.plant is not None:
-            raise StudyError("--study sets the duration, the controllers and the plant; drop --duration, --controllers "
-                             "and --plant")
+        if args.duration is not None or args.controllers is not None or args.plant is not None or args.gain:
+            raise StudyError("--study sets the duration, the controllers, the plant and the gains; drop --duration, "
+                             "--controllers, --plant and --gain")
         study = Study.from_file(args.study)
         if study.robot != args.robot:
             raise StudyError(f"the study file is for robot {study.robot!r}, the command names {args.robot!r}")
@@ -292,6 +306,9 @@ def _sweep(args) -> int:
         if args.plant is not None:
             options["plant"] = args.plant
         study = Study.default(args.robot, **options)
+        if args.gain:  # fixed gains: constants of the study
+            study = study.with_parameters({f"{c}.{name}": value for c, values in _gains(args.gain).items()
+                                           for name, value in values.items()})
     outputs = sweep_outputs(args.out)
     check_outputs(outputs, [("--study", args.study)] if args.study else [])
     if args.dask:
@@ -320,6 +337,8 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--plant", choices=tuple(PLANTS), default="pinocchio",
                        help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (the URDF "
                             "fixture only) (default pinocchio)")
+    paper.add_argument("--gain", type=_gain, action="append", metavar="CONTROLLER.NAME=VALUE",
+                       help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
     paper.set_defaults(run=_paper)
     run = commands.add_parser("run", help="run a robot's default scenario with each controller")
     run.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")
@@ -332,6 +351,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--html", type=_given("a file path"), metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added)")
     run.add_argument("--view", action="store_true", help="then play the first controller's run live in the browser (Ctrl-C stops)")
     run.add_argument("--open", action="store_true", help="with --view, open the browser")
+    run.add_argument("--gain", type=_gain, action="append", metavar="CONTROLLER.NAME=VALUE",
+                     help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
     run.set_defaults(run=_run)
     sweep = commands.add_parser("sweep", help="a Monte Carlo study over a robot's uncertainty, on processes or Dask")
     sweep.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf or robot file")
@@ -345,6 +366,8 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default 10)")
     sweep.add_argument("--plant", choices=tuple(PLANTS),
                        help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (default pinocchio)")
+    sweep.add_argument("--gain", type=_gain, action="append", metavar="CONTROLLER.NAME=VALUE",
+                       help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
     sweep.set_defaults(run=_sweep)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")

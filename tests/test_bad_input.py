@@ -437,13 +437,31 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "/nonexistent-dir/study.toml"],
          "adsmc: error: study file not found: /nonexistent-dir/study.toml"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--duration", "1"],
-         "adsmc: error: --study sets the duration, the controllers and the plant; drop --duration, --controllers and --plant"),
+         "adsmc: error: --study sets the duration, the controllers, the plant and the gains; drop --duration, --controllers, "
+         "--plant and --gain"),
         (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--plant", "mujoco"],
-         "adsmc: error: --study sets the duration, the controllers and the plant; drop --duration, --controllers and --plant"),
+         "adsmc: error: --study sets the duration, the controllers, the plant and the gains; drop --duration, --controllers, "
+         "--plant and --gain"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--plant", "mujoco"],
          "adsmc: error: study plant 'mujoco' needs a robot with a body; PaperTwoDof is eq. (28) in closed form: use its URDF "
          "fixture paper_2dof"),
         (["run", "ur5", "--plant", "bullet"], "adsmc: error: argument --plant: invalid choice: 'bullet'"),
+        (["run", "paper_2dof", "--gain", "pid.kp=1"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE with "
+         "CONTROLLER one of adsmc, smc, ctc, got 'pid.kp=1'"),
+        (["run", "paper_2dof", "--gain", "adsmc.delta"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE with "
+         "CONTROLLER one of adsmc, smc, ctc, got 'adsmc.delta'"),
+        (["run", "paper_2dof", "--gain", "adsmc.delta=1e999"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE "
+         "with a finite number as VALUE, got 'adsmc.delta=1e999'"),
+        (["run", "paper_2dof", "--gain", "adsmc.delta=1_0"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE "
+         "with a finite number as VALUE, got 'adsmc.delta=1_0'"),
+        (["run", "paper_2dof", "--gain", "adsmc.foo=1"],
+         "adsmc: error: adsmc has no gain 'foo' (gains: delta, epsilon, h, K, c, boundary, beta0, gamma0, leakage)"),
+        (["paper", "--no-figures", "--gain", "smc.c=-4"],
+         "adsmc: error: c must be a number > 0 [1/s] or 2 of them (one per joint), got -4.0"),
+        (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--gain", "smc.kq=3"],
+         "adsmc: error: study parameter smc.kq: smc has no numeric gain 'kq' (gains: c, kappa, phi, f_mid, f_half, boundary)"),
+        (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--gain", "ctc.kp=3"],
+         "adsmc: error: study parameter ctc.kp is for ctc, which the study does not run"),
         (["paper", "--plant", "MuJoCo"], "adsmc: error: argument --plant: invalid choice: 'MuJoCo'"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected a bundled "
          "name (mjcf_arm, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),

@@ -102,3 +102,38 @@ def test_version_is_the_packages():
     assert result.returncode == 0 and result.stdout == f"adsmc {adsmc.__version__}\n"
     project = (Path(__file__).parents[1] / "pyproject.toml").read_text()
     assert re.search(r'^version = "([^"]+)"$', project, re.MULTILINE).group(1) == adsmc.__version__
+
+
+def test_gains_are_set_from_the_command_line_and_recorded(tmp_path):
+    out = tmp_path / "run.json"
+    result = run_cli("run", "paper_2dof", "--duration", 0.2, "--gain", "adsmc.delta=20", "--gain", "smc.c=8",
+                     "--gain", "adsmc.delta=25", "--json", out)  # the later of two wins
+    assert result.returncode == 0, result.stderr
+    runs = {run["controller"]: run for run in json.loads(out.read_text())["runs"]}
+    assert runs["adsmc"]["gains"]["delta"] == [25.0, 25.0] and runs["adsmc"]["gains"]["epsilon"] == 10.0  # the rest: the paper's
+    assert runs["smc"]["gains"]["c"] == [8.0, 8.0] and runs["ctc"]["gains"] == {"kp": [100.0, 100.0], "kd": [20.0, 20.0]}
+    default = tmp_path / "default.json"
+    assert run_cli("run", "paper_2dof", "--duration", 0.2, "--json", default).returncode == 0
+    before = {run["controller"]: run for run in json.loads(default.read_text())["runs"]}
+    assert before["smc"]["rmse"] != runs["smc"]["rmse"] and before["ctc"]["rmse"] == runs["ctc"]["rmse"]
+
+
+def test_the_paper_study_takes_gains_and_records_them(tmp_path):
+    out = tmp_path / "paper.json"
+    result = run_cli("paper", "--duration", 0.2, "--no-figures", "--no-html", "--gain", "smc.kappa=9", "--json", out)
+    assert result.returncode == 0, result.stderr
+    rows = json.loads(out.read_text())["runs"]
+    assert len(rows) == 4 and all(row["gains"]["kappa"] == [9.0, 9.0] for row in rows if row["controller"] == "smc")
+    assert all(row["gains"]["f_half"][0] > 0 for row in rows if row["controller"] == "smc")  # the paper scenario's own
+
+
+def test_a_sweep_takes_gains_as_constants_of_its_study(tmp_path):
+    out = tmp_path / "s.csv"
+    result = run_cli("sweep", "paper_2dof", "--samples", 1, "--duration", 0.1, "--gain", "adsmc.delta=20", "--out", out,
+                     "--workers", 1)
+    assert result.returncode == 0, result.stderr
+    first = json.loads(out.read_text().splitlines()[0].removeprefix("# adsmc sweep "))
+    assert first["study"]["parameters"]["adsmc.delta"] == [20.0, 20.0]
+    study = tmp_path / "study.toml"
+    study.write_text('robot = "paper_2dof"\nduration = 0.1\n[parameters]\n"adsmc.delta" = 20\n')
+    assert adsmc.Study.from_file(study).parameters == {"adsmc.delta": [20.0, 20.0]}  # a number is a constant

@@ -181,3 +181,16 @@ class Silent(adsmc.ADSMC):
 def test_a_declared_observer_must_give_its_estimates_in_continuous_time(fixture_robot):
     with pytest.raises(adsmc.InputError, match="Silent declares an observer .* gives no d_hat and gamma_hat"):
         adsmc.simulate(fixture_robot, Silent(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.01, mode="continuous")
+
+
+def test_with_gains_sets_gains_over_the_scenarios_own(fixture_robot):
+    scenario = adsmc.paper_scenario(fixture_robot, 0.1)
+    f_half = scenario.gains["smc"]["f_half"]
+    tuned = scenario.with_gains({"smc": {"c": 8.0}, "ctc": {"kp": 50.0}})
+    assert tuned.gains["smc"] == {"f_half": f_half, "c": 8.0} and tuned.gains["ctc"] == {"kp": 50.0}
+    assert scenario.gains["smc"] == {"f_half": f_half}  # the original is unchanged
+    assert tuned.run(tuned.controller("smc")).info["gains"]["c"] == [8.0, 8.0]
+    with pytest.raises(adsmc.GainError, match="smc has no gain 'q'"):
+        scenario.with_gains({"smc": {"q": 1.0}})
+    with pytest.raises(adsmc.InputError, match="gains must map controller names to dicts of gains, got"):
+        scenario.with_gains({"smc": 4.0})

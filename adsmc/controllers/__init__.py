@@ -8,7 +8,8 @@ from .base import Controller, Evaluation
 from .computed_torque import ComputedTorque
 from .smc import ClassicSMC
 
-__all__ = ["ADSMC", "CONTROLLERS", "ClassicSMC", "ComputedTorque", "Controller", "Evaluation", "default_gains", "gain_names"]
+__all__ = ["ADSMC", "CONTROLLERS", "ClassicSMC", "ComputedTorque", "Controller", "Evaluation", "default_gains", "gain_names",
+           "gains_of"]
 
 #: the controllers by their short names (the command line's and the studies'), each with
 #: the paper's gains by default
@@ -25,3 +26,11 @@ def default_gains(controller: type) -> dict:
 def gain_names(controller: type) -> tuple:
     """The names of :func:`default_gains`."""
     return tuple(default_gains(controller))
+
+
+def gains_of(controller: Controller) -> dict:
+    """The gains a controller runs with, as plain data (a number, or one per joint as a
+    list): its class's :func:`gain_names` read off the instance; a gain it does not keep
+    under its name is left out."""
+    kept = {name: getattr(controller, name) for name in gain_names(type(controller)) if hasattr(controller, name)}
+    return {name: value.tolist() if hasattr(value, "tolist") else value for name, value in kept.items()}

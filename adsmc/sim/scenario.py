@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, instance, integer, number, text
-from ..controllers import CONTROLLERS, gain_names
+from ..controllers import CONTROLLERS, gain_names, gains_of
 from ..controllers.base import Controller
 from ..controllers.limits import torque_limits
 from ..dynamics.base import Dynamics
@@ -219,6 +219,22 @@ class Scenario:
         """The plant's joint friction (``friction`` worked out for the plant), or None."""
         return self._friction
 
+    def with_gains(self, gains: dict) -> "Scenario":
+        """A copy whose :attr:`gains` are this one's with ``gains`` (per controller name,
+        ``{"adsmc": {"delta": 20.0}}``) set over them, gain by gain.
+
+        Raises
+        ------
+        InputError
+            An unknown controller; GainError for a gain it does not have.
+        """
+        if not isinstance(gains, dict) or any(not isinstance(values, dict) for values in gains.values()):
+            raise InputError(f"gains must map controller names to dicts of gains, got {gains!r}")
+        merged = {name: dict(values) for name, values in self.gains.items()}
+        for name, values in gains.items():
+            merged.setdefault(name, {}).update(values)
+        return self.replace(gains=merged)
+
     def replace(self, **changes) -> "Scenario":
         """A copy with ``changes`` applied, checked again; what depends on the plant
         (``"urdf"`` friction and torque limits) is worked out again for the new one.
@@ -347,5 +363,5 @@ class Scenario:
             mode=self.mode,
             dt=self.dt,
             info={"steps": self.steps, "substeps": self.substeps, "record_every": self.record_every,
-                  "plant": plant.describe()},
+                  "plant": plant.describe(), "gains": gains_of(controller)},
         )

@@ -30,12 +30,13 @@ STEADY_AFTER = 1.0  # [s]: the RMSE is also split into t < 1 s (transient) and t
 CONTROLLERS = ("adsmc", "smc")
 
 
-def paper_runs(duration: float = DURATION, models=MODELS, plant: str = "pinocchio"):
+def paper_runs(duration: float = DURATION, models=MODELS, plant: str = "pinocchio", gains=None):
     """Yield (model name, controller name, Result) for every model and both controllers,
     each on the paper's scenario of that model, its plant stepped by ``plant``
-    (:meth:`adsmc.Scenario.stepped_by`)."""
+    (:meth:`adsmc.Scenario.stepped_by`), with ``gains`` over the paper's
+    (:meth:`adsmc.Scenario.with_gains`)."""
     for name in models:
-        scenario = paper_scenario(paper_model(name), duration).stepped_by(plant)
+        scenario = paper_scenario(paper_model(name), duration).stepped_by(plant).with_gains(gains or {})
         for label in CONTROLLERS:
             yield name, label, scenario.run(scenario.controller(label))
 
@@ -49,7 +50,7 @@ def _row(model: str, controller: str, result) -> dict:
     split = _split(result.t[-1])
     whole, steady = result.metrics(), result.metrics(after=split)
     transient = np.sqrt(np.mean(result.e[result.t < split] ** 2, axis=0))
-    row = {"model": model, "controller": controller}
+    row = {"model": model, "controller": controller, "gains": result.info["gains"]}
     row.update({key: value.tolist() for key, value in whole.items()})
     row["rmse_transient"] = transient.tolist()
     row["rmse_steady"] = steady["rmse"].tolist()
@@ -89,13 +90,15 @@ def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
 
 
 def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures: bool = True, duration: float = DURATION,
-                    html: bool = True, echo=print, plant: str = "pinocchio") -> dict:
+                    html: bool = True, echo=print, plant: str = "pinocchio", gains=None) -> dict:
     """Run the study, print the table and our choices, write into ``out_dir`` the figures
     and one offline HTML playback per run (eq. (28) runs drawn on the fixture's geometry,
     the same arm) and, with ``json_path``, every printed number. ``plant``: what steps
     the plant, ``"pinocchio"`` or one of MuJoCo's (``"mujoco"``, ``"mujoco-euler"``,
     ``"mujoco-implicitfast"``: :data:`adsmc.sim.scenario.PLANTS`); MuJoCo runs the URDF
-    fixture only, since eq. (28) in closed form has no body to simulate.
+    fixture only, since eq. (28) in closed form has no body to simulate. ``gains``: per
+    controller name, gains set over the paper's (``{"adsmc": {"delta": 20.0}}``); the
+    gains of every run are in its row of the JSON.
 
     Returns
     -------
@@ -121,7 +124,7 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
                 outputs[f"the page of {controller} on {model}"] = out_dir / f"{model}_{controller}.html"
     outputs = check_outputs(outputs, inputs, out_dir if figures or html else None)
     rows, arm, engine = [], paper_model("paper_2dof") if html else None, None
-    for model, controller, result in paper_runs(duration, models, plant):
+    for model, controller, result in paper_runs(duration, models, plant, gains):
         rows.append(_row(model, controller, result))
         engine = result.info["plant"]
         if figures:

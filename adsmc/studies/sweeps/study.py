@@ -16,11 +16,13 @@ plant, the disturbances, the sensor or the gains. Parameters, each sampled unifo
 ``d1_scale = [lo, hi]``, ``d2_scale = [lo, hi]``   factors on the paper's d1, d2 (2-DOF)
 ``disturbance_frequency = [lo, hi]``               w of the paper's disturbances [rad/s]
 ``position_noise = [lo, hi]``, ``velocity_noise = [lo, hi]``   sensor noise σ [rad], [rad/s]
-``<controller>.<gain> = [lo, hi]``                 e.g. ``adsmc.delta``, ``smc.c``, ``ctc.kp``
+``<controller>.<gain> = [lo, hi]``                 e.g. ``adsmc.delta``, ``smc.c``, ``ctc.kp``;
+                                                   a number x is the constant [x, x]
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
@@ -138,6 +140,21 @@ class Study:
             robot = os.path.realpath(path.parent / robot)  # paths are relative to the study file
         return cls(robot, **data)
 
+    def with_parameters(self, parameters: dict) -> "Study":
+        """A copy with ``parameters`` set over this study's (module doc; a gain given as
+        a number is a constant).
+
+        Returns
+        -------
+        Study
+
+        Raises
+        ------
+        StudyError
+            A parameter is malformed.
+        """
+        return dataclasses.replace(self, parameters={**self.parameters, **parameters})
+
     def describe(self) -> dict:
         """The definition as plain data (the table's provenance)."""
         return {"robot": self.robot, "parameters": self.parameters, "controllers": list(self.controllers),
@@ -156,6 +173,8 @@ class Study:
             raise StudyError(f"unknown study parameter {name!r} (known: {', '.join(FRACTIONS + RANGES)}, <controller>.<gain>)")
         if name in RANGES[:3] and not self.paper:
             raise StudyError(f"{label} applies to the paper's 2-DOF scenario (PaperTwoDof, paper_2dof)")
+        if controller in CONTROLLERS and isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = [value, value]  # a constant gain
         low, high = numbers(f"{label} (a range [low, high])", value, 2, FINITE, error=StudyError)
         if low > high:
             raise StudyError(f"{label} must be a range [low, high] with low <= high, got {list(value)}")
