@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from .controllers import CONTROLLERS
 from .errors import AdsmcError, InputError, MissingDependencyError, StudyError
 from .interrupts import sigterm_as_exit
 from .io import check_file_name, check_outputs, json_ready, write_atomic
+from .paper import MODELS as PAPER_MODELS
 from .robots import bundled_robots, load_robot, source_files
 from .sim.scenario import PLANTS
 from .studies.robot_scenario import robot_scenario, scenario_table
@@ -168,8 +170,7 @@ def _integer(minimum: int):
 
 
 def _gain(text: str) -> tuple:
-    """An argparse type: ``CONTROLLER.NAME=VALUE``, the value a number; the gain's name
-    and value are checked by the controller."""
+    """An argparse type: ``CONTROLLER.NAME=VALUE`` (the controller checks name and value)."""
     target, equals, value = text.partition("=")
     controller, dot, name = target.partition(".")
     if not equals or not dot or not name or controller not in CONTROLLERS:
@@ -274,8 +275,7 @@ def _engine(described: dict) -> str:
         extras += ["joint limits as constraints"] if described["limits"] else []
         return f"MuJoCo {described['version']} ({described['integrator']}" + "".join(f", {x}" for x in extras) + ")"
     if described["engine"] == "pinocchio":
-        steps = described["substeps"]
-        return f"Pinocchio {described['version']} (RK4, {steps} step{'s' if steps > 1 else ''} per period)"
+        return f"Pinocchio {described['version']} (RK4, {described['substeps']} step(s) per period)"
     return str(described["engine"])  # a Plant of the user's
 
 
@@ -297,12 +297,14 @@ def _sweep(args) -> int:
             raise StudyError("--study sets the duration, the controllers, the plant and the gains; drop --duration, "
                              "--controllers, --plant and --gain")
         study = Study.from_file(args.study)
-        if study.robot != args.robot:
+        if not _same_robot(study.robot, args.robot):
             raise StudyError(f"the study file is for robot {study.robot!r}, the command names {args.robot!r}")
     else:
         options = {"controllers": tuple((args.controllers or "adsmc,smc").split(","))}
         if args.duration is not None:
             options["duration"] = args.duration
+        elif args.robot not in PAPER_MODELS:  # a robot file's default run length, as adsmc run has it
+            options["duration"] = load_robot(args.robot).scenario.get("duration", options.get("duration", 10.0))
         if args.plant is not None:
             options["plant"] = args.plant
         study = Study.default(args.robot, **options)
@@ -322,6 +324,11 @@ def _sweep(args) -> int:
     written = [str(path) for label, path in outputs.items() if label != "its lock"]
     print(f"wrote {', '.join(written[:-1])} and {written[-1]}")
     return 0
+
+
+def _same_robot(a: str, b: str) -> bool:
+    """Whether two robot names or paths name the same robot (paths compared resolved)."""
+    return a == b or os.path.exists(a) and os.path.exists(b) and os.path.samefile(a, b)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -3,6 +3,9 @@ loop stays finite and raises nothing, gamma_hat stays within gamma_max when it i
 and the tracking error stays within the bound each fault allows (measured values in the
 README's fault table)."""
 
+import contextlib
+import io
+
 import numpy as np
 import pytest
 
@@ -51,3 +54,15 @@ def test_without_gamma_max_the_estimate_drifts_where_the_fault_is_persistent(req
     unbounded = fault_run(robot, "saturation", gamma_max=None)
     assert unbounded.gamma_hat[-1] > 100 * GAMMA_MAX
     assert np.all(np.diff(unbounded.gamma_hat) >= 0)  # (11) never decreases
+
+
+def test_the_fault_table_has_a_command_line():
+    from adsmc.studies.faults import main
+
+    with pytest.raises(SystemExit) as leaving:
+        with contextlib.redirect_stdout(io.StringIO()) as out:
+            main(["--help"])
+    assert leaving.value.code == 0 and out.getvalue().startswith("usage: python -m adsmc.studies.faults [-h] [ROBOT ...]")
+    with contextlib.redirect_stderr(io.StringIO()) as err:
+        assert main(["nope"]) == 2
+    assert err.getvalue().startswith("python -m adsmc.studies.faults: error: unknown robot 'nope'") and err.getvalue().count("\n") == 1

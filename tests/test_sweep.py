@@ -221,3 +221,22 @@ def test_the_command_prints_the_summary_and_refuses_bad_values(tmp_path):
 def test_a_table_knows_its_joints_from_its_columns(on_processes):
     rebuilt = adsmc.SweepResult(on_processes.study, on_processes.seed, on_processes.columns, on_processes.rows)
     assert rebuilt.joint_names == on_processes.joint_names == ("base_yaw", "elbow")
+
+
+def test_a_sweep_runs_the_robot_files_duration_and_knows_its_study_by_any_path(tmp_path):
+    """adsmc sweep mjcf_arm runs the robot file's [scenario] duration (10 s) unless told
+    otherwise, and a study file naming the robot by a relative path is the same robot."""
+    from conftest import run_cli
+
+    robot = tmp_path / "r.toml"
+    robot.write_text('name = "r"\ndescription = "d"\n[model]\nurdf = "' + str(adsmc.load_robot("paper_2dof").urdf_path) +
+                     '"\n[scenario]\nduration = 0.05\n')
+    out = tmp_path / "s.csv"
+    assert run_cli("sweep", robot, "--samples", 1, "--out", out, "--workers", 1).returncode == 0
+    assert '"duration": 0.05' in out.read_text().splitlines()[0]
+    (tmp_path / "study.toml").write_text('robot = "r.toml"\nduration = 0.05\n[parameters]\nmass = 0.1\n')
+    elsewhere = tmp_path / "sub"
+    elsewhere.mkdir()
+    result = run_cli("sweep", "../r.toml", "--samples", 1, "--out", "t.csv", "--study", "../study.toml", "--workers", 1,
+                     cwd=elsewhere)
+    assert result.returncode == 0, result.stderr

@@ -86,13 +86,26 @@ def _summary(result) -> tuple[float, float, float]:
 
 
 def main(argv=None) -> int:
+    """``python -m adsmc.studies.faults [ROBOT ...]``: the fault table (module doc) of
+    each robot (default: the fixture and UR5). Bad robots print one line, status 2."""
+    import argparse
+
+    from ..errors import AdsmcError
     from ..robots import load_robot
 
-    names = (sys.argv[1:] if argv is None else argv) or ["paper_2dof", "ur5"]
+    parser = argparse.ArgumentParser(prog="python -m adsmc.studies.faults",
+                                     description="ADSMC under each fault of a real robot, with and without gamma_max")
+    parser.add_argument("robots", nargs="*", default=["paper_2dof", "ur5"], metavar="ROBOT",
+                        help="bundled name, URDF, MJCF or robot file (default: paper_2dof ur5)")
+    names = parser.parse_args(argv).robots
+    try:
+        robots = [(name, load_robot(name)) for name in names]
+    except AdsmcError as error:
+        print(f"{parser.prog}: error: {' '.join(str(error).split())}", file=sys.stderr)
+        return 2
     print(f"gamma_max = {GAMMA_MAX:g} 1/s, and (unbounded) the paper's law; errors after 1 s [rad], gamma_hat at the end [1/s]")
     print(f"{'robot':<11} {'fault':<15} {'RMSE':>9} {'max |e|':>9} {'gamma':>7}   {'RMSE':>9} {'max |e|':>9} {'gamma':>9} (unbounded)")
-    for name in names:
-        robot = load_robot(name)
+    for name, robot in robots:
         for fault in FAULTS:
             bounded, unbounded = (_summary(fault_run(robot, fault, gamma_max=g)) for g in (GAMMA_MAX, None))
             print(f"{name:<11} {fault:<15} {bounded[0]:>9.3g} {bounded[1]:>9.3g} {bounded[2]:>7.3g}   "
