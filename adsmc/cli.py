@@ -17,7 +17,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from . import __version__, checks
 from .controllers import CONTROLLERS
@@ -26,6 +25,7 @@ from .interrupts import sigterm_as_exit
 from .io import check_file_name, check_outputs, json_ready, write_atomic
 from .paper import MODELS as PAPER_MODELS
 from .robots import bundled_robots, load_robot, source_files
+from .robots.description import describe
 from .sim.scenario import PLANTS
 from .studies.robot_scenario import robot_scenario, scenario_table
 
@@ -42,38 +42,6 @@ def _one_line(text: str) -> str:
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit status 2, no usage dump
         self.exit(2, f"adsmc: error: {_one_line(message)}\n")
-
-
-def _joint_info(robot, index: int) -> dict:
-    joint = robot.model.joints[index]
-    bounded = joint.nq == joint.nv  # continuous joints (nq = 2, nv = 1) have no angle limits
-    return {
-        "name": robot.model.names[index],
-        "type": joint.shortname().removeprefix("JointModel"),
-        "lower": float(robot.lower_position_limit[joint.idx_q]) if bounded else None,
-        "upper": float(robot.upper_position_limit[joint.idx_q]) if bounded else None,
-        "velocity_limit": float(robot.velocity_limit[joint.idx_v]),
-        "effort_limit": float(robot.effort_limit[joint.idx_v]),
-        "damping": float(robot.damping[joint.idx_v]),
-        "friction": float(robot.friction[joint.idx_v]),
-    }
-
-
-def _describe(robot) -> dict:
-    q = robot.home
-    return {
-        "name": robot.name,
-        "description": robot.description,
-        "urdf": None if robot.urdf_path is None else str(robot.urdf_path),
-        "mjcf": None if robot.mjcf_path is None else str(robot.mjcf_path),
-        "nq": robot.nq,
-        "nv": robot.nv,
-        "home": q.tolist(),
-        "joints": [_joint_info(robot, j) for j in range(1, robot.model.njoints)],
-        "total_mass": float(sum(inertia.mass for inertia in robot.model.inertias[1:])),
-        "mass_matrix_eigenvalues_at_home": np.linalg.eigvalsh(robot.mass_matrix(q)).tolist(),
-        "gravity_at_home": robot.gravity(q).tolist(),
-    }
 
 
 def _print_description(info: dict) -> None:
@@ -123,7 +91,7 @@ def _robots(args) -> int:
         print(line)
     infos = []
     for robot in robots:
-        info = _describe(robot)
+        info = describe(robot)
         infos.append(info)
         _print_description(info)
         if robot.name == "paper_2dof":  # however it was named: bundled name, URDF or robot file
@@ -233,7 +201,8 @@ def _run(args) -> int:
         inputs += mesh_files(robot)
     folder = Path(args.out) if args.out else None
     figures = {f"the figure of {name}": folder / f"{robot.name}_{name}.png" for name in names} if folder else {}
-    check_outputs({**outputs, **figures}, inputs, folder)
+    comparison = {"the comparison figure": folder / f"{robot.name}_comparison.png"} if folder and len(names) > 1 else {}
+    check_outputs({**outputs, **figures, **comparison}, inputs, folder)
     scenario = robot_scenario(robot, args.duration).stepped_by(args.plant).with_gains(_gains(args.gain))
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant, engine = scenario.description, rows[0][1].info["plant"]
@@ -246,6 +215,10 @@ def _run(args) -> int:
         _figures_to_files()
         for (name, result), path in zip(rows, figures.values()):
             save_figure(result.plot(), path)
+        if comparison:
+            from .plots import plot_comparison
+
+            save_figure(plot_comparison(dict(rows), f"{robot.name}: {plant}"), comparison["the comparison figure"])
         print(f"Figures: {args.out}/")
     if pages:
         from .viz import export_html

@@ -1,6 +1,7 @@
 """Figures (matplotlib): the paper's Figures 3 (tracking and tracking error) and 4
 (control torque with a zoomed inset of the start, and the lumped disturbance against its
-estimate) for any run, one column per joint; and the RMSE distribution of a study.
+estimate) for any run, one column per joint; every controller of a scenario on the same
+axes; and the RMSE distribution of a study.
 
 The functions draw on what they are given (a Result, a SweepResult) and import nothing
 of the simulation or the studies; they leave matplotlib's backend to the user (the
@@ -16,7 +17,12 @@ import numpy as np
 
 from .io import write_atomic
 
-__all__ = ["plot_result", "plot_sweep", "save_figure"]
+__all__ = ["plot_comparison", "plot_result", "plot_sweep", "save_figure"]
+
+#: joints side by side in a comparison figure; more wrap onto further rows
+COLUMNS = 4
+#: the part of a run whose transient does not set a comparison's torque and D scales
+TRANSIENT = 0.05
 
 
 def plot_result(result, zoom=None):
@@ -55,6 +61,86 @@ def plot_result(result, zoom=None):
     figure.suptitle(f"{result.controller} on {result.robot} ({result.mode})", fontsize=10)
     figure.tight_layout()
     return figure
+
+
+def plot_comparison(results: dict, title: str = ""):
+    """Every controller's run of one scenario on the same axes (``results``: controller
+    name to Result, the same robot and times): per joint, |e| [rad] on a log scale, so
+    the steady error shows beside the transient; tau [N·m]; and, for controllers with an
+    observer, D_hat with the true D (dashed) [rad/s^2]. The torque and D axes are scaled
+    to the run after its first :data:`TRANSIENT` (the initial spike is clipped, not
+    scaling); joints wrap after :data:`COLUMNS` per row. The gains of each run are the
+    caption. Returns the matplotlib Figure."""
+    runs = list(results.items())
+    first = runs[0][1]
+    observed = [(name, r) for name, r in runs if r.d_hat is not None]
+    quantities = ["|e| [rad]", "tau [N·m]"] + (["D, D_hat [rad/s²]"] if observed else [])
+    joints = len(first.joint_names)
+    columns, blocks = min(joints, COLUMNS), -(-joints // COLUMNS)
+    figure, axes = plt.subplots(len(quantities) * blocks, columns, figsize=(3.6 * columns, 2.2 * len(quantities) * blocks + 0.9),
+                                sharex=True, squeeze=False)
+    t = first.t
+    steady = t >= t[0] + TRANSIENT * (t[-1] - t[0])
+    for j, joint in enumerate(first.joint_names):
+        block, column = divmod(j, COLUMNS)
+        rows = axes[block * len(quantities): (block + 1) * len(quantities), column]
+        rows[0].set_title(joint, fontsize=9)
+        for order, (name, result) in enumerate(runs):  # the first on top: a chattering torque would hide it
+            rows[0].plot(t, np.maximum(np.abs(result.e[:, j]), 1e-12), linewidth=0.9, label=name, zorder=len(runs) - order)
+            rows[1].plot(t, result.tau[:, j], linewidth=0.8, label=name, zorder=len(runs) - order)
+        rows[0].set_yscale("log")
+        _scale_log_to(rows[0], [np.abs(result.e[steady, j]) for _, result in runs])
+        _scale_to(rows[1], [result.tau[steady, j] for _, result in runs])
+        if observed:
+            rows[2].plot(t, observed[0][1].d_true[:, j], "k--", linewidth=1, label="D")
+            for name, result in observed:
+                rows[2].plot(t, result.d_hat[:, j], linewidth=0.9, label=f"D_hat {name}")
+            _scale_to(rows[2], [observed[0][1].d_true[steady, j]] + [r.d_hat[steady, j] for _, r in observed])
+        for row, label in zip(rows, quantities):
+            row.set_ylabel(label, fontsize=8)
+            row.tick_params(labelsize=7)
+            row.grid(alpha=0.3, which="both")
+    for extra in range(joints, blocks * COLUMNS if blocks > 1 else joints):  # empty cells of the last row of joints
+        for axis in axes[(blocks - 1) * len(quantities):, extra % COLUMNS]:
+            axis.set_visible(False)
+    for row in range(len(quantities)):
+        axes[row, 0].legend(fontsize=7)
+    for axis in axes[-1]:
+        axis.set_xlabel("t [s]", fontsize=9)
+    figure.suptitle(title or f"{', '.join(name for name, _ in runs)} on {first.robot}", fontsize=10)
+    figure.text(0.01, 0.005, _gains_caption(runs), fontsize=6, va="bottom", wrap=True)
+    figure.tight_layout(rect=(0, 0.04, 1, 1))
+    return figure
+
+
+def _scale_to(axis, series) -> None:
+    """Limit ``axis`` to the range of ``series`` (the run after its transient), padded."""
+    values = np.concatenate([np.asarray(x, dtype=float) for x in series])
+    values = values[np.isfinite(values)]
+    if values.size:
+        low, high = values.min(), values.max()
+        pad = 0.1 * (high - low) or 0.1 * max(abs(high), 1e-12)
+        axis.set_ylim(low - pad, high + pad)
+
+
+def _scale_log_to(axis, series) -> None:
+    """Limit the log ``axis`` to the steady run's |e| (from its 1st percentile: the zero
+    crossings would stretch it to nothing)."""
+    values = np.concatenate([np.asarray(x, dtype=float) for x in series])
+    values = values[np.isfinite(values) & (values > 0)]
+    if values.size:
+        axis.set_ylim(np.percentile(values, 1) / 2, values.max() * 2)
+
+
+def _gains_caption(runs) -> str:
+    """Each run's gains, a per-joint list shown once when every joint has the same value."""
+    def shown(value):
+        if isinstance(value, list):
+            return f"{value[0]:.4g}" if len(set(value)) == 1 else "[" + ", ".join(f"{x:.4g}" for x in value) + "]"
+        return f"{value:.4g}" if isinstance(value, (int, float)) else str(value)
+
+    return "gains: " + "; ".join(f"{name}: " + ", ".join(f"{k}={shown(v)}" for k, v in result.info.get("gains", {}).items())
+                                 for name, result in runs)
 
 
 def plot_sweep(result):

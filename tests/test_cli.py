@@ -74,7 +74,8 @@ def test_the_console_script_reproduces_the_papers_study_with_its_outputs(tmp_pat
     assert runs["PaperTwoDof", "adsmc"]["rmse"] == pytest.approx([0.00207, 0.00495], rel=0.01)  # the README's table
     outputs = sorted(p.name for p in (tmp_path / "adsmc-paper").iterdir())
     names = ["PaperTwoDof_adsmc", "PaperTwoDof_smc", "paper_2dof_adsmc", "paper_2dof_smc"]
-    assert outputs == sorted(f"{name}.{kind}" for name in names for kind in ("html", "png"))
+    assert outputs == sorted([f"{name}.{kind}" for name in names for kind in ("html", "png")]
+                             + ["PaperTwoDof_comparison.png", "paper_2dof_comparison.png"])
     page = (tmp_path / "adsmc-paper" / "PaperTwoDof_adsmc.html").read_text()
     assert "<title>ADSMC on PaperTwoDof</title>" in page
 

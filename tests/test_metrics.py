@@ -56,3 +56,42 @@ def test_figure_of_a_run_has_the_papers_panels(tmp_path, fixture_robot):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     smc = adsmc.simulate(fixture_robot, adsmc.ClassicSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.3, 0.5), 1.0)
     assert len(smc.plot().axes) == 3 * 2  # no observer, no D row
+
+
+def test_the_comparison_figure_puts_every_controller_on_the_same_axes(tmp_path, ur5):
+    """|e| on a log scale, torque and D scaled to the run after its transient (a spike
+    at t = 0 does not set them), joints wrapped four to a row, the gains as the caption."""
+    from adsmc.plots import plot_comparison
+
+    t = np.linspace(0.0, 2.0, 201)
+    q_d = np.column_stack([np.sin(t + k) for k in range(6)])
+    e = np.column_stack([np.full(201, 10.0 ** -k) for k in range(1, 7)])
+    tau = np.ones((201, 6))
+    tau[0] = 1e6  # the initial spike
+    d = np.column_stack([np.cos(t)] * 6)
+    runs = {"adsmc": made_result(e, tau, t, q_d, d_hat=d + 0.01, d_true=d), "ctc": made_result(2 * e, 2 * tau, t, q_d)}
+    for result, gains in zip(runs.values(), ({"delta": [15.0] * 6, "c": [40.0, 41.0] + [40.0] * 4}, {"kp": 100.0})):
+        result.info["gains"] = gains
+    figure = plot_comparison(runs)
+    visible = [axis for axis in figure.axes if axis.get_visible()]
+    assert len(figure.axes) == 3 * 2 * 4 and len(visible) == 3 * 6  # |e|, tau, D for 6 joints in 2 rows of 4
+    errors = [axis for axis in visible if axis.get_ylabel() == "|e| [rad]"]
+    assert len(errors) == 6 and all(axis.get_yscale() == "log" for axis in errors)
+    assert [line.get_label() for line in errors[0].get_lines()] == ["adsmc", "ctc"]
+    assert errors[0].get_ylim()[0] < 0.1 and errors[5].get_ylim()[0] < 1e-6  # the steady error shows
+    torques = [axis for axis in visible if axis.get_ylabel() == "tau [N·m]"]
+    assert all(axis.get_ylim()[1] < 10 for axis in torques)  # 1e6 at t = 0 is clipped, not scaling
+    estimates = [axis for axis in visible if axis.get_ylabel() == "D, D_hat [rad/s²]"]
+    assert [line.get_label() for line in estimates[0].get_lines()] == ["D", "D_hat adsmc"]  # ctc has no observer
+    caption = figure.texts[-1].get_text()
+    assert caption == "gains: adsmc: delta=15, c=[40, 41, 40, 40, 40, 40]; ctc: kp=100"
+    assert save_figure(figure, tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_adsmc_run_writes_the_comparison_beside_the_per_run_figures(tmp_path):
+    from conftest import run_cli
+
+    result = run_cli("run", "paper_2dof", "--duration", 0.2, "--out", tmp_path / "figs")
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
+        "paper_2dof_adsmc.png", "paper_2dof_comparison.png", "paper_2dof_ctc.png", "paper_2dof_smc.png"]

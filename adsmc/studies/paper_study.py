@@ -117,16 +117,24 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
     inputs = source_files(paper_model("paper_2dof"))  # the fixture's files: read, never written
     outputs = {"the JSON": json_path}
     for model in models:
+        if figures:
+            outputs[f"the comparison figure of {model}"] = out_dir / f"{model}_comparison.png"
         for controller in CONTROLLERS:
             if figures:
                 outputs[f"the figure of {controller} on {model}"] = out_dir / f"{model}_{controller}.png"
             if html:
                 outputs[f"the page of {controller} on {model}"] = out_dir / f"{model}_{controller}.html"
     outputs = check_outputs(outputs, inputs, out_dir if figures or html else None)
-    rows, arm, engine = [], paper_model("paper_2dof") if html else None, None
+    rows, arm, engine, by_model = [], paper_model("paper_2dof") if html else None, None, {}
     for model, controller, result in paper_runs(duration, models, plant, gains):
         rows.append(_row(model, controller, result))
         engine = result.info["plant"]
+        by_model.setdefault(model, {})[controller] = result
+        if figures and len(by_model[model]) == len(CONTROLLERS):  # every controller on the same axes
+            from ..plots import plot_comparison, save_figure
+
+            save_figure(plot_comparison(by_model.pop(model), f"The paper's study on {model}"),
+                        outputs[f"the comparison figure of {model}"])
         if figures:
             from ..plots import save_figure
 
