@@ -44,6 +44,7 @@ from .sim import (
     Sensor,
     Sinusoid,
     Spline,
+    load_result,
     simulate,
 )
 from .studies import Study, SweepResult, robot_scenario, sweep
@@ -89,6 +90,7 @@ __all__ = [
     "TrajectoryError",
     "UnknownRobotError",
     "bundled_robots",
+    "load_result",
     "load_robot",
     "paper_disturbance",
     "paper_scenario",

@@ -227,3 +227,40 @@ def test_without_pandas_to_dataframe_says_how_to_install_it(fixture_robot, monke
     with pytest.raises(adsmc.MissingDependencyError) as caught:
         result.to_dataframe()
     assert str(caught.value) == "Result.to_dataframe needs pandas: pip install 'adsmc[pandas]'"
+
+
+def test_a_result_saved_loads_back_the_same(tmp_path, fixture_robot, tree_robot):
+    runs = [adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.05),
+            adsmc.simulate(tree_robot, adsmc.ComputedTorque(tree_robot),  # no observer; continuous joints: nq != nv
+                           adsmc.Sinusoid(tree_robot.home, 0.1, 1.0, robot=tree_robot), 0.05)]
+    for i, result in enumerate(runs):
+        path = result.save(tmp_path / f"run{i}.npz")
+        back = adsmc.load_result(path)
+        for name in ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat", "q_d_offset"):
+            original, loaded = getattr(result, name), getattr(back, name)
+            assert (original is None and loaded is None) or np.array_equal(original, loaded), name  # bit for bit
+        assert (back.joint_names, back.robot, back.controller, back.mode, back.dt) == (
+            result.joint_names, result.robot, result.controller, result.mode, result.dt)
+        assert back.info == result.info and back.metrics()["rmse"].tolist() == result.metrics()["rmse"].tolist()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run0.npz", "run1.npz"]  # no temporary left
+
+
+@pytest.mark.parametrize("content, says", [
+    (b"", "is not a saved adsmc Result"),
+    (b"PK\x03\x04 not a zip", "is not a saved adsmc Result"),
+    (None, "its metadata is not 'adsmc result 1'"),  # an .npz of something else
+    ("pickle", "Object arrays cannot be loaded when allow_pickle=False"),  # never unpickled
+])
+def test_a_file_that_is_not_a_saved_result_is_refused(tmp_path, content, says):
+    path = tmp_path / "r.npz"
+    if content is None:
+        np.savez(path, meta=np.frombuffer(b'{"kind": "other"}', dtype=np.uint8), t=np.zeros(3))
+    elif content == "pickle":
+        np.savez(path, meta=np.array([{"kind": "adsmc result 1"}], dtype=object), t=np.zeros(3))
+    else:
+        path.write_bytes(content)
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.load_result(path)
+    assert str(caught.value).startswith(f"{path} ") and says in str(caught.value) and "\n" not in str(caught.value)
+    with pytest.raises(adsmc.InputError, match="result file not found"):
+        adsmc.load_result(tmp_path / "nope.npz")

@@ -6,7 +6,7 @@ from .disturbances import Disturbance, Friction
 from .metrics import metrics, settling_time
 from .mujoco_plant import MuJoCoPlant
 from .plants import Plant, RigidBodyPlant
-from .result import Result
+from .result import Result, load_result
 from .scenario import Scenario
 from .sensors import Sensor
 from .simulate import simulate
@@ -26,6 +26,7 @@ __all__ = [
     "Sensor",
     "Sinusoid",
     "Spline",
+    "load_result",
     "metrics",
     "settling_time",
     "simulate",

@@ -1,15 +1,31 @@
-"""The record of one closed-loop run."""
+"""The record of one closed-loop run, and its file: :meth:`Result.save` writes one
+NumPy ``.npz`` archive (the arrays, and the names, settings and ``info`` as JSON),
+:func:`load_result` reads it back, with no pickled objects in either direction."""
 
 from __future__ import annotations
 
+import io
+import json
+import zipfile
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
+from ..io import check_writable, json_ready, read_input, write_atomic
 from ..optional import require
 from .metrics import metrics
 
-__all__ = ["Result"]
+__all__ = ["Result", "load_result"]
+
+#: the arrays of a Result, in its file; the optional ones (no observer) may be absent
+ARRAYS = ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat", "q_d_offset")
+OPTIONAL = ("d_hat", "d_true", "gamma_hat")
+#: the other fields, stored as JSON
+FIELDS = ("joint_names", "robot", "controller", "mode", "dt", "info")
+#: what marks a file as a saved Result
+KIND = "adsmc result 1"
 
 
 @dataclass
@@ -84,6 +100,28 @@ class Result:
             columns["gamma_hat"] = self.gamma_hat
         return pandas.DataFrame(columns)
 
+    def save(self, path):
+        """Write this run to ``path`` (a NumPy ``.npz`` archive, module doc), atomically;
+        :func:`load_result` reads it back. Non-finite numbers in ``info`` are stored as
+        null.
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+
+        Raises
+        ------
+        OutputError
+            ``path`` cannot be written (checked before anything is).
+        """
+        check_writable(path)
+        meta = json.dumps({"kind": KIND, **json_ready({name: getattr(self, name) for name in FIELDS})})
+        arrays = {name: getattr(self, name) for name in ARRAYS if getattr(self, name) is not None}
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, meta=np.frombuffer(meta.encode(), dtype=np.uint8), **arrays)
+        return write_atomic(path, buffer.getvalue())
+
     def plot(self, zoom=None):
         """The paper's Figures 3-4 for this run (see :func:`adsmc.plots.plot_result`).
 
@@ -94,3 +132,31 @@ class Result:
         from ..plots import plot_result  # matplotlib loads only when a figure is drawn
 
         return plot_result(self, zoom=zoom)
+
+
+def load_result(path) -> Result:
+    """The Result that :meth:`Result.save` wrote to ``path``.
+
+    Raises
+    ------
+    InputError
+        ``path`` is missing, not a regular file, or not a saved Result (the message
+        says which part is wrong).
+    """
+    data = read_input(Path(path), "result file", InputError)
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+            meta = json.loads(bytes(archive["meta"]).decode())
+            arrays = {name: archive[name] if name in archive.files else None for name in ARRAYS}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, UnicodeDecodeError) as error:
+        raise InputError(f"{path} is not a saved adsmc Result: {' '.join(str(error).split()) or type(error).__name__}") from None
+    if not isinstance(meta, dict) or meta.get("kind") != KIND or any(name not in meta for name in FIELDS):
+        raise InputError(f"{path} is not a saved adsmc Result (its metadata is not {KIND!r} with {', '.join(FIELDS)})")
+    missing = [name for name in ARRAYS if arrays[name] is None and name not in OPTIONAL]
+    if missing:
+        raise InputError(f"{path} is not a saved adsmc Result: it lacks {', '.join(missing)}")
+    rows = {arrays[name].shape[0] for name in ARRAYS if arrays[name] is not None}
+    if len(rows) != 1 or any(arrays[name].dtype.kind != "f" for name in ARRAYS if arrays[name] is not None):
+        raise InputError(f"{path} is not a saved adsmc Result: its arrays are not float columns of one length")
+    meta["joint_names"] = tuple(meta["joint_names"])
+    return Result(**arrays, **{name: meta[name] for name in FIELDS})

@@ -61,6 +61,8 @@ def _worker_start(parent: int) -> None:
     can shut no pool down): the worker is then the child of another process."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):  # forked while the sweep held SIGTERM back (_sigterm_waiting)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})
 
     def watch():
         while os.getppid() == parent:
@@ -68,6 +70,21 @@ def _worker_start(parent: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="adsmc-parent-watch", daemon=True).start()
+
+
+@contextmanager
+def _sigterm_waiting():
+    """Inside, SIGTERM is blocked: it waits, and acts on leaving. A pool forks its
+    workers as work is submitted; a SIGTERM among the forks could leave a worker the pool
+    had not registered yet, which nothing would end and the exit would wait for."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not POSIX
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
@@ -212,7 +229,8 @@ def _run(study, samples, seed, layout, by_sample, out, executor, workers, progre
     lost = []
     with sigterm_as_exit():  # SIGTERM, like Ctrl-C, still writes the finished samples
         try:
-            futures = {(pool or executor).submit(run_sample, study, seed, i): i for i in pending}
+            with _sigterm_waiting():  # until every worker is started and known, so that a stop ends them all
+                futures = {(pool or executor).submit(run_sample, study, seed, i): i for i in pending}
             written = time.monotonic()
             for future in as_completed(futures):
                 try:
