@@ -17,7 +17,6 @@ import os
 import sys
 from pathlib import Path
 
-
 from . import __version__, checks
 from .controllers import CONTROLLERS
 from .errors import AdsmcError, InputError, MissingDependencyError, StudyError
