@@ -48,7 +48,16 @@ def test_continuous_joints_move_on_the_circle(tree_robot):
     unbound = adsmc.Sinusoid(center, 2.0, 0.25)  # taken as 6 plain coordinates
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.simulate(tree_robot, adsmc.ComputedTorque(tree_robot), unbound, 1.0)
-    assert str(caught.value) == "the reference has 6 coordinates and 6 velocities, the robot nq = 6, nv = 4"
+    assert str(caught.value) == ("the reference has 6 coordinates and 6 velocities, the robot nq = 6, nv = 4; a robot with "
+                                 "continuous joints needs its reference built with robot=")
+    off_circle = center.copy()
+    layout = tree_robot.tangent_layout()
+    continuous = next(i for i in range(tree_robot.nv) if layout[i, 1] == 1)
+    off_circle[layout[continuous, 0]: layout[continuous, 0] + 2] = 0.0  # (cos, sin) = (0, 0): an RMSE of pi/2 came of it
+    with pytest.raises(adsmc.TrajectoryError) as caught:
+        adsmc.Sinusoid(off_circle, 0.1, 0.25, robot=tree_robot)
+    assert str(caught.value) == (f"the configuration's (cos, sin) of continuous joint {tree_robot.joint_names[continuous]!r} "
+                                 "must be on the unit circle, got (0, 0)")
 
 
 def test_a_reference_beyond_the_joint_limits_is_refused(fixture_robot):

@@ -118,8 +118,10 @@ class Scenario:
             raise InputError(f"plant has nq = {plant.nq}, nv = {plant.nv} but the robot has nq = {robot.nq}, nv = {robot.nv}")
         reference = instance("reference", self.reference, Reference, "an adsmc Reference (e.g. adsmc.Sinusoid)")
         if reference.nv != plant.nv or reference.origin.size != plant.nq:
+            unbound = reference.robot is None and plant.nq != plant.nv and reference.nv == reference.origin.size == plant.nq
             raise InputError(f"the reference has {reference.origin.size} coordinates and {reference.nv} velocities, "
-                             f"the robot nq = {plant.nq}, nv = {plant.nv}")
+                             f"the robot nq = {plant.nq}, nv = {plant.nv}"
+                             + ("; a robot with continuous joints needs its reference built with robot=" if unbound else ""))
         set_("duration", number("duration", self.duration, POSITIVE, "s"))
         set_("dt", number("dt", self.dt, POSITIVE, "s"))
         if self.dt > self.duration:

@@ -48,6 +48,13 @@ class Reference(ABC):
             self.origin = as_vector("configuration", self.origin, robot.nq)
             if self.nv != robot.nv:
                 raise TrajectoryError(f"the reference moves {self.nv} joints, {robot.name!r} has {robot.nv}")
+            layout = robot.tangent_layout()
+            for i, name in enumerate(robot.joint_names):
+                if layout is not None and layout[i, 1] == 1:  # a continuous joint: (cos, sin) on the unit circle
+                    pair = self.origin[layout[i, 0]: layout[i, 0] + 2]
+                    if abs(np.hypot(*pair) - 1.0) > 1e-6:
+                        raise TrajectoryError(f"the configuration's (cos, sin) of continuous joint {name!r} must be on the "
+                                              f"unit circle, got ({pair[0]:g}, {pair[1]:g})")
 
     def highest_frequency(self) -> float | None:
         """The highest frequency the reference moves at [Hz], None for one without a
