@@ -240,3 +240,44 @@ def test_a_sweep_runs_the_robot_files_duration_and_knows_its_study_by_any_path(t
     result = run_cli("sweep", "../r.toml", "--samples", 1, "--out", "t.csv", "--study", "../study.toml", "--workers", 1,
                      cwd=elsewhere)
     assert result.returncode == 0, result.stderr
+
+
+def test_progress_says_what_a_resume_took_from_the_table(tmp_path):
+    from conftest import run_cli
+
+    out = tmp_path / "s.csv"
+    assert run_cli("sweep", "PaperTwoDof", "--samples", 2, "--duration", 0.05, "--out", out, "--workers", 1).returncode == 0
+    resumed = run_cli("sweep", "PaperTwoDof", "--samples", 4, "--duration", 0.05, "--out", out, "--workers", 1)
+    lines = [line for line in resumed.stderr.splitlines() if line.startswith("sweep: ")]
+    assert lines and all(" samples (2 more from the table), " in line for line in lines), resumed.stderr
+    assert lines[-1].startswith("sweep: 2/2 samples")
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="a pseudo-terminal")
+def test_progress_on_a_terminal_rewrites_one_line_cleanly(tmp_path):
+    """In place on a terminal: each report returns to the line's start and clears what a
+    longer earlier one left (it had left stray characters)."""
+    import os
+    import pty
+
+    leader, follower = pty.openpty()
+    script = ("from adsmc.studies.sweeps import Study, sweep\n"
+              "sweep(Study.default('PaperTwoDof', duration=0.05), 3, workers=1)\n")
+    done = subprocess.run([sys.executable, "-c", script], stderr=follower, stdout=subprocess.DEVNULL, timeout=300)
+    os.close(follower)
+    written = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        written += chunk
+    os.close(leader)
+    assert done.returncode == 0
+    text = written.decode().replace("\r\n", "\n")  # the terminal writes a line's end as \r\n
+    reports = text.split("\r")[1:]
+    assert len(reports) == 3 and all(report.startswith("sweep: ") and report.rstrip("\n").endswith("\x1b[K")
+                                     for report in reports), text
+    assert text.endswith("\n") and text.count("\n") == 1  # one line, ended once

@@ -30,11 +30,14 @@ _BYTES_PER_VALUE = 100  # a value in a row held in memory: its float and its slo
 
 
 class _Progress:
-    """A one-line progress report on stderr: in place on a terminal, every 10 % otherwise."""
+    """A one-line progress report on stderr: in place on a terminal (each line clears
+    what the last one left), every 10 % otherwise; ``resumed`` samples came from the
+    table and are said, not counted."""
 
-    def __init__(self, total: int, enabled: bool):
+    def __init__(self, total: int, enabled: bool, resumed: int = 0):
         self.total, self.done, self.start, self.enabled = total, 0, time.monotonic(), enabled and total > 0
         self.tty, self.shown = sys.stderr.isatty(), -1
+        self.resumed = f" ({resumed} more from the table)" if resumed else ""
 
     def step(self) -> None:
         self.done += 1
@@ -47,8 +50,8 @@ class _Progress:
         elapsed = time.monotonic() - self.start
         rate = self.done / elapsed if elapsed > 0 else 0.0
         left = (self.total - self.done) / rate if rate else math.inf
-        line = f"sweep: {self.done}/{self.total} samples, {rate:.2f}/s, {left:.0f} s left"
-        print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
+        line = f"sweep: {self.done}/{self.total} samples{self.resumed}, {rate:.2f}/s, {left:.0f} s left"
+        print(("\r" + line + "\x1b[K") if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
         if self.tty and self.done == self.total:
             print(file=sys.stderr)
 
@@ -220,7 +223,7 @@ def _inputs(study: Study) -> list:
 
 def _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint) -> SweepResult:
     pending = [i for i in range(samples) if i not in by_sample]
-    report = _Progress(len(pending), progress)
+    report = _Progress(len(pending), progress, resumed=samples - len(pending))
 
     def table() -> SweepResult:
         return SweepResult(study, seed, layout.names, sorted_rows(by_sample, study), layout.joints)
