@@ -125,3 +125,29 @@ def test_the_payload_goes_on_the_last_frame_by_default(ur5):
     assert default.name == named.name == "ur5 + 2 kg at tool0"
     np.testing.assert_allclose(default.mass_matrix(ur5.home), named.mass_matrix(ur5.home), rtol=0, atol=0)
     assert not np.allclose(default.mass_matrix(ur5.home), ur5.mass_matrix(ur5.home))
+
+
+LINK = ('<link name="{name}"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>'
+        '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>')
+JOINT = ('<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+         '<origin xyz="0.2 0 0"/><axis xyz="0 0 1"/>{limit}</joint>')
+
+
+def test_a_robot_without_a_home_starts_in_the_middle_of_its_limits(tmp_path):
+    """Many arms' neutral configuration lies outside their limits (here 0 for a joint
+    limited to [0.5, 2.5]): without a home in a robot file, home is the middle of the
+    limits, so the default scenario starts inside them; a continuous joint at angle 0."""
+    limit = '<limit lower="{0}" upper="{1}" effort="10" velocity="2"/>'
+    urdf = "".join(['<robot name="offset">', *(LINK.format(name=n) for n in ("a", "b", "c", "d")),
+                    JOINT.format(name="turn", kind="revolute", parent="a", child="b", limit=limit.format(0.5, 2.5)),
+                    JOINT.format(name="push", kind="prismatic", parent="b", child="c", limit=limit.format(0.1, 0.3)),
+                    JOINT.format(name="spin", kind="continuous", parent="c", child="d", limit=""), "</robot>"])
+    path = tmp_path / "offset.urdf"
+    path.write_text(urdf)
+    robot = adsmc.load_robot(path)
+    assert np.allclose(robot.home, [1.5, 0.2, 1.0, 0.0]) and np.array_equal(robot.home, robot.mid_configuration())
+    from conftest import run_cli
+
+    result = run_cli("run", path, "--duration", 0.1, "--controller", "ctc")
+    assert result.returncode == 0, result.stderr  # from the neutral configuration, q_d left [0.5, 2.5] at t = 0
+    assert np.array_equal(adsmc.load_robot("ur5").home, [0.0, -1.2, 1.4, -1.8, -1.57, 0.0])  # a robot file's home wins

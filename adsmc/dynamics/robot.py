@@ -26,7 +26,8 @@ class RobotDynamics(Dynamics):
     Pinocchio directly in a hot loop. ``urdf_path`` or ``mjcf_path``, ``robot_file`` and
     ``package_dirs`` say where the model, its defaults and its meshes came from (the
     viewer and MuJoCo need them; no output may overwrite them); ``home`` is the robot
-    file's default configuration, or the neutral one; ``scenario`` its default study
+    file's default configuration, or the middle of the limits (:meth:`mid_configuration`);
+    ``scenario`` its default study
     (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`) and ``mujoco`` what
     a MuJoCo plant adds (the ``[mujoco]`` table).
     """
@@ -62,7 +63,7 @@ class RobotDynamics(Dynamics):
         self.effort_limit = np.array(model.effortLimit, dtype=float)
         self.damping = np.array(model.damping, dtype=float)
         self.friction = np.array(model.friction, dtype=float)
-        self.home = self.neutral() if home is None else self._q(home)
+        self.home = self.mid_configuration() if home is None else self._q(home)
         self.scenario = dict(scenario or {})
         self.mujoco = dict(mujoco or {})
         #: True for a copy whose inertias were changed in code (:meth:`with_payload`,
@@ -183,6 +184,26 @@ class RobotDynamics(Dynamics):
         )
         changed.inertias_changed = True
         return changed
+
+    def mid_configuration(self) -> np.ndarray:
+        """The middle of each joint's position limits where both are finite (neutral
+        otherwise; a continuous joint at angle 0): the home of a robot whose robot file
+        gives none, so that its default scenario starts within the limits (many arms'
+        neutral configuration is not).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nq,).
+        """
+        q = self.neutral()
+        for joint in self.model.joints[1:]:
+            if joint.nq == joint.nv:  # revolute or prismatic: limits apply
+                span = slice(joint.idx_q, joint.idx_q + joint.nq)
+                low, high = self.lower_position_limit[span], self.upper_position_limit[span]
+                finite = np.isfinite(low) & np.isfinite(high)
+                q[span][finite] = 0.5 * (low[finite] + high[finite])
+        return q
 
     def random_configuration(self, rng=None) -> np.ndarray:
         """A configuration drawn uniformly within the position limits (clipped to ±pi for
