@@ -237,6 +237,8 @@ def test_no_server_outlives_the_process_that_started_it(signum, wait, tmp_path):
     try:
         line = owner.stdout.readline()
         assert line.startswith("adsmc viewer: http://127.0.0.1:")
+        if wait:  # it says what it is waiting for
+            assert owner.stdout.readline() == "adsmc viewer: waiting for a browser to open that page\n"
         server = server_of(owner)
         assert alive(server)
         owner.send_signal(signum)

@@ -166,6 +166,8 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
             print(f"adsmc viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
             if open_browser:
                 webbrowser.open(viewer.url, new=2)
+            if wait:
+                print("adsmc viewer: waiting for a browser to open that page", flush=True)
             try:
                 if wait:
                     viewer.wait_for_browser(stop)
