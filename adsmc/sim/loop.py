@@ -17,7 +17,7 @@ import numpy as np
 from ..controllers.limits import saturate
 from ..errors import AdsmcError, InputError, SimulationError
 
-__all__ = ["DIVERGED", "continuous", "sampled"]
+__all__ = ["DIVERGED", "continuous", "differences", "sampled"]
 
 #: a velocity beyond this [rad/s] is taken as divergence
 DIVERGED = 1e6
@@ -104,15 +104,17 @@ def sampled(scenario, controller, plant) -> dict:
         if last:
             break
         _check(kernel, times[c + 1], plant.q, plant.v)
-    record.e[:] = _errors(plant.dynamics, record.q_d, record.q)
+    record.e[:] = differences(plant.dynamics, record.q_d, record.q)
     return record.columns()
 
 
-def _errors(dynamics, Q_d, Q) -> np.ndarray:
-    """The tracking error q (-) q_d of each row."""
+def differences(dynamics, Q0, Q1) -> np.ndarray:
+    """q1 (-) q0 of each row of ``Q1`` and ``Q0`` (one of them may be one configuration):
+    the tracking error of a run, for one."""
     if dynamics.nq == dynamics.nv:  # revolute and prismatic joints: a vector space
-        return Q - Q_d
-    return np.array([dynamics.difference_unchecked(q_d, q) for q_d, q in zip(Q_d, Q)])
+        return Q1 - Q0
+    Q0, Q1 = np.broadcast_arrays(Q0, Q1)
+    return np.array([dynamics.difference_unchecked(q0, q1) for q0, q1 in zip(Q0, Q1)])
 
 
 def _measure(sensor, plant, t, rng, delayed):
@@ -165,11 +167,12 @@ def continuous(scenario, controller, plant) -> dict:
         q, v, v_m, _, q_d, v_d, out, tau, a = evaluate(t, z)
         _check(kernel, t, q, v)
         record.t[i], record.q[i], record.v[i], record.tau[i] = t, q, v, tau
-        record.q_d[i], record.v_d[i], record.e[i] = q_d, v_d, dynamics.difference_unchecked(q_d, q)
+        record.q_d[i], record.v_d[i] = q_d, v_d
         if controller.has_observer:
             if out.d_hat is None or out.gamma_hat is None:
                 raise InputError(f"{type(controller).__name__} declares an observer (has_observer) but its evaluate() "
                                  "gives no d_hat and gamma_hat")
             record.d_hat[i], record.gamma_hat[i] = out.d_hat, out.gamma_hat
             record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, None if v_m is v else (q, v_m))
+    record.e[:] = differences(dynamics, record.q_d, record.q)
     return record.columns()

@@ -351,14 +351,9 @@ class Scenario:
         columns = run(self, controller, plant)
         if not controller.has_observer:
             columns.update(d_hat=None, d_true=None, gamma_hat=None)
-        neutral = dynamics.neutral()
-        if dynamics.nq == dynamics.nv:  # a vector space
-            q_d_offset = columns["q_d"] - neutral
-        else:
-            q_d_offset = np.array([dynamics.difference_unchecked(neutral, row) for row in columns["q_d"]])
         return Result(
             **columns,
-            q_d_offset=q_d_offset,
+            q_d_offset=loop.differences(dynamics, dynamics.neutral(), columns["q_d"]),
             joint_names=tuple(dynamics.joint_names),
             robot=dynamics.name,
             controller=type(controller).__name__,
