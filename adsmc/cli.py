@@ -25,6 +25,7 @@ from .io import check_file_name, check_outputs, json_ready, write_atomic
 from .paper import MODELS as PAPER_MODELS
 from .robots import bundled_robots, load_robot, source_files
 from .robots.description import describe
+from .sim.plants import plant_in_words
 from .sim.scenario import PLANTS
 from .studies.robot_scenario import robot_scenario, scenario_table
 
@@ -205,7 +206,7 @@ def _run(args) -> int:
     scenario = robot_scenario(robot, args.duration).stepped_by(args.plant).with_gains(_gains(args.gain))
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant, engine = scenario.description, rows[0][1].info["plant"]
-    print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {_engine(engine)}; the plant has what the controllers' model does not: "
+    print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {plant_in_words(engine)}; the plant has what the controllers' model does not: "
           f"{plant}")
     print(scenario_table(rows))
     if folder:
@@ -238,17 +239,6 @@ def _run(args) -> int:
         print(f"playing the {name} run live")
         show(robot, result, loop=True, open_browser=args.open)
     return 0
-
-
-def _engine(described: dict) -> str:
-    """A plant's :meth:`~adsmc.sim.plants.Plant.describe` in words."""
-    if described["engine"] == "mujoco":
-        extras = [f"{name} {described[name]}" for name in ("armature", "damping", "frictionloss") if name in described]
-        extras += ["joint limits as constraints"] if described["limits"] else []
-        return f"MuJoCo {described['version']} ({described['integrator']}" + "".join(f", {x}" for x in extras) + ")"
-    if described["engine"] == "pinocchio":
-        return f"Pinocchio {described['version']} (RK4, {described['substeps']} step(s) per period)"
-    return str(described["engine"])  # a Plant of the user's
 
 
 def _pages(given: str, names) -> dict:

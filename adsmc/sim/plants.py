@@ -22,7 +22,7 @@ from ..checks import instance, integer
 from ..dynamics.base import Dynamics
 from .disturbances import Disturbance, Friction, evaluate_signal
 
-__all__ = ["MAX_SUBSTEPS", "Plant", "RigidBodyPlant"]
+__all__ = ["MAX_SUBSTEPS", "Plant", "RigidBodyPlant", "plant_in_words"]
 
 #: plant steps per control period at most: a step a thousandth of the period is finer than any use
 MAX_SUBSTEPS = 1000
@@ -208,3 +208,15 @@ class RigidBodyPlant(Plant):
         q_next, v_next = np.empty_like(q), np.empty_like(v)
         advance(q, v, self._dq_mean, self._a_mean, h, q_next, v_next)
         return q_next, v_next
+
+
+def plant_in_words(described: dict) -> str:
+    """A plant's :meth:`Plant.describe` in words, e.g. "MuJoCo 4.0.1 (RK4, armature
+    [0.01, 0.01])" or "Pinocchio 4.1.0 (RK4, 1 step(s) per period)"."""
+    if described["engine"] == "mujoco":
+        extras = [f"{name} {described[name]}" for name in ("armature", "damping", "frictionloss") if name in described]
+        extras += ["joint limits as constraints"] if described["limits"] else []
+        return f"MuJoCo {described['version']} ({described['integrator']}" + "".join(f", {x}" for x in extras) + ")"
+    if described["engine"] == "pinocchio":
+        return f"Pinocchio {described['version']} (RK4, {described['substeps']} step(s) per period)"
+    return str(described["engine"])  # a Plant of the user's

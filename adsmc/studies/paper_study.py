@@ -22,6 +22,7 @@ from ..controllers import default_gains
 from ..paper import CHOICES, MODELS, TABLE2, paper_model, paper_scenario
 from ..paper.disturbance import D1_AMPLITUDE
 from ..paper.scenario import DURATION
+from ..sim.plants import plant_in_words
 from ..sim.scenario import PLANTS
 
 __all__ = ["paper_runs", "paper_table", "run_paper_study"]
@@ -146,8 +147,8 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
     if plant == "pinocchio":
         echo("The paper's study (Liu, Liu, Sheng 2020, Table 2) on eq. (28) and on the URDF fixture")
     else:
-        echo(f"The paper's study (Liu, Liu, Sheng 2020, Table 2) on the URDF fixture, stepped by MuJoCo "
-             f"{engine['version']} ({engine['integrator']}); eq. (28) in closed form has no body for MuJoCo to simulate")
+        echo(f"The paper's study (Liu, Liu, Sheng 2020, Table 2) on the URDF fixture, stepped by {plant_in_words(engine)}; "
+             "eq. (28) in closed form has no body for MuJoCo to simulate")
     echo(paper_table(rows, _split(duration)))
     echo("Our choices where the paper is silent:")
     for item in CHOICES:
