@@ -88,9 +88,7 @@ def sampled(scenario, controller, plant) -> dict:
             step, change = plant.step, None
         q, v = plant.q, plant.v
         q_m, v_m = (q, v) if exact else _measure(sensor, plant, t, rng, delayed)
-        tau = compute(t, q_m, v_m, Q_d[c], V_d[c], A_d[c])
-        if limit is not None:
-            tau = saturate(tau, limit)
+        tau = saturate(compute(t, q_m, v_m, Q_d[c], V_d[c], A_d[c]), limit)
         last = k == steps
         a = plant.acceleration(t, tau) if last else step(t, tau, dt)
         if k % every == 0:
