@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import adsmc
 from adsmc.plots import save_figure
@@ -18,14 +20,14 @@ def made_result(e, tau, t, q_d, d_hat=None, d_true=None):
 
 def test_metrics_by_hand():
     t = np.linspace(0.0, 2.0, 201)
-    q_d = np.column_stack([np.sin(t), 2 * np.sin(t)])  # peaks 0.909 and 1.819: bands 0.0364, 0.0727
+    q_d = np.column_stack([np.sin(t), 2 * np.sin(t)])  # ranges [0, 0.909] and [0, 1.819]: bands 0.0182, 0.0364
     e = np.column_stack([0.1 * np.exp(-5 * t), np.where(t < 1.5, 0.2, 0.0)])
     tau = np.column_stack([np.where(np.arange(t.size) % 2, 1.0, -1.0), np.ones_like(t)])
     m = made_result(e, tau, t, q_d, d_hat=np.zeros_like(e), d_true=np.ones_like(e)).metrics()
     np.testing.assert_allclose(m["rmse"], np.sqrt(np.mean(e**2, axis=0)))
     np.testing.assert_allclose(m["mse"], np.mean(e**2, axis=0))
     np.testing.assert_allclose(m["max_error"], [0.1, 0.2])
-    band = 0.04 * np.abs(q_d).max(axis=0)
+    band = 0.04 * np.sin(t).max() / 2 * np.array([1.0, 2.0])
     first_inside = t[np.flatnonzero(0.1 * np.exp(-5 * t) <= band[0])[0]]
     np.testing.assert_allclose(m["settling_time"], [first_inside, 1.5])
     np.testing.assert_allclose(m["chattering"], [2.0 * 200 / 2.0, 0.0])  # |jump| 2 each of 200 steps over 2 s
@@ -36,15 +38,32 @@ def test_metrics_by_hand():
 def test_settling_never_and_absolute_bands():
     t = np.linspace(0.0, 1.0, 11)
     e = np.column_stack([np.full(11, 0.5), np.zeros(11)])
-    result = made_result(e, np.zeros_like(e), t, np.ones_like(e))
+    result = made_result(e, np.zeros_like(e), t, np.column_stack([np.linspace(0, 2, 11), np.linspace(1, 0, 11)]))
     assert result.metrics()["settling_time"].tolist() == [np.inf, 0.0]
     assert result.metrics(band={"absolute": 0.6})["settling_time"].tolist() == [0.0, 0.0]
+    still = made_result(e, np.zeros_like(e), t, np.ones_like(e))  # a reference that does not move has no band
+    assert np.isnan(still.metrics()["settling_time"]).all()
+    assert still.metrics(band={"absolute": [0.6, 0.1]})["settling_time"].tolist() == [0.0, 0.0]
     with pytest.raises(adsmc.InputError) as caught:
         result.metrics(band=1.5)
-    assert str(caught.value) == "band (a fraction of the reference's peak |q_d|) must be a number in (0, 1), got 1.5"
+    assert str(caught.value) == "band (a fraction of the reference's motion) must be a number in (0, 1), got 1.5"
+    with pytest.raises(adsmc.InputError) as caught:
+        result.metrics(band={"absolute": [0.1, 0.0]})
+    assert str(caught.value) == "band['absolute'] must be a number > 0 [rad] or 2 of them (one per joint), got [0.1, 0.0]"
     for bad in (True, "0.04", {"absolute": -1.0}, {"relative": 0.1}):
         with pytest.raises(adsmc.InputError, match="^band"):
             result.metrics(band=bad)
+
+
+@given(offset=st.floats(-50, 50), amplitude=st.floats(0.01, 3), fraction=st.floats(0.001, 0.999))
+def test_the_settling_band_follows_the_references_motion_not_its_offset(offset, amplitude, fraction):
+    """Moving q_d by a constant (another neutral configuration) changes no settling time; the
+    band is the fraction times the amplitude, so an error just inside it has settled."""
+    t = np.linspace(0.0, 2 * np.pi, 401)
+    q_d = amplitude * np.sin(t)[:, None]
+    e = np.where(t < 1.0, 2 * fraction * amplitude, 0.999 * fraction * amplitude)[:, None]
+    settle = [made_result(e, np.zeros_like(e), t, q_d + shift).metrics(band=fraction)["settling_time"][0] for shift in (0.0, offset)]
+    assert settle[0] == settle[1] == t[np.flatnonzero(t >= 1.0)[0]]
 
 
 def test_figure_of_a_run_has_the_papers_panels(tmp_path, fixture_robot):

@@ -29,7 +29,7 @@ CHOICES = (
     "desired trajectory q_d(t) = (sin t, sin t) rad (Figure 2 is not in the text)",
     f"run length {DURATION:g} s, controller at 1 kHz with zero-order hold, plant by RK4 (solver not given)",
     "classic SMC: f_mid = 0, f_half = max |d2_i| along the reference (f_p, f_m not given)",
-    "settling time: first time after which |e| stays within 4 % of the peak |q_d| (definition not given)",
+    "settling time: first time after which |e| stays within 4 % of the reference's amplitude, half the range of q_d (definition not given)",
     "E_MSE (rad) compared with our RMSE; the MSE [rad^2] is given beside it",
     "d2 = (0.01 sin 0.5t / m11(q), 0.01 cos 0.5t / m22(q)) with M of the model being simulated",
 )

@@ -2,9 +2,12 @@
 
 rmse, mse, max_error : of the tracking error e = q (-) q_d [rad], over t >= ``after``.
 settling_time : the first time after which |e| stays inside the band for good [s]
-    (``inf`` if it never settles). The band is ``band`` times the reference's peak |q_d|
-    per joint (4 % by default; q_d measured from the neutral configuration), or per-joint
-    values [rad] when ``band`` is given as ``{"absolute": values}``.
+    (``inf`` if it never settles). The band is ``band`` (4 % by default) times the
+    reference's own motion on that joint: half the range its q_d covers over the run (a
+    sinusoid's amplitude), so where the neutral configuration lies does not matter. Or
+    per-joint values [rad, or m on a prismatic joint] when ``band`` is given as
+    ``{"absolute": values}``. NaN on a joint whose reference does not move (it has no
+    motion to scale a band by; give that joint an absolute band).
 rms_torque : RMS of the applied torque [N·m].
 chattering : total variation of the torque per second, sum |tau[k+1] - tau[k]| / duration [N·m/s].
 observer_error_rms : RMS of d_true - d_hat [rad/s^2] (NaN without an observer).
@@ -26,9 +29,10 @@ FRACTION = Bound(0.0, 1.0, low_open=True, high_open=True)
 
 
 def settling_time(t: np.ndarray, error: np.ndarray, band: np.ndarray) -> np.ndarray:
-    """Per column of ``error``: the first t after which |error| <= band for good."""
-    result = np.empty(error.shape[1])
-    for j in range(error.shape[1]):
+    """Per column of ``error``: the first t after which |error| <= band for good (NaN
+    where the band is NaN)."""
+    result = np.full(error.shape[1], np.nan)
+    for j in np.flatnonzero(~np.isnan(band)):
         outside = np.flatnonzero(np.abs(error[:, j]) > band[j])
         if outside.size == 0:
             result[j] = t[0]
@@ -42,12 +46,12 @@ def settling_time(t: np.ndarray, error: np.ndarray, band: np.ndarray) -> np.ndar
 def _band(result, band) -> np.ndarray:
     if isinstance(band, dict):
         if set(band) != {"absolute"}:
-            raise InputError(f"band must be a fraction of the peak reference or {{'absolute': values}}, got {band!r}")
+            raise InputError(f"band must be a fraction of the reference's motion or {{'absolute': values}}, got {band!r}")
         values = per_joint("band['absolute']", band["absolute"], result.e.shape[1], unit="rad")
     else:
-        values = number("band (a fraction of the reference's peak |q_d|)", band, FRACTION) * np.abs(result.q_d_offset).max(axis=0)
-    if not np.all(values > 0):
-        raise InputError(f"the settling band must be > 0 on every joint, got {values.tolist()}")
+        motion = np.ptp(result.q_d_offset, axis=0) / 2
+        values = number("band (a fraction of the reference's motion)", band, FRACTION) * motion
+        values[motion == 0] = np.nan
     return values
 
 
