@@ -159,7 +159,11 @@ def test_a_link_without_inertia_about_its_axis_is_refused(tmp_path):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, scenario, mujoco, eq28)"),
+        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, scenario, mujoco, gains, eq28)"),
+        (VALID + "[gains]\nc = 4\n", "key 'gains' must hold one table per controller, [gains.<controller>], got {'c': 4}"),
+        (VALID + "[gains.smc]\nc = \"4\"\n", "key 'gains.smc.c' must be a finite number or a list of them (one per joint), got '4'"),
+        (VALID + "[gains.smc]\nc = [4, nan]\n", "key 'gains.smc.c' must be a finite number or a list of them (one per joint), got [4, nan]"),
+        (VALID + "[gains.adsmc]\ndelta = true\n", "key 'gains.adsmc.delta' must be a finite number or a list of them (one per joint), got True"),
         (VALID.replace("urdf =", "urfd ="),
          "unknown key 'model.urfd' (expected one of: urdf, mjcf, example_robot_data, package_dirs)"),
         (VALID + "[defaults]\nhoem = [0.0]\n", "unknown key 'defaults.hoem' (expected one of: home)"),

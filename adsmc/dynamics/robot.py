@@ -28,8 +28,9 @@ class RobotDynamics(Dynamics):
     viewer and MuJoCo need them; no output may overwrite them); ``home`` is the robot
     file's default configuration, or the middle of the limits (:meth:`mid_configuration`);
     ``scenario`` its default study
-    (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`) and ``mujoco`` what
-    a MuJoCo plant adds (the ``[mujoco]`` table).
+    (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`), ``mujoco`` what
+    a MuJoCo plant adds (the ``[mujoco]`` table) and ``gains`` the gains that suit it, per
+    controller (the ``[gains.<controller>]`` tables).
     """
 
     def __init__(
@@ -45,6 +46,7 @@ class RobotDynamics(Dynamics):
         description: str = "",
         scenario: dict | None = None,
         mujoco: dict | None = None,
+        gains: dict | None = None,
     ):
         self.model = model
         self.data = model.createData()
@@ -66,6 +68,7 @@ class RobotDynamics(Dynamics):
         self.home = self.mid_configuration() if home is None else self._q(home)
         self.scenario = dict(scenario or {})
         self.mujoco = dict(mujoco or {})
+        self.gains = {controller: dict(values) for controller, values in (gains or {}).items()}
         #: True for a copy whose inertias were changed in code (:meth:`with_payload`,
         #: :meth:`with_inertials`): its file no longer describes them
         self.inertias_changed = False
@@ -181,6 +184,7 @@ class RobotDynamics(Dynamics):
             description=self.description,
             scenario=self.scenario,
             mujoco=self.mujoco,
+            gains=self.gains,
         )
         changed.inertias_changed = True
         return changed

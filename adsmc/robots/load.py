@@ -144,6 +144,7 @@ def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...]) -> RobotDyna
         source=spec.path,
         scenario=spec.scenario,
         mujoco=spec.mujoco,
+        gains=spec.gains,
         mjcf=spec.mjcf is not None,
     )
 
@@ -158,6 +159,7 @@ def _from_model_file(
     source: Path | None = None,
     scenario: dict | None = None,
     mujoco: dict | None = None,
+    gains: dict | None = None,
     mjcf: bool | None = None,
 ) -> RobotDynamics:
     """The robot of the URDF or MJCF ``path`` (``mjcf``: which; None: by its suffix)."""
@@ -183,6 +185,7 @@ def _from_model_file(
         description=description or f"{kind} {path.name}",
         scenario=scenario,
         mujoco=mujoco,
+        gains=gains,
     )
     check_mass_matrix(robot)
     if mjcf:

@@ -28,6 +28,11 @@ The schema (documented for users in ``robots/README.md``):
     controllers do not know it): ``armature`` [kg·m², kg], ``damping`` [N·m·s/rad,
     N·s/m] and ``frictionloss`` [N·m, N] (a number or one per joint, >= 0), and
     ``limits`` (true: the position limits are MuJoCo constraints).
+``[gains.<controller>]`` (tables, optional): gains that suit this robot, per controller
+    (``adsmc``, ``smc``, ``ctc``), each a number or one per joint, in the units of the
+    controller's parameter (see its class): they replace the paper's defaults wherever
+    the robot file's scenario runs; ``--gain`` on the command line overrides them. The
+    controller and gain names are checked when that scenario is built.
 ``[eq28]`` (table, optional; the paper's 2-DOF robot only)
     ``a_hat`` (8 numbers): the parameters of eq. (28), printed form of m11, realized by
     the robot's URDF, in SI units (written by ``python -m adsmc.paper.fixture``).
@@ -79,6 +84,16 @@ def _per_joint(bound, unit):
     return check
 
 
+def _gains(name, tables):
+    """``[gains.<controller>]``: tables of numbers or lists of numbers, by name."""
+    if not isinstance(tables, dict) or not all(isinstance(table, dict) for table in tables.values()):
+        raise RobotFileError(f"{name} must hold one table per controller, [gains.<controller>], got {tables!r}")
+    for controller, table in tables.items():
+        for gain, value in table.items():
+            per_joint(f"{name[:-1]}.{controller}.{gain}'", value, None, FINITE, "", RobotFileError)
+    return tables
+
+
 def _torque_limit(name, value):
     if isinstance(value, str) and value != "urdf":
         raise RobotFileError(f'{name} must be "urdf" or a list of numbers > 0 [N m], got {value!r}')
@@ -114,6 +129,7 @@ _SCHEMA = {
         "frictionloss": (_per_joint(NONNEGATIVE, "N m"), False),
         "limits": (lambda name, value: flag(name, value, RobotFileError), False),
     },
+    "gains": (_gains, False),
     "eq28": {
         "a_hat": (_numbers(8), True),
     },
@@ -135,6 +151,7 @@ class RobotFile:
     home: tuple[float, ...] | None = None
     scenario: dict = field(default_factory=dict)
     mujoco: dict = field(default_factory=dict)
+    gains: dict = field(default_factory=dict)
     eq28: dict = field(default_factory=dict)
 
 
@@ -195,5 +212,6 @@ def read_robot_file(path: str | Path) -> RobotFile:
         home=tuple(float(x) for x in home) if home is not None else None,
         scenario=dict(table.get("scenario", {})),
         mujoco=dict(table.get("mujoco", {})),
+        gains={controller: dict(values) for controller, values in table.get("gains", {}).items()},
         eq28={key: value for key, value in table.get("eq28", {}).items()},
     )

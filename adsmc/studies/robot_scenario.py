@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError, RobotFileError
 from ..sim.disturbances import Friction
 from ..sim.scenario import Scenario
 from ..sim.trajectories import Sinusoid
@@ -37,6 +38,9 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Sc
     InputError
         The table's values do not fit the robot (a per-joint list of another length, an
         unknown payload frame), or the reference leaves the joint limits (TrajectoryError).
+    RobotFileError
+        A ``[gains.<controller>]`` table names a controller or gain there is not, or a
+        value the controller refuses.
     """
     table = getattr(robot, "scenario", {})
     reference = home_sinusoid(robot, table.get("amplitude", AMPLITUDE), table.get("frequency", FREQUENCY))
@@ -51,8 +55,22 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Sc
     torque_limit = table.get("torque_limit")
     if torque_limit is not None:
         notes.append("torque limits " + ("from the URDF" if torque_limit == "urdf" else str(torque_limit)))
-    return Scenario(robot, reference, table.get("duration", DURATION) if duration is None else duration, plant=plant,
-                    friction=friction, torque_limit=torque_limit, dt=dt, description="; ".join(notes) or "nominal plant")
+    scenario = Scenario(robot, reference, table.get("duration", DURATION) if duration is None else duration, plant=plant,
+                        friction=friction, torque_limit=torque_limit, dt=dt, description="; ".join(notes) or "nominal plant")
+    return _with_file_gains(scenario, robot)
+
+
+def _with_file_gains(scenario: Scenario, robot) -> Scenario:
+    """``scenario`` with the robot file's ``[gains.<controller>]``, each controller built
+    once so that a bad name or value is refused now, naming the file."""
+    gains = getattr(robot, "gains", {})
+    try:
+        scenario = scenario.with_gains(gains)
+        for name in gains:
+            scenario.controller(name)
+    except InputError as error:
+        raise RobotFileError(f"{robot.robot_file}: table 'gains': {error}") from None
+    return scenario
 
 
 def scenario_table(rows) -> str:
