@@ -190,7 +190,7 @@ def _paper(args) -> int:
 
 
 def _run(args) -> int:
-    robot = load_robot(args.robot)
+    robot = load_robot(args.robot, package_dirs=args.package_dir)
     names = tuple(CONTROLLERS) if args.controller == "all" else (args.controller,)
     pages = _pages(args.html, names) if args.html else {}
     outputs = {"--json": args.json, **{f"the page of {name}": page for name, page in pages.items()}}
@@ -320,6 +320,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--html", type=_given("a file path"), metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added)")
     run.add_argument("--view", action="store_true", help="then play the first controller's run live in the browser (Ctrl-C stops)")
     run.add_argument("--open", action="store_true", help="with --view, open the browser")
+    run.add_argument("--package-dir", type=_given("a folder"), action="append", metavar="DIR",
+                     help="a folder that resolves the meshes' package:// URIs (repeatable; default: found above the URDF)")
     run.add_argument("--gain", type=_gain, action="append", metavar="CONTROLLER.NAME=VALUE",
                      help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
     run.set_defaults(run=_run)

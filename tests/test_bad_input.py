@@ -165,7 +165,7 @@ def test_a_link_without_inertia_about_its_axis_is_refused(tmp_path):
         (VALID + "[gains.smc]\nc = [4, nan]\n", "key 'gains.smc.c' must be a finite number or a list of them (one per joint), got [4, nan]"),
         (VALID + "[gains.adsmc]\ndelta = true\n", "key 'gains.adsmc.delta' must be a finite number or a list of them (one per joint), got True"),
         (VALID.replace("urdf =", "urfd ="),
-         "unknown key 'model.urfd' (expected one of: urdf, mjcf, example_robot_data, package_dirs)"),
+         "unknown key 'model.urfd' (expected one of: urdf, mjcf, example_robot_data, package_dirs, locked_joints)"),
         (VALID + "[defaults]\nhoem = [0.0]\n", "unknown key 'defaults.hoem' (expected one of: home)"),
         (VALID.replace('name = "r"', "name = 5"), "key 'name' must be a string, got 5"),
         (VALID + "[defaults]\nhome = [0.0, \"up\"]\n", "key 'defaults.home' must be a list of finite numbers, got [0.0, 'up']"),

@@ -3,11 +3,12 @@
 import shutil
 
 import numpy as np
+import pytest
 
 import adsmc
 from adsmc.robots import bundled_dir
 
-from conftest import TREE_URDF
+from conftest import TREE_URDF, run_cli
 
 INERTIAL = '<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>'
 LIMIT = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
@@ -71,3 +72,112 @@ def test_user_adds_a_robot_with_one_file(tmp_path):
     assert robot.name == "tree" and robot.description == "a test tree"
     assert robot.urdf_path == (tmp_path / "tree.urdf").resolve()
     np.testing.assert_array_equal(robot.home, [1.0, 0.0, 0.5, 0.1, 1.0, 0.0])
+
+
+def mesh_package(tmp_path, package: str):
+    """A URDF at ``tmp_path/<package>/urdf/arm.urdf`` whose link is drawn by a mesh of
+    UR5's, named ``package://<package>/meshes/base.dae``."""
+    ur5_meshes = adsmc.load_robot("ur5").urdf_path.parents[1] / "meshes" / "ur5" / "visual"
+    (tmp_path / package / "meshes").mkdir(parents=True)
+    (tmp_path / package / "urdf").mkdir()
+    shutil.copy(ur5_meshes / "base.dae", tmp_path / package / "meshes" / "base.dae")
+    visual = f'<visual><geometry><mesh filename="package://{package}/meshes/base.dae"/></geometry></visual>'
+    return write(tmp_path / package / "urdf", "arm.urdf",
+                 f'<robot name="r"><link name="a"/><link name="b">{INERTIAL}{visual}</link><joint name="j1" type="revolute">'
+                 f'<parent link="a"/><child link="b"/><axis xyz="0 0 1"/>{LIMIT}</joint></robot>')
+
+
+def test_the_meshes_of_a_urdf_loaded_by_path_are_found_above_it(tmp_path):
+    from adsmc.viz.scene import mesh_files
+
+    urdf = mesh_package(tmp_path, "my_arm")
+    robot = adsmc.load_robot(urdf)
+    assert robot.package_dirs == (urdf.parent, tmp_path)
+    assert [path for _, path in mesh_files(robot)] == [str(tmp_path / "my_arm" / "meshes" / "base.dae")]
+    # an example-robot-data URDF by path, as a user finds it in the installed package
+    ur5 = adsmc.load_robot(adsmc.load_robot("ur5").urdf_path)
+    assert ur5.package_dirs[-1].name == "share" and len(mesh_files(ur5)) == 7
+
+
+def test_package_dir_finds_meshes_the_urdf_does_not_say_where(tmp_path):
+    urdf = mesh_package(tmp_path / "elsewhere", "my_arm")
+    moved = tmp_path / "arm.urdf"
+    urdf.rename(moved)  # no folder my_arm above it now
+    page = tmp_path / "arm.html"
+    result = run_cli("run", moved, "--controller", "ctc", "--duration", "0.05", "--html", page)
+    assert result.returncode == 2 and result.stderr.startswith("adsmc: error: cannot read the visual geometry of 'arm'")
+    result = run_cli("run", moved, "--controller", "ctc", "--duration", "0.05", "--html", page,
+                     "--package-dir", tmp_path / "elsewhere")
+    assert result.returncode == 0, result.stderr
+    assert page.stat().st_size > 10_000  # the mesh is in the page
+
+
+def test_locked_joints_leave_the_free_joints_dynamics_of_the_full_robot(tree_robot, rng):
+    """With slide and wrist locked, M and C v + G of the reduced robot are the full robot's
+    restricted to yaw and shoulder, at the locked positions with their velocity 0."""
+    robot = adsmc.load_robot(TREE_URDF, locked_joints={"slide": 0.15, "wrist": 2.0})
+    assert robot.joint_names == ("yaw", "shoulder") and (robot.nq, robot.nv) == (3, 2)
+    assert robot.locked_joints == {"slide": 0.15, "wrist": 2.0}
+    for _ in range(20):
+        yaw, shoulder, v = rng.uniform(-np.pi, np.pi), rng.uniform(-2, 2), rng.normal(size=2)
+        q = np.array([np.cos(yaw), np.sin(yaw), shoulder])
+        q_full = np.concatenate([q, [0.15, np.cos(2.0), np.sin(2.0)]])
+        v_full = np.concatenate([v, [0.0, 0.0]])
+        np.testing.assert_allclose(robot.mass_matrix(q), tree_robot.mass_matrix(q_full)[:2, :2], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(robot.nonlinear_effects(q, v), tree_robot.nonlinear_effects(q_full, v_full)[:2],
+                                   rtol=1e-12, atol=1e-12)
+
+
+def test_a_locked_ur5_wrist_tracks_and_is_drawn_whole(tmp_path):
+    from adsmc.viz.scene import visual_model
+
+    robot = adsmc.load_robot("ur5", locked_joints=["wrist_3_joint"])  # at home, 0 rad
+    assert robot.nv == 5 and robot.locked_joints == {"wrist_3_joint": 0.0}
+    np.testing.assert_array_equal(robot.home, [0.0, -1.2, 1.4, -1.8, -1.57])
+    result = adsmc.simulate(robot, adsmc.ADSMC(robot), adsmc.Sinusoid(robot.home, 0.2, 0.5), 2.0)
+    assert result.metrics(after=1.0)["max_error"].max() < 1e-3
+    assert len(visual_model(robot).geometryObjects) == 7  # the locked wrist's link is still there
+
+
+def test_a_robot_file_locks_joints_and_names_itself_in_errors(tmp_path):
+    shutil.copy(TREE_URDF, tmp_path / "tree.urdf")
+    text = 'name = "tree"\ndescription = "d"\n[model]\nurdf = "tree.urdf"\nlocked_joints = LOCKED\n[scenario]\namplitude = [0.1, 0.2]\n'
+    robot = adsmc.load_robot(write(tmp_path, "tree.toml", text.replace("LOCKED", '["wrist", "slide"]')))
+    assert robot.joint_names == ("yaw", "shoulder") and robot.locked_joints == {"wrist": 0.0, "slide": 0.05}
+    adsmc.robot_scenario(robot)  # the per-joint amplitude is the two free joints'
+    table = write(tmp_path, "table.toml", text.replace("LOCKED", "{ slide = 0.2 }"))
+    assert adsmc.load_robot(table).locked_joints == {"slide": 0.2}
+    assert adsmc.load_robot(table, locked_joints={"slide": -0.1, "wrist": 1.0}).locked_joints == {"slide": -0.1, "wrist": 1.0}
+    bad = write(tmp_path, "bad.toml", text.replace("LOCKED", '["elbow"]'))
+    with pytest.raises(adsmc.RobotFileError) as caught:
+        adsmc.load_robot(bad)
+    assert str(caught.value) == f"{bad}: key 'model.locked_joints' must name joints of tree (yaw, shoulder, slide, wrist), got 'elbow'"
+    typed = write(tmp_path, "typed.toml", text.replace("LOCKED", "{ slide = true }"))
+    with pytest.raises(adsmc.RobotFileError) as caught:
+        adsmc.load_robot(typed)
+    assert str(caught.value) == f"{typed}: key 'model.locked_joints.slide' must be a finite number [rad or m], got True"
+
+
+@pytest.mark.parametrize("locked, message", [
+    (["nope"], "locked_joints must name joints of tree_arm (yaw, shoulder, slide, wrist), got 'nope'"),
+    (["slide", "slide"], "locked_joints must name each joint once, got ['slide', 'slide']"),
+    ({"slide": 0.5}, "locked_joints['slide'] must be within the joint's limits [-0.1, 0.2], got 0.5"),
+    ({"slide": float("nan")}, "locked_joints['slide'] must be a finite number [rad or m], got nan"),
+    ({"wrist": "0"}, "locked_joints['wrist'] must be a finite number [rad or m], got '0'"),
+    (["yaw", "shoulder", "slide", "wrist"], "locked_joints must leave at least one joint of tree_arm free, got all of them"),
+    ("slide", "locked_joints must be a list of joint names or a dict of joint name to position, got 'slide'"),
+    ([3], "locked_joints must name joints of tree_arm (yaw, shoulder, slide, wrist), got 3"),
+])
+def test_bad_locked_joints_are_refused(locked, message):
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.load_robot(TREE_URDF, locked_joints=locked)
+    assert str(caught.value) == message
+
+
+def test_mujoco_refuses_a_robot_with_locked_joints():
+    pytest.importorskip("mujoco")
+    robot = adsmc.load_robot("ur5", locked_joints=["wrist_3_joint"])
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.MuJoCoPlant(robot)
+    assert str(caught.value) == ("robot 'ur5' has locked joints (wrist_3_joint); MuJoCo would step its file with every "
+                                 "joint free: use the Pinocchio plant")

@@ -30,7 +30,8 @@ class RobotDynamics(Dynamics):
     ``scenario`` its default study
     (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`), ``mujoco`` what
     a MuJoCo plant adds (the ``[mujoco]`` table) and ``gains`` the gains that suit it, per
-    controller (the ``[gains.<controller>]`` tables).
+    controller (the ``[gains.<controller>]`` tables); ``locked_joints`` {name: position
+    [rad, m]} the joints of the file held still, which the model does not have.
     """
 
     def __init__(
@@ -47,6 +48,7 @@ class RobotDynamics(Dynamics):
         scenario: dict | None = None,
         mujoco: dict | None = None,
         gains: dict | None = None,
+        locked_joints: dict | None = None,
     ):
         self.model = model
         self.data = model.createData()
@@ -69,6 +71,7 @@ class RobotDynamics(Dynamics):
         self.scenario = dict(scenario or {})
         self.mujoco = dict(mujoco or {})
         self.gains = {controller: dict(values) for controller, values in (gains or {}).items()}
+        self.locked_joints = dict(locked_joints or {})
         #: True for a copy whose inertias were changed in code (:meth:`with_payload`,
         #: :meth:`with_inertials`): its file no longer describes them
         self.inertias_changed = False
@@ -185,6 +188,7 @@ class RobotDynamics(Dynamics):
             scenario=self.scenario,
             mujoco=self.mujoco,
             gains=self.gains,
+            locked_joints=self.locked_joints,
         )
         changed.inertias_changed = True
         return changed

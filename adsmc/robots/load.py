@@ -21,6 +21,7 @@ from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
 from ..native import build_model
+from .locking import locked_positions, reduced_model
 from .mjcf import check_parsed, compile_mjcf, mjcf_files, parse_mjcf
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
@@ -43,7 +44,7 @@ def bundled_robots() -> tuple[str, ...]:
     return tuple(sorted(path.stem for path in bundled_dir("robots").glob("*.toml")))
 
 
-def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
+def load_robot(name_or_path: str | Path, package_dirs=None, locked_joints=None) -> RobotDynamics:
     """Load a robot's dynamics.
 
     Parameters
@@ -54,7 +55,14 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
         schema in :mod:`adsmc.robots.robot_file`).
     package_dirs : list of paths, optional
         Folders that resolve ``package://`` URIs of the URDF's meshes (the viewer uses
-        them; the dynamics do not). Added before those the robot file names.
+        them; the dynamics do not). Added before those the robot file names and those
+        found by themselves: for ``package://NAME/...``, the parent of the nearest folder
+        named NAME above the URDF (so example-robot-data's URDFs load by path with their
+        meshes).
+    locked_joints : list of str or dict, optional
+        Joints to hold still (a gripper's fingers): names, locked at the robot's home, or
+        {name: position} [rad, m]; the robot returned has only the other joints
+        (:mod:`adsmc.robots.locking`). Added to, and overriding, the robot file's.
 
     Returns
     -------
@@ -79,17 +87,19 @@ def load_robot(name_or_path: str | Path, package_dirs=None) -> RobotDynamics:
     if package_dirs is not None and not isinstance(package_dirs, (list, tuple)):
         raise InputError(f"package_dirs must be a list of folders, got {type(package_dirs).__name__} {package_dirs!r}")
     extra_dirs = tuple(Path(os.path.realpath(check_path("package_dirs entry", p))) for p in (package_dirs or ()))
+    if locked_joints is not None and not isinstance(locked_joints, (list, tuple, dict)):
+        raise InputError(f"locked_joints must be a list of joint names or a dict of joint name to position, got {locked_joints!r}")
     path = check_path("robot", name_or_path)
     text = str(name_or_path)
     if path.suffix.lower() in MODEL_SUFFIXES:
         model_file = Path(os.path.realpath(path))
         # the name names output files: the stem, other characters as _ (a robot file's name must be so already)
         name = re.sub(r"[^A-Za-z0-9_.+-]", "_", model_file.stem).lstrip(".") or "robot"
-        return _from_model_file(model_file, name=name, package_dirs=extra_dirs + (model_file.parent,))
+        return _from_model_file(model_file, name=name, package_dirs=extra_dirs + (model_file.parent,), locked=locked_joints)
     if path.suffix.lower() == ".toml":
-        return _from_robot_file(read_robot_file(path), extra_dirs)
+        return _from_robot_file(read_robot_file(path), extra_dirs, locked_joints)
     if text in bundled_robots():
-        return _from_robot_file(read_robot_file(bundled_dir("robots") / f"{text}.toml"), extra_dirs)
+        return _from_robot_file(read_robot_file(bundled_dir("robots") / f"{text}.toml"), extra_dirs, locked_joints)
     if os.path.exists(path):  # never raises, whatever the name
         raise UnknownRobotError(
             f"cannot load {os.path.realpath(path)}: expected a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"
@@ -126,7 +136,7 @@ def _example_robot_data_dir(subpath: str, robot_file: Path) -> Path:
         ) from None
 
 
-def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...]) -> RobotDynamics:
+def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...], locked=None) -> RobotDynamics:
     if spec.urdf is not None or spec.mjcf is not None:
         model_file = spec.urdf or spec.mjcf
         package_dirs = spec.package_dirs + (model_file.parent,)
@@ -146,7 +156,18 @@ def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...]) -> RobotDyna
         mujoco=spec.mujoco,
         gains=spec.gains,
         mjcf=spec.mjcf is not None,
+        locked=_merged_locks(spec.locked_joints, locked),
+        in_file=spec.locked_joints is not None and locked is None,
     )
+
+
+def _merged_locks(in_file, given):
+    """The robot file's locked joints with those given to :func:`load_robot` (a dict
+    each; a list locks at home)."""
+    if in_file is None or given is None:
+        return given if in_file is None else in_file
+    as_dict = [value if isinstance(value, dict) else dict.fromkeys(value) for value in (in_file, given)]
+    return {**as_dict[0], **as_dict[1]}
 
 
 def _from_model_file(
@@ -161,8 +182,12 @@ def _from_model_file(
     mujoco: dict | None = None,
     gains: dict | None = None,
     mjcf: bool | None = None,
+    locked=None,
+    in_file: bool = False,
 ) -> RobotDynamics:
-    """The robot of the URDF or MJCF ``path`` (``mjcf``: which; None: by its suffix)."""
+    """The robot of the URDF or MJCF ``path`` (``mjcf``: which; None: by its suffix), with
+    the joints ``locked`` locked (:mod:`adsmc.robots.locking`; ``in_file``: as the robot
+    file ``source`` says, and errors name it)."""
     if mjcf is None:
         mjcf = path.suffix.lower() != ".urdf"
     if mjcf:
@@ -170,30 +195,35 @@ def _from_model_file(
         model, kind = parse_mjcf(path, compiled), "MJCF"
     else:
         model, kind = _parse_urdf(path), "URDF"
+        package_dirs += tuple(folder for folder in _package_homes(path) if folder not in package_dirs)
     if home is not None and len(home) != model.nq:
         raise RobotFileError(
             f"{source}: key 'defaults.home' must have {model.nq} numbers (nq of {path.name}), got {len(home)}"
         )
-    robot = RobotDynamics(
-        model,
-        name=name,
-        urdf_path=None if mjcf else path,
-        mjcf_path=path if mjcf else None,
-        robot_file=source,
-        package_dirs=package_dirs,
-        home=home,
-        description=description or f"{kind} {path.name}",
-        scenario=scenario,
-        mujoco=mujoco,
-        gains=gains,
-    )
-    check_mass_matrix(robot)
+    details = dict(name=name, urdf_path=None if mjcf else path, mjcf_path=path if mjcf else None, robot_file=source,
+                   package_dirs=package_dirs, description=description or f"{kind} {path.name}", scenario=scenario,
+                   mujoco=mujoco, gains=gains)
+    robot = RobotDynamics(model, home=home, **details)
     if mjcf:
         check_parsed(path, robot, compiled)
+    if locked:
+        positions = (locked_positions(robot, locked, f"{source}: key 'model.locked_joints'", RobotFileError) if in_file
+                     else locked_positions(robot, locked))
+        model, home = reduced_model(robot, positions)
+        robot = RobotDynamics(model, home=home, locked_joints=positions, **details)
+    check_mass_matrix(robot)
     for key in ("armature", "damping", "frictionloss"):  # one number or one per joint: the length is known now
         if key in robot.mujoco:
             per_joint(f"{source}: key 'mujoco.{key}'", robot.mujoco[key], robot.nv, NONNEGATIVE, error=RobotFileError)
     return robot
+
+
+def _package_homes(urdf: Path) -> list:
+    """For each package the (checked) URDF names in ``package://NAME/...``, the parent of
+    the nearest folder NAME above it, where there is one."""
+    packages = sorted(set(re.findall(r"package://([^/\s\"'<>]+)/", urdf.read_text(encoding="utf-8"))))
+    homes = [next((folder for folder in urdf.parents if folder.name == package), None) for package in packages]
+    return [home.parent for home in homes if home is not None]
 
 
 def _parse_urdf(urdf: Path):

@@ -72,7 +72,8 @@ def mujoco_model(robot):
     Raises
     ------
     InputError
-        ``robot`` has no model file (e.g. the closed-form eq. (28): no body to simulate).
+        ``robot`` has no model file (e.g. the closed-form eq. (28): no body to simulate),
+        or has locked joints (its file has them free).
     ModelError
         MuJoCo cannot compile it (its message, on one line).
     """
@@ -81,6 +82,9 @@ def mujoco_model(robot):
     if mjcf is None and urdf is None:
         raise InputError(f"robot {getattr(robot, 'name', robot)!r} has no URDF or MJCF for MuJoCo to load (a model "
                          "built in code, such as eq. (28), has no body to simulate)")
+    if getattr(robot, "locked_joints", None):
+        raise InputError(f"robot {robot.name!r} has locked joints ({', '.join(robot.locked_joints)}); MuJoCo would step "
+                         "its file with every joint free: use the Pinocchio plant")
     try:
         if mjcf is not None:
             model = mujoco.MjModel.from_xml_path(str(mjcf))

@@ -15,7 +15,10 @@ The schema (documented for users in ``robots/README.md``):
     ``example_robot_data`` (string): path of a URDF inside example-robot-data's
     ``robots`` folder, e.g. ``"ur_description/urdf/ur5_robot.urdf"``.
     Optional ``package_dirs`` (list of strings): folders that resolve ``package://``
-    mesh URIs, relative to the robot file.
+    mesh URIs, relative to the robot file. Optional ``locked_joints``: joints held still
+    (a gripper's fingers), a list of names (locked at ``home``) or a table of name =
+    position [rad, m]. The per-joint lists below are then those of the joints that
+    remain; ``home`` still covers every joint of the file.
 ``[defaults]`` (table, optional)
     ``home`` (list of numbers, length nq): a configuration to start from [rad, m].
 ``[scenario]`` (table, optional): the default study of ``adsmc run ROBOT``
@@ -94,6 +97,15 @@ def _gains(name, tables):
     return tables
 
 
+def _locked_joints(name, value):
+    """A list of joint names, or a table of joint name = position [rad, m]."""
+    if isinstance(value, dict):
+        for joint, position in value.items():
+            number(f"{name[:-1]}.{joint}'", position, FINITE, "rad or m", RobotFileError)
+        return value
+    return _texts(name, value)
+
+
 def _torque_limit(name, value):
     if isinstance(value, str) and value != "urdf":
         raise RobotFileError(f'{name} must be "urdf" or a list of numbers > 0 [N m], got {value!r}')
@@ -109,6 +121,7 @@ _SCHEMA = {
         "mjcf": (_text, False),
         "example_robot_data": (_text, False),
         "package_dirs": (_texts, False),
+        "locked_joints": (_locked_joints, False),
     },
     "defaults": {
         "home": (_numbers(), False),
@@ -148,6 +161,7 @@ class RobotFile:
     mjcf: Path | None = None
     example_robot_data: str | None = None
     package_dirs: tuple[Path, ...] = ()
+    locked_joints: list | dict | None = None
     home: tuple[float, ...] | None = None
     scenario: dict = field(default_factory=dict)
     mujoco: dict = field(default_factory=dict)
@@ -209,6 +223,7 @@ def read_robot_file(path: str | Path) -> RobotFile:
         mjcf=relative("model.mjcf", model["mjcf"]) if "mjcf" in model else None,
         example_robot_data=model.get("example_robot_data"),
         package_dirs=tuple(relative("model.package_dirs", p) for p in model.get("package_dirs", [])),
+        locked_joints=model.get("locked_joints"),
         home=tuple(float(x) for x in home) if home is not None else None,
         scenario=dict(table.get("scenario", {})),
         mujoco=dict(table.get("mujoco", {})),

@@ -1,0 +1,73 @@
+"""Locked joints: a robot with some joints held still, as Pinocchio's reduced model.
+
+A gripper's fingers, a tool changer or a joint a study leaves out are *locked*: their
+bodies are fused rigidly with their parents' at a fixed position, and the robot that
+remains has only the other joints (``pin.buildReducedModel``). ``locked_joints`` is a
+list of joint names, locked at the robot's home, or a dict {name: position} [rad for a
+revolute or continuous joint (an angle), m for a prismatic one], each position within
+the joint's limits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..checks import FINITE, number
+from ..dynamics.robot import RobotDynamics
+from ..errors import InputError
+
+__all__ = ["locked_positions", "reduced_model"]
+
+
+def locked_positions(robot: RobotDynamics, locked, source: str = "locked_joints", error=InputError) -> dict:
+    """``locked`` (names, or {name: position}) checked against ``robot``: {name: position}
+    [rad or m], a name without a position taking its value in ``robot.home``.
+
+    Raises
+    ------
+    InputError (or ``error``)
+        Not a list of names or a dict of numbers, an unknown or repeated name, a
+        position outside the joint's limits, or every joint locked.
+    """
+    if isinstance(locked, dict):
+        given = dict(locked)
+    elif isinstance(locked, (list, tuple)):
+        given = dict.fromkeys(locked)
+        if len(given) != len(locked):
+            raise error(f"{source} must name each joint once, got {list(locked)!r}")
+    else:
+        raise error(f"{source} must be a list of joint names or a dict of joint name to position, got {locked!r}")
+    positions = {}
+    for name, value in given.items():
+        if not isinstance(name, str) or name not in robot.joint_names:
+            raise error(f"{source} must name joints of {robot.name} ({', '.join(robot.joint_names)}), got {name!r}")
+        joint = robot.model.joints[robot.model.getJointId(name)]
+        span = slice(joint.idx_q, joint.idx_q + joint.nq)
+        if value is None:
+            home = robot.home[span]
+            value = float(home[0]) if joint.nq == 1 else math.atan2(home[1], home[0])
+        value = number(f"{source}[{name!r}]", value, FINITE, "rad or m", error)
+        low, high = robot.lower_position_limit[span], robot.upper_position_limit[span]
+        if joint.nq == 1 and not low[0] <= value <= high[0]:
+            raise error(f"{source}[{name!r}] must be within the joint's limits [{low[0]:g}, {high[0]:g}], got {value:g}")
+        positions[name] = value
+    if len(positions) == len(robot.joint_names):
+        raise error(f"{source} must leave at least one joint of {robot.name} free, got all of them")
+    return positions
+
+
+def reduced_model(robot: RobotDynamics, positions: dict) -> tuple[pin.Model, np.ndarray]:
+    """Pinocchio's model of ``robot`` with the joints of ``positions`` (see
+    :func:`locked_positions`) locked there, and the home of the joints that remain."""
+    q = robot.home.copy()
+    for name, value in positions.items():
+        joint = robot.model.joints[robot.model.getJointId(name)]
+        q[joint.idx_q:joint.idx_q + joint.nq] = value if joint.nq == 1 else (math.cos(value), math.sin(value))
+    ids = sorted(robot.model.getJointId(name) for name in positions)
+    model = pin.buildReducedModel(robot.model, ids, q)
+    home = np.concatenate([q[robot.model.joints[robot.model.getJointId(name)].idx_q:][:joint.nq]
+                           for name, joint in zip(model.names[1:], model.joints[1:])])
+    return model, home
