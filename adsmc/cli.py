@@ -52,17 +52,17 @@ def _print_description(info: dict) -> None:
     print(f"{info['name']}: {info['description']}")
     print(f"  mjcf: {info['mjcf']}" if info["mjcf"] else f"  urdf: {info['urdf']}")
     print(f"  nq = {info['nq']}, nv = {info['nv']}, moving mass {info['total_mass']:.4g} kg")
-    print(f"  {'joint':<22} {'type':<10} {'lower':>8} {'upper':>8} {'v max':>7} {'effort':>7}")
+    print(f"  {'joint':<22} {'type':<10} {'lower':>8} {'upper':>8} {'v max':>7} {'effort':>7}  units")
     for joint in info["joints"]:
         limits = [f"{x:>8.3f}" if x is not None else f"{'-':>8}" for x in (joint["lower"], joint["upper"])]
         print(
             f"  {joint['name']:<22} {joint['type']:<10} {' '.join(limits)}"
-            f" {joint['velocity_limit']:>7.3g} {joint['effort_limit']:>7.3g}"
+            f" {joint['velocity_limit']:>7.3g} {joint['effort_limit']:>7.3g}  {', '.join(joint['units'][k] for k in ('position', 'velocity', 'effort'))}"
         )
     home = ", ".join(f"{x:.3g}" for x in info["home"])
     eig = ", ".join(f"{x:.3g}" for x in info["mass_matrix_eigenvalues_at_home"])
-    gravity = ", ".join(f"{x:.3g}" for x in info["gravity_at_home"])
-    print(f"  at home q = [{home}]: eig M = [{eig}], G = [{gravity}] N·m")
+    gravity = ", ".join(f"{x:.3g} {joint['units']['effort']}" for x, joint in zip(info["gravity_at_home"], info["joints"]))
+    print(f"  at home q = [{home}]: eig M = [{eig}], G = [{gravity}]")
 
 
 def _paper_fixture_table(robot) -> str:
@@ -227,7 +227,9 @@ def _run(args) -> int:
             print(f"wrote {export_html(robot, result, pages[name])}")
     if args.json:
         document = json_ready(
-            {"robot": robot.name, "plant": plant, "engine": engine,
+            {"robot": robot.name, "duration": rows[0][1].t[-1], "plant": plant, "engine": engine,
+             "joints": list(robot.joint_names), "units": [{"position": p, "effort": f} for p, f in
+                                                         zip(rows[0][1].units("position"), rows[0][1].units("effort"))],
              "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics()} for name, result in rows]}
         )
         write_atomic(args.json, json.dumps(document, indent=2) + "\n")

@@ -43,12 +43,14 @@ _TEMPORARY_PREFIX_LENGTH = 100  # of the target's name in a temporary's: names s
 
 
 def json_ready(value):
-    """``value`` (nested lists, tuples, dicts, numpy arrays and numbers) with every
-    non-finite float as None (JSON has no inf or NaN) and arrays as lists."""
+    """``value`` (nested lists, tuples, dicts, numpy arrays and numbers) with arrays as
+    lists and every non-finite float as the text the CSV tables hold for it: ``"inf"``
+    (e.g. a settling time never reached), ``"-inf"`` or ``"nan"`` (a value that does not
+    apply), since JSON has no such numbers; ``float()`` reads each back."""
     if hasattr(value, "tolist"):
         value = value.tolist()
     if isinstance(value, float) and not math.isfinite(value):
-        return None
+        return repr(value)
     if isinstance(value, (list, tuple)):
         return [json_ready(x) for x in value]
     if isinstance(value, dict):

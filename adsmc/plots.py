@@ -15,9 +15,11 @@ import io
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .dynamics.base import UNITS
+from .errors import InputError
 from .io import write_atomic
 
-__all__ = ["plot_comparison", "plot_result", "plot_sweep", "save_figure"]
+__all__ = ["joint_indices", "plot_comparison", "plot_result", "plot_sweep", "save_figure"]
 
 #: joints side by side in a comparison figure; more wrap onto further rows
 COLUMNS = 4
@@ -25,66 +27,107 @@ COLUMNS = 4
 TRANSIENT = 0.05
 
 
-def plot_result(result, zoom=None):
-    """Figure of ``result``: rows q and q_d [rad], e [rad], tau [N·m] (with an inset over
-    ``zoom`` = (t0, t1) [s], default the first 5 % of the run) and, with an observer,
-    D and D_hat [rad/s^2]. Returns the matplotlib Figure."""
-    rows = 4 if result.d_hat is not None else 3
-    joints = result.e.shape[1]
-    figure, axes = plt.subplots(rows, joints, figsize=(3.6 * joints, 2.3 * rows), sharex=True, squeeze=False)
+def plot_result(result, zoom=None, joints=None):
+    """Figure of ``result``: rows q and q_d, e, tau (with an inset over ``zoom`` = (t0, t1)
+    [s], default the first 5 % of the run) and, with an observer, D and D_hat; each in
+    its joint's unit (rad, N·m, rad/s²; m, N, m/s² on a prismatic joint). ``joints``:
+    the joints to draw (names or indices; default all), :data:`COLUMNS` side by side,
+    more wrapping onto further rows. Returns the matplotlib Figure."""
+    picked = joint_indices(result, joints)
+    quantities = ["q", "e", "tau"] + (["D"] if result.d_hat is not None else [])
+    figure, cells = _grid(result, picked, quantities, height=2.1)
     t = result.t
     zoom = (t[0], t[0] + 0.05 * (t[-1] - t[0])) if zoom is None else zoom
-    for j, name in enumerate(result.joint_names):
-        axes[0, j].plot(t, result.q_d_offset[:, j], "k--", linewidth=1, label="q_d")
-        axes[0, j].plot(t, result.q_d_offset[:, j] + result.e[:, j], linewidth=1, label="q")
-        axes[0, j].set_title(name, fontsize=9)
-        axes[1, j].plot(t, result.e[:, j], linewidth=1)
-        axes[2, j].plot(t, result.tau[:, j], linewidth=0.8)
-        inset = axes[2, j].inset_axes([0.55, 0.55, 0.42, 0.4])
-        window = (t >= zoom[0]) & (t <= zoom[1])
+    window = (t >= zoom[0]) & (t <= zoom[1])
+    for rows, j in zip(cells, picked):
+        rows[0].plot(t, result.q_d_offset[:, j], "k--", linewidth=1, label="q_d")
+        rows[0].plot(t, result.q_d_offset[:, j] + result.e[:, j], linewidth=1, label="q")
+        rows[1].plot(t, result.e[:, j], linewidth=1)
+        rows[2].plot(t, result.tau[:, j], linewidth=0.8)
+        inset = rows[2].inset_axes([0.55, 0.55, 0.42, 0.4])
         inset.plot(t[window], result.tau[window, j], linewidth=0.8)
+        inset.set_title(f"tau, t ≤ {zoom[1]:.3g} s", fontsize=6, pad=2)
         inset.tick_params(labelsize=6)
-        if rows == 4:
-            axes[3, j].plot(t, result.d_true[:, j], "k--", linewidth=1, label="D")
-            axes[3, j].plot(t, result.d_hat[:, j], linewidth=1, label="D_hat")
-    labels = ["q [rad]", "e [rad]", "tau [N·m]", "D [rad/s²]"]
-    for row in range(rows):
-        axes[row, 0].set_ylabel(labels[row], fontsize=9)
-        for axis in axes[row]:
-            axis.tick_params(labelsize=7)
-            axis.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=7)
-    if rows == 4:
-        axes[3, 0].legend(fontsize=7)
-    for axis in axes[-1]:
-        axis.set_xlabel("t [s]", fontsize=9)
+        if result.d_hat is not None:
+            rows[3].plot(t, result.d_true[:, j], "k--", linewidth=1, label="D")
+            rows[3].plot(t, result.d_hat[:, j], linewidth=1, label="D_hat")
+    cells[0][0].legend(fontsize=7)
+    if result.d_hat is not None:
+        cells[0][3].legend(fontsize=7)
     figure.suptitle(f"{result.controller} on {result.robot} ({result.mode})", fontsize=10)
     figure.tight_layout()
     return figure
 
 
-def plot_comparison(results: dict, title: str = ""):
+def joint_indices(result, joints) -> list:
+    """The columns of ``joints`` (names or indices into ``result.joint_names``; None: all).
+
+    Raises
+    ------
+    InputError
+        An unknown name, an index out of range, a repeated joint, or none at all.
+    """
+    names = result.joint_names
+    if joints is None:
+        return list(range(len(names)))
+    if isinstance(joints, (str, int)) or not all(isinstance(j, (str, int)) and not isinstance(j, bool) for j in joints):
+        raise InputError(f"joints must be a list of joint names or indices, got {joints!r}")
+    picked = [names.index(j) if j in names else j for j in joints]
+    if not picked or len(set(picked)) != len(picked) or any(not isinstance(j, int) or not 0 <= j < len(names) for j in picked):
+        raise InputError(f"joints must name some of {', '.join(names)} once each (or their indices 0-{len(names) - 1}), "
+                         f"got {list(joints)!r}")
+    return picked
+
+
+#: a quantity's name on a figure's axis and the kind of its unit (:data:`UNITS`)
+_QUANTITIES = {"q": ("q", "position"), "e": ("e", "position"), "|e|": ("|e|", "position"), "tau": ("tau", "effort"),
+               "D": ("D, D_hat", "acceleration")}
+
+
+def _grid(result, picked: list, quantities: list, height: float):
+    """A figure of one column per picked joint (:data:`COLUMNS` at most side by side, the
+    rest wrapping onto further rows), one row per quantity, titled by joint and each axis
+    labelled in its joint's unit; returns it and each joint's column of axes. Empty cells are hidden."""
+    count = len(picked)
+    columns, blocks = min(count, COLUMNS), -(-count // COLUMNS)
+    figure, axes = plt.subplots(len(quantities) * blocks, columns, figsize=(3.6 * columns, height * len(quantities) * blocks + 0.5),
+                                sharex=True, squeeze=False)
+    cells = []
+    for k, j in enumerate(picked):
+        block, column = divmod(k, COLUMNS)
+        rows = axes[block * len(quantities): (block + 1) * len(quantities), column]
+        rows[0].set_title(result.joint_names[j], fontsize=9)
+        for row, quantity in zip(rows, quantities):
+            label, kind = _QUANTITIES[quantity]
+            row.set_ylabel(f"{label} [{UNITS[result.joint_units[j]][kind]}]", fontsize=8)
+            row.tick_params(labelsize=7)
+            row.grid(alpha=0.3, which="both")
+        rows[-1].xaxis.set_tick_params(labelbottom=True)
+        rows[-1].set_xlabel("t [s]", fontsize=8)
+        cells.append(rows)
+    for k in range(count, blocks * columns):
+        for axis in axes[(blocks - 1) * len(quantities):, k % COLUMNS]:
+            axis.set_visible(False)
+    return figure, cells
+
+
+def plot_comparison(results: dict, title: str = "", joints=None):
     """Every controller's run of one scenario on the same axes (``results``: controller
-    name to Result, the same robot and times): per joint, |e| [rad] on a log scale, so
-    the steady error shows beside the transient; tau [N·m]; and, for controllers with an
-    observer, D_hat with the true D (dashed) [rad/s^2]. The torque and D axes are scaled
-    to the run after its first :data:`TRANSIENT` (the initial spike is clipped, not
-    scaling); joints wrap after :data:`COLUMNS` per row. The gains of each run are the
-    caption. Returns the matplotlib Figure."""
+    name to Result, the same robot and times): per joint, |e| on a log scale, so the
+    steady error shows beside the transient; tau; and, for controllers with an observer,
+    D_hat with the true D (dashed); each in its joint's unit. The torque and D axes are
+    scaled to the run after its first :data:`TRANSIENT` (the initial spike is clipped,
+    not scaling); ``joints`` and the grid as in :func:`plot_result`. The gains of each
+    run are the caption. Returns the matplotlib Figure."""
     runs = list(results.items())
     first = runs[0][1]
     observed = [(name, r) for name, r in runs if r.d_hat is not None]
-    quantities = ["|e| [rad]", "tau [N·m]"] + (["D, D_hat [rad/s²]"] if observed else [])
-    joints = len(first.joint_names)
-    columns, blocks = min(joints, COLUMNS), -(-joints // COLUMNS)
-    figure, axes = plt.subplots(len(quantities) * blocks, columns, figsize=(3.6 * columns, 2.2 * len(quantities) * blocks + 0.9),
-                                sharex=True, squeeze=False)
+    quantities = ["|e|", "tau"] + (["D"] if observed else [])
+    picked = joint_indices(first, joints)
+    figure, cells = _grid(first, picked, quantities, height=2.2)
     t = first.t
     steady = t >= t[0] + TRANSIENT * (t[-1] - t[0])
-    for j, joint in enumerate(first.joint_names):
-        block, column = divmod(j, COLUMNS)
-        rows = axes[block * len(quantities): (block + 1) * len(quantities), column]
-        rows[0].set_title(joint, fontsize=9)
+    for rows, j in zip(cells, picked):
         for order, (name, result) in enumerate(runs):  # the first on top: a chattering torque would hide it
             rows[0].plot(t, np.maximum(np.abs(result.e[:, j]), 1e-12), linewidth=0.9, label=name, zorder=len(runs) - order)
             rows[1].plot(t, result.tau[:, j], linewidth=0.8, label=name, zorder=len(runs) - order)
@@ -96,17 +139,8 @@ def plot_comparison(results: dict, title: str = ""):
             for name, result in observed:
                 rows[2].plot(t, result.d_hat[:, j], linewidth=0.9, label=f"D_hat {name}")
             _scale_to(rows[2], [observed[0][1].d_true[steady, j]] + [r.d_hat[steady, j] for _, r in observed])
-        for row, label in zip(rows, quantities):
-            row.set_ylabel(label, fontsize=8)
-            row.tick_params(labelsize=7)
-            row.grid(alpha=0.3, which="both")
-    for extra in range(joints, blocks * COLUMNS if blocks > 1 else joints):  # empty cells of the last row of joints
-        for axis in axes[(blocks - 1) * len(quantities):, extra % COLUMNS]:
-            axis.set_visible(False)
-    for row in range(len(quantities)):
-        axes[row, 0].legend(fontsize=7)
-    for axis in axes[-1]:
-        axis.set_xlabel("t [s]", fontsize=9)
+    for row in cells[0]:
+        row.legend(fontsize=7)
     figure.suptitle(title or f"{', '.join(name for name, _ in runs)} on {first.robot}", fontsize=10)
     figure.text(0.01, 0.005, _gains_caption(runs), fontsize=6, va="bottom", wrap=True)
     figure.tight_layout(rect=(0, 0.04, 1, 1))

@@ -7,6 +7,7 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import adsmc
@@ -54,8 +55,12 @@ def paper_json(result, out) -> dict:
     for run in runs.values():
         for key in ("rmse", "mse", "settling_time", "rmse_transient", "rmse_steady"):
             assert len(run[key]) == 2
-        for joint in range(2):  # every number in the JSON is the one printed
-            assert f"{run['rmse'][joint]:.4g}" in result.stdout
+        assert run["joints"] == ["base_yaw", "elbow"]
+        lines = [line.split() for line in result.stdout.splitlines() if line.startswith(f"{run['model']} ")]
+        for joint in range(2):  # every number printed is in the JSON: RMSE, MSE, ... and the estimate
+            printed = next(line for line in lines if line[1] == run["controller"] and line[2] == str(joint + 1))
+            assert printed[5] == f"{run['rmse'][joint]:.4g}" and printed[-1] == f"{run['estimate'][joint]:.3g}"
+            assert printed[3] == ("never" if run["settling_time"][joint] == "inf" else f"{run['settling_time'][joint]:.4g}")
     assert all(runs[m, "adsmc"]["rmse"][j] < runs[m, "smc"]["rmse"][j] for m in ("PaperTwoDof", "paper_2dof") for j in range(2))
     assert "desired trajectory q_d(t) = (sin t, sin t) rad" in result.stdout
     return runs
@@ -88,6 +93,15 @@ def test_run_compares_the_controllers_on_a_robot_files_scenario(tmp_path):
     document = json.loads(out.read_text())
     assert [r["controller"] for r in document["runs"]] == ["adsmc", "smc", "ctc"]
     assert all(len(r["rmse"]) == 6 for r in document["runs"])
+    assert document["joints"][0] == "shoulder_pan_joint" and document["duration"] == 0.3
+    assert document["units"][0] == {"position": "rad", "effort": "N·m"}
+    printed = {tuple(line.split()[:2]): line.split() for line in result.stdout.splitlines()[2:]}
+    for run in document["runs"]:  # every printed number is in the JSON
+        for j, joint in enumerate(document["joints"]):
+            line = printed[run["controller"], joint]
+            assert line[2:4] == [f"{run['rmse'][j]:.4g}", f"{run['max_error'][j]:.4g}"]
+            assert line[4] == ("never" if run["settling_time"][j] == "inf" else f"{run['settling_time'][j]:.3g}")
+            assert line[5:7] == [f"{run['rms_torque'][j]:.4g}", f"{run['chattering'][j]:.4g}"]
 
 
 @pytest.mark.slow
@@ -126,6 +140,22 @@ def test_the_paper_study_takes_gains_and_records_them(tmp_path):
     rows = json.loads(out.read_text())["runs"]
     assert len(rows) == 4 and all(row["gains"]["kappa"] == [9.0, 9.0] for row in rows if row["controller"] == "smc")
     assert all(row["gains"]["f_half"][0] > 0 for row in rows if row["controller"] == "smc")  # the paper scenario's own
+    estimates = {row["controller"]: row["estimate"] for row in rows}
+    assert estimates["smc"] == pytest.approx([0.1 / 4 / 2**0.5, 0.05 / 4 / 2**0.5])  # c = 4: kappa does not enter
+    result = run_cli("paper", "--duration", 0.2, "--no-figures", "--no-html", "--gain", "smc.c=8", "--json", out)
+    rows = json.loads(out.read_text())["runs"]
+    assert [row["estimate"] for row in rows if row["controller"] == "smc"][0] == pytest.approx([0.1 / 8 / 2**0.5, 0.05 / 8 / 2**0.5])
+
+
+def test_json_writes_never_as_the_csv_does():
+    """A settling time never reached, and a metric that does not apply, are the text the
+    CSV holds: "inf" and "nan" (JSON has no such numbers); float() reads them back."""
+    from adsmc.io import json_ready
+
+    document = json.loads(json.dumps(json_ready({"settling_time": np.array([0.5, np.inf]), "observer": [np.nan, -np.inf]}),
+                                     allow_nan=False))
+    assert document == {"settling_time": [0.5, "inf"], "observer": ["nan", "-inf"]}
+    assert [float(x) for x in document["settling_time"]] == [0.5, np.inf]
 
 
 def test_a_sweep_takes_gains_as_constants_of_its_study(tmp_path):

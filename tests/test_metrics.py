@@ -1,5 +1,7 @@
 """Metrics (adsmc.sim.metrics) and the paper's figures (adsmc.plots) on hand-made results."""
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -114,3 +116,48 @@ def test_adsmc_run_writes_the_comparison_beside_the_per_run_figures(tmp_path):
     assert result.returncode == 0, result.stderr
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
         "paper_2dof_adsmc.png", "paper_2dof_comparison.png", "paper_2dof_ctc.png", "paper_2dof_smc.png"]
+
+
+def test_a_run_on_a_prismatic_joint_is_drawn_in_metres_and_newtons(tree_robot):
+    from adsmc.plots import plot_comparison
+
+    reference = adsmc.Sinusoid(tree_robot.home, [0.1, 0.1, 0.02, 0.1], 0.5, robot=tree_robot)
+    runs = {name: adsmc.simulate(tree_robot, controller(tree_robot), reference, 0.2)
+            for name, controller in (("adsmc", adsmc.ADSMC), ("ctc", adsmc.ComputedTorque))}
+    assert runs["adsmc"].joint_units == ("rad", "rad", "m", "rad")
+    assert runs["adsmc"].units("effort") == ("N·m", "N·m", "N", "N·m")
+    for figure in (runs["adsmc"].plot(), plot_comparison(runs)):
+        columns = [axis for axis in figure.axes if axis.get_title() in tree_robot.joint_names]
+        assert [axis.get_title() for axis in columns] == list(tree_robot.joint_names)
+        labelled = [axis for axis in figure.axes if axis.get_ylabel()]
+        assert len(labelled) == len(figure.axes)  # every axis (the torque insets are the axes' children)
+        for axis in labelled:  # the slide's column in m, N, m/s²; the others in rad, N·m, rad/s²
+            slide = axis.get_position().x0 == columns[2].get_position().x0
+            unit = axis.get_ylabel().split("[")[1]
+            assert unit in (("m]", "N]", "m/s²]") if slide else ("rad]", "N·m]", "rad/s²]")), axis.get_ylabel()
+    saved = runs["adsmc"]
+    assert adsmc.Result(**{**saved.__dict__, "joint_units": ()}).joint_units == ("rad",) * 4  # made by hand: rad
+
+
+def test_many_joints_wrap_four_to_a_row_and_joints_picks_some():
+    t = np.linspace(0.0, 1.0, 51)
+    e = np.column_stack([np.full(51, 0.01)] * 17)
+    result = made_result(e, np.ones_like(e), t, np.zeros_like(e))
+    figure = result.plot()
+    assert [axis.get_title() for axis in figure.axes if axis.get_title().startswith("j")] == [f"j{i}" for i in range(17)]
+    assert figure.get_size_inches()[0] <= 4 * 3.6 + 1e-9  # 57 inches wide for 16 joints, before
+    shown = [axis for axis in figure.axes if axis.get_visible() and axis.get_ylabel()]
+    assert len(shown) == 17 * 3 and len(figure.axes) == 5 * 3 * 4  # 5 rows of 4 joints; 3 cells hidden
+    some = result.plot(joints=["j3", 5])
+    assert [axis.get_title() for axis in some.axes if axis.get_title().startswith("j")] == ["j3", "j5"]
+    assert some.get_size_inches()[0] == 2 * 3.6
+    for bad, message in (
+        (["j17"], "joints must name some of j0, j1"),
+        ([3, "j3"], "joints must name some of"),
+        ([], "joints must name some of"),
+        ("j3", "joints must be a list of joint names or indices, got 'j3'"),
+        ([True], "joints must be a list of joint names or indices, got [True]"),
+        ([17], "joints must name some of"),
+    ):
+        with pytest.raises(adsmc.InputError, match="^" + re.escape(message)):
+            result.plot(joints=bad)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import adsmc
+from conftest import TREE_URDF, run_cli
 from adsmc.paper import paper_scenario, smc_f_half
 from adsmc.sim.plants import Plant
 from adsmc.studies.faults import FAULTS, fault_scenario
@@ -194,3 +195,20 @@ def test_with_gains_sets_gains_over_the_scenarios_own(fixture_robot):
         scenario.with_gains({"smc": {"q": 1.0}})
     with pytest.raises(adsmc.InputError, match="gains must map controller names to dicts of gains, got"):
         scenario.with_gains({"smc": 4.0})
+
+
+def test_a_urdf_with_no_robot_file_runs_inside_its_limits_by_default(tree_robot):
+    """The default sinusoid moves each joint by 0.3 rad, or by half the room from home to
+    the nearer limit where that is less: the tree's slide (limits -0.1, 0.2 m) by 0.075 m
+    about its middle; its continuous joints, which have no limits, by 0.3 rad."""
+    from adsmc.studies.robot_scenario import default_amplitude
+
+    np.testing.assert_allclose(default_amplitude(tree_robot), [0.3, 0.3, 0.075, 0.3])
+    near = adsmc.load_robot(TREE_URDF)
+    near.home = near.home.copy()
+    near.home[2] = 1.9  # the shoulder (q[2]; yaw's cos and sin come first) 0.1 rad from its upper limit 2
+    np.testing.assert_allclose(default_amplitude(near), [0.3, 0.05, 0.075, 0.3])
+    result = run_cli("run", TREE_URDF, "--duration", "1")
+    assert result.returncode == 0, result.stderr
+    slide = [line for line in result.stdout.splitlines() if line.startswith("adsmc  slide ")]
+    assert slide and slide[0].endswith("  m, N")  # the slide's numbers in metres and newtons

@@ -17,14 +17,22 @@ import numpy as np
 
 from ..checks import as_vector
 
-__all__ = ["Dynamics"]
+__all__ = ["UNITS", "Dynamics"]
+
+#: the units of a joint's position, velocity, acceleration and effort, by the unit of its
+#: position: a revolute or continuous joint's (rad), a prismatic joint's (m)
+UNITS = {
+    "rad": {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "effort": "N·m"},
+    "m": {"position": "m", "velocity": "m/s", "acceleration": "m/s²", "effort": "N"},
+}
 
 
 class Dynamics(ABC):
     """Rigid-body dynamics of a fixed-base robot.
 
     Attributes set by subclasses: ``name``, ``nq``, ``nv``, ``joint_names`` (one per
-    movable joint), ``lower_position_limit`` and ``upper_position_limit`` (length nq),
+    movable joint), ``joint_units`` (the unit of each joint's position, "rad" or "m": a
+    key of :data:`UNITS`), ``lower_position_limit`` and ``upper_position_limit`` (length nq),
     ``velocity_limit`` and ``effort_limit`` (length nv, ``inf`` where none), ``damping``
     [N·m·s/rad] and ``friction`` [N·m] (length nv, the URDF's ``<dynamics>``).
     """
@@ -33,6 +41,7 @@ class Dynamics(ABC):
     nq: int
     nv: int
     joint_names: tuple[str, ...]
+    joint_units: tuple[str, ...]
     lower_position_limit: np.ndarray
     upper_position_limit: np.ndarray
     velocity_limit: np.ndarray

@@ -61,6 +61,7 @@ class RobotDynamics(Dynamics):
         self.nq = model.nq
         self.nv = model.nv
         self.joint_names = tuple(model.names[1:])
+        self.joint_units = tuple("m" if _prismatic(joint) else "rad" for joint in model.joints[1:])
         self.lower_position_limit = np.array(model.lowerPositionLimit, dtype=float)
         self.upper_position_limit = np.array(model.upperPositionLimit, dtype=float)
         self.velocity_limit = np.array(model.velocityLimit, dtype=float)
@@ -235,3 +236,9 @@ class RobotDynamics(Dynamics):
 
     def integrate(self, q, v) -> np.ndarray:
         return pin.integrate(self.model, self._q(q), self._v(v))
+
+
+def _prismatic(joint) -> bool:
+    """Whether a Pinocchio joint slides (its position in m): along an axis of its frame, or
+    along any axis."""
+    return joint.shortname() in ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")

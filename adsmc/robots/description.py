@@ -4,18 +4,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..dynamics.base import UNITS
+
 __all__ = ["describe", "joint_info"]
 
 
 def joint_info(robot, index: int) -> dict:
-    """Joint ``index`` of ``robot`` (1 = the first) as plain data: name, type, position
-    limits [rad, m] (None for a continuous joint), velocity and effort limits, the
-    file's damping and friction."""
+    """Joint ``index`` of ``robot`` (1 = the first) as plain data: name, type, the units
+    of its position, velocity and effort (rad, rad/s, N·m; m, m/s, N for a prismatic
+    joint), position limits (None for a continuous joint), velocity and effort limits,
+    the file's damping and friction, in those units."""
     joint = robot.model.joints[index]
     bounded = joint.nq == joint.nv  # continuous joints (nq = 2, nv = 1) have no angle limits
     return {
         "name": robot.model.names[index],
         "type": joint.shortname().removeprefix("JointModel"),
+        "units": UNITS[robot.joint_units[index - 1]],
         "lower": float(robot.lower_position_limit[joint.idx_q]) if bounded else None,
         "upper": float(robot.upper_position_limit[joint.idx_q]) if bounded else None,
         "velocity_limit": float(robot.velocity_limit[joint.idx_v]),

@@ -23,7 +23,7 @@ import numpy as np
 from ..checks import FINITE, Bound, number, per_joint
 from ..errors import InputError
 
-__all__ = ["metrics", "settling_time"]
+__all__ = ["metrics", "settling_text", "settling_time"]
 
 FRACTION = Bound(0.0, 1.0, low_open=True, high_open=True)
 
@@ -76,3 +76,9 @@ def metrics(result, band=0.04, after: float = 0.0) -> dict:
     else:
         out["observer_error_rms"] = np.sqrt(np.mean((result.d_true - result.d_hat)[keep] ** 2, axis=0))
     return out
+
+
+def settling_text(value: float, digits: int = 3) -> str:
+    """A settling time as the tables print it: ``never`` (inf), ``-`` (NaN: no band on a
+    joint whose reference does not move) or its value to ``digits`` significant digits."""
+    return "never" if value == np.inf else "-" if np.isnan(value) else f"{value:.{digits}g}"

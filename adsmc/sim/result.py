@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dynamics.base import UNITS
 from ..errors import InputError
 from ..io import check_writable, json_ready, read_input, write_atomic
 from ..optional import require
@@ -23,7 +24,7 @@ __all__ = ["Result", "load_result"]
 ARRAYS = ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat", "q_d_offset")
 OPTIONAL = ("d_hat", "d_true", "gamma_hat")
 #: the other fields, stored as JSON
-FIELDS = ("joint_names", "robot", "controller", "mode", "dt", "info")
+FIELDS = ("joint_names", "robot", "controller", "mode", "dt", "info", "joint_units")
 #: what marks a file as a saved Result
 KIND = "adsmc result 1"
 
@@ -34,7 +35,8 @@ class Result:
 
     t [s]; q, q_d (nq columns); v, v_d [rad/s]; e = q (-) q_d [rad], q_d_offset =
     q_d (-) neutral [rad] and tau [N·m] (nv columns); d_hat, d_true [rad/s^2] and
-    gamma_hat [1/s] where the controller has an observer (else None).
+    gamma_hat [1/s] where the controller has an observer (else None). On a prismatic
+    joint (``joint_units`` "m" rather than "rad") read m, m/s, N and m/s^2.
     """
 
     t: np.ndarray
@@ -54,6 +56,15 @@ class Result:
     mode: str
     dt: float
     info: dict = field(default_factory=dict)
+    joint_units: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        self.joint_units = tuple(self.joint_units) or ("rad",) * len(self.joint_names)
+
+    def units(self, quantity: str) -> tuple[str, ...]:
+        """The unit of ``quantity`` ("position", "velocity", "acceleration", "effort") on
+        each joint: rad or m, N·m or N, ... (:data:`adsmc.dynamics.base.UNITS`)."""
+        return tuple(UNITS[unit][quantity] for unit in self.joint_units)
 
     def metrics(self, band=0.04, after: float = 0.0) -> dict:
         """Per-joint metrics (see :func:`adsmc.sim.metrics.metrics`).
@@ -103,7 +114,7 @@ class Result:
     def save(self, path):
         """Write this run to ``path`` (a NumPy ``.npz`` archive, module doc), atomically;
         :func:`load_result` reads it back. Non-finite numbers in ``info`` are stored as
-        null.
+        the text ``"inf"``, ``"-inf"`` or ``"nan"`` (:func:`adsmc.io.json_ready`).
 
         Returns
         -------
@@ -122,8 +133,9 @@ class Result:
         np.savez_compressed(buffer, meta=np.frombuffer(meta.encode(), dtype=np.uint8), **arrays)
         return write_atomic(path, buffer.getvalue())
 
-    def plot(self, zoom=None):
-        """The paper's Figures 3-4 for this run (see :func:`adsmc.plots.plot_result`).
+    def plot(self, zoom=None, joints=None):
+        """The paper's Figures 3-4 for this run (see :func:`adsmc.plots.plot_result`):
+        ``joints`` the joints to draw (names or indices; default all).
 
         Returns
         -------
@@ -131,7 +143,7 @@ class Result:
         """
         from ..plots import plot_result  # matplotlib loads only when a figure is drawn
 
-        return plot_result(self, zoom=zoom)
+        return plot_result(self, zoom=zoom, joints=joints)
 
 
 def load_result(path) -> Result:
@@ -159,4 +171,7 @@ def load_result(path) -> Result:
     if len(rows) != 1 or any(arrays[name].dtype.kind != "f" for name in ARRAYS if arrays[name] is not None):
         raise InputError(f"{path} is not a saved adsmc Result: its arrays are not float columns of one length")
     meta["joint_names"] = tuple(meta["joint_names"])
+    if not isinstance(meta["joint_units"], list) or any(unit not in UNITS for unit in meta["joint_units"]) \
+            or len(meta["joint_units"]) != len(meta["joint_names"]):
+        raise InputError(f"{path} is not a saved adsmc Result: its joint_units are not one of {', '.join(UNITS)} per joint")
     return Result(**arrays, **{name: meta[name] for name in FIELDS})

@@ -355,6 +355,7 @@ class Scenario:
             **columns,
             q_d_offset=loop.differences(dynamics, dynamics.neutral(), columns["q_d"]),
             joint_names=tuple(dynamics.joint_names),
+            joint_units=tuple(dynamics.joint_units),
             robot=dynamics.name,
             controller=type(controller).__name__,
             mode=self.mode,

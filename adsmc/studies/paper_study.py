@@ -17,11 +17,10 @@ from ..checks import POSITIVE, choice, flag, number
 from ..checks import path as check_path
 from ..io import check_outputs, json_ready, write_atomic
 from ..robots import source_files
-from ..controllers import CONTROLLERS as CONTROLLER_CLASSES
-from ..controllers import default_gains
 from ..paper import CHOICES, MODELS, TABLE2, paper_model, paper_scenario
 from ..paper.disturbance import D1_AMPLITUDE
 from ..paper.scenario import DURATION
+from ..sim.metrics import settling_text
 from ..sim.plants import plant_in_words
 from ..sim.scenario import PLANTS
 
@@ -51,37 +50,37 @@ def _row(model: str, controller: str, result) -> dict:
     split = _split(result.t[-1])
     whole, steady = result.metrics(), result.metrics(after=split)
     transient = np.sqrt(np.mean(result.e[result.t < split] ** 2, axis=0))
-    row = {"model": model, "controller": controller, "gains": result.info["gains"]}
+    gains = result.info["gains"]
+    row = {"model": model, "controller": controller, "joints": list(result.joint_names), "gains": gains}
     row.update({key: value.tolist() for key, value in whole.items()})
     row["rmse_transient"] = transient.tolist()
     row["rmse_steady"] = steady["rmse"].tolist()
+    row["estimate"] = _estimate_of_steady_error(controller, gains)
     return row
 
 
-def _estimate_of_steady_error(controller: str) -> list[float]:
+def _estimate_of_steady_error(controller: str, gains: dict) -> list[float]:
     """The steady error under the paper's d1 = (0.1, 0.05) cos 0.5t with v = x2, as an
-    RMS: d1 / c for SMC, d1 / (1 + h / Delta) for ADSMC, with the paper's gains
+    RMS [rad]: d1 / c for SMC, d1 / (1 + h / Delta) for ADSMC, with the run's ``gains``
     (docs/paper-notes.md, "Classic SMC keeps a steady error under d1")."""
-    gains = default_gains(CONTROLLER_CLASSES[controller])
-    gain = gains["c"] if controller == "smc" else 1 + gains["h"] / gains["boundary"]
-    return (np.array(D1_AMPLITUDE) / gain / math.sqrt(2)).tolist()
+    def gain(name):
+        return np.broadcast_to(np.asarray(gains[name], dtype=float), (2,))
+
+    rate = gain("c") if controller == "smc" else 1 + gain("h") / gain("boundary")
+    return (np.array(D1_AMPLITUDE) / rate / math.sqrt(2)).tolist()
 
 
 def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
     """Table 2 side by side with the paper's values."""
-    def fmt(x):
-        return "never" if x is None or not math.isfinite(x) else f"{x:.4g}"
-
     lines = [
         f"{'model':<12} {'ctrl':<6} {'joint':>5} {'settling [s]':>13} {'paper':>8} {'RMSE [rad]':>11} {'paper':>8} "
         f"{'MSE [rad²]':>11} {f'RMSE t<{split:g}s':>10} {f'RMSE t>={split:g}s':>11} {'estimate':>9}"
     ]
     for row in rows:
-        paper = TABLE2[row["controller"]]
-        estimate = _estimate_of_steady_error(row["controller"])
+        paper, estimate = TABLE2[row["controller"]], row["estimate"]
         for j in range(2):
             lines.append(
-                f"{row['model']:<12} {row['controller']:<6} {j + 1:>5} {fmt(row['settling_time'][j]):>13} "
+                f"{row['model']:<12} {row['controller']:<6} {j + 1:>5} {settling_text(row['settling_time'][j], 4):>13} "
                 f"{paper['settling_time'][j]:>8.4g} {row['rmse'][j]:>11.4g} {paper['e_mse'][j]:>8.4g} "
                 f"{row['mse'][j]:>11.3g} {row['rmse_transient'][j]:>10.4g} {row['rmse_steady'][j]:>11.4g} {estimate[j]:>9.3g}"
             )

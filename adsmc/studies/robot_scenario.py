@@ -9,10 +9,11 @@ import numpy as np
 
 from ..errors import InputError, RobotFileError
 from ..sim.disturbances import Friction
+from ..sim.metrics import settling_text
 from ..sim.scenario import Scenario
 from ..sim.trajectories import Sinusoid
 
-__all__ = ["AMPLITUDE", "FREQUENCY", "home_sinusoid", "robot_scenario", "scenario_table"]
+__all__ = ["AMPLITUDE", "FREQUENCY", "default_amplitude", "home_sinusoid", "robot_scenario", "scenario_table"]
 
 AMPLITUDE, FREQUENCY = 0.3, 0.25  # [rad], [Hz]: the sinusoid when the robot file gives none
 DURATION = 10.0  # [s]
@@ -22,6 +23,18 @@ def home_sinusoid(robot, amplitude=AMPLITUDE, frequency=FREQUENCY) -> Sinusoid:
     """q_d(t) = home (+) amplitude sin(2 pi frequency t) on every joint (amplitude [rad],
     frequency [Hz], each a number or one per joint)."""
     return Sinusoid(robot.home, amplitude, frequency, robot=robot)
+
+
+def default_amplitude(robot) -> np.ndarray:
+    """The sinusoid's amplitude on each joint when the robot file gives none [rad, m]:
+    :data:`AMPLITUDE`, or half the way from home to the nearer position limit where that
+    is less (a short prismatic stroke, a home near a limit)."""
+    room = np.full(robot.nv, np.inf)
+    for joint in robot.model.joints[1:]:
+        if joint.nq == joint.nv:  # revolute or prismatic: limits apply
+            home = robot.home[joint.idx_q]
+            room[joint.idx_v] = min(home - robot.lower_position_limit[joint.idx_q], robot.upper_position_limit[joint.idx_q] - home)
+    return np.minimum(AMPLITUDE, 0.5 * np.maximum(room, 0.0))
 
 
 def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Scenario:
@@ -43,7 +56,7 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Sc
         value the controller refuses.
     """
     table = getattr(robot, "scenario", {})
-    reference = home_sinusoid(robot, table.get("amplitude", AMPLITUDE), table.get("frequency", FREQUENCY))
+    reference = home_sinusoid(robot, table.get("amplitude", default_amplitude(robot)), table.get("frequency", FREQUENCY))
     plant, notes = robot, []
     if "payload_mass" in table:
         plant = robot.with_payload(table["payload_mass"], table.get("payload_frame"))
@@ -75,14 +88,16 @@ def _with_file_gains(scenario: Scenario, robot) -> Scenario:
 
 def scenario_table(rows) -> str:
     """One line per (controller, joint) of ``rows`` (pairs of name and Result): RMSE, max
-    error, settling time, RMS torque, torque variation per second."""
-    lines = [f"{'ctrl':<6} {'joint':<22} {'RMSE [rad]':>11} {'max |e|':>10} {'settling [s]':>13} {'RMS tau':>9} {'TV tau/s':>9}"]
+    error, settling time, RMS torque, torque variation per second, in the joint's units
+    (the last column: rad and N·m, or m and N on a prismatic joint)."""
+    lines = [f"{'ctrl':<6} {'joint':<22} {'RMSE':>11} {'max |e|':>10} {'settling [s]':>13} {'RMS tau':>9} {'TV tau/s':>9}  units"]
     for name, result in rows:
         m = result.metrics()
-        for j, joint in enumerate(result.joint_names):
+        for j, (joint, position, effort) in enumerate(zip(result.joint_names, result.units("position"), result.units("effort"))):
             settle = m["settling_time"][j]
             lines.append(
                 f"{name:<6} {joint:<22} {m['rmse'][j]:>11.4g} {m['max_error'][j]:>10.4g} "
-                f"{(f'{settle:.3g}' if np.isfinite(settle) else 'never'):>13} {m['rms_torque'][j]:>9.4g} {m['chattering'][j]:>9.4g}"
+                f"{settling_text(settle):>13} {m['rms_torque'][j]:>9.4g} {m['chattering'][j]:>9.4g}  {position}, {effort}"
             )
     return "\n".join(lines)
+
