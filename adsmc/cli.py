@@ -19,12 +19,14 @@ from pathlib import Path
 
 from . import __version__, checks
 from .controllers import CONTROLLERS
-from .errors import AdsmcError, InputError, MissingDependencyError, StudyError
+from .errors import AdsmcError, InputError, MissingDependencyError, StudyError, UnknownRobotError
 from .interrupts import sigterm_as_exit
 from .io import check_file_name, check_outputs, json_ready, write_atomic
 from .paper import MODELS as PAPER_MODELS
+from .paper import paper_model, paper_scenario
+from .paper.scenario import DURATION
 from .robots import bundled_robots, load_robot, source_files
-from .robots.description import describe
+from .robots.description import describe, description_text
 from .sim.plants import plant_in_words
 from .sim.scenario import PLANTS
 from .studies.robot_scenario import robot_scenario, scenario_table
@@ -44,27 +46,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"adsmc: error: {_one_line(message)}\n")
 
 
-def _print_description(info: dict) -> None:
-    """The description on the terminal; text from the files (names, the description) with
-    control characters escaped, as in errors."""
-    info = {**info, "description": _one_line(info["description"]),
-            "joints": [{**joint, "name": _one_line(joint["name"])} for joint in info["joints"]]}
-    print(f"{info['name']}: {info['description']}")
-    print(f"  mjcf: {info['mjcf']}" if info["mjcf"] else f"  urdf: {info['urdf']}")
-    print(f"  nq = {info['nq']}, nv = {info['nv']}, moving mass {info['total_mass']:.4g} kg")
-    print(f"  {'joint':<22} {'type':<10} {'lower':>8} {'upper':>8} {'v max':>7} {'effort':>7}  units")
-    for joint in info["joints"]:
-        limits = [f"{x:>8.3f}" if x is not None else f"{'-':>8}" for x in (joint["lower"], joint["upper"])]
-        print(
-            f"  {joint['name']:<22} {joint['type']:<10} {' '.join(limits)}"
-            f" {joint['velocity_limit']:>7.3g} {joint['effort_limit']:>7.3g}  {', '.join(joint['units'][k] for k in ('position', 'velocity', 'effort'))}"
-        )
-    home = ", ".join(f"{x:.3g}" for x in info["home"])
-    eig = ", ".join(f"{x:.3g}" for x in info["mass_matrix_eigenvalues_at_home"])
-    gravity = ", ".join(f"{x:.3g} {joint['units']['effort']}" for x, joint in zip(info["gravity_at_home"], info["joints"]))
-    print(f"  at home q = [{home}]: eig M = [{eig}], G = [{gravity}]")
-
-
 def _paper_fixture_table(robot) -> str:
     from .paper import table1
     from .paper.fixture import deviation_table, eq28_parameters
@@ -76,11 +57,23 @@ def _paper_fixture_table(robot) -> str:
     )
 
 
+def _load(name: str, package_dirs=None):
+    """The robot a command names: ``PaperTwoDof`` (eq. (28) in closed form), or what
+    :func:`adsmc.load_robot` loads (a bundled name, a URDF, an MJCF, a robot file)."""
+    if name == "PaperTwoDof":
+        return paper_model(name)
+    try:
+        return load_robot(name, package_dirs=package_dirs)
+    except UnknownRobotError as error:  # an unknown name: this one is known too
+        raise UnknownRobotError(str(error).replace("expected a bundled name", "expected PaperTwoDof (eq. (28) in "
+                                                   "closed form), a bundled name")) from None
+
+
 def _robots(args) -> int:
     if args.robots:
-        robots, missing = [load_robot(name) for name in args.robots], []
-    else:  # every bundled robot this installation can load (an MJCF needs the extra mujoco)
-        robots, missing = [], []
+        robots, missing = [_load(name) for name in args.robots], []
+    else:  # every robot this installation can load (an MJCF needs the extra mujoco)
+        robots, missing = [paper_model("PaperTwoDof")], []
         for name in bundled_robots():
             try:
                 robots.append(load_robot(name))
@@ -93,7 +86,7 @@ def _robots(args) -> int:
     for robot in robots:
         info = describe(robot)
         infos.append(info)
-        _print_description(info)
+        print(description_text(info, _one_line))
         if robot.name == "paper_2dof":  # however it was named: bundled name, URDF or robot file
             print(_paper_fixture_table(robot))
         print()
@@ -190,20 +183,25 @@ def _paper(args) -> int:
 
 
 def _run(args) -> int:
-    robot = load_robot(args.robot, package_dirs=args.package_dir)
-    names = tuple(CONTROLLERS) if args.controller == "all" else (args.controller,)
+    robot = _load(args.robot, args.package_dir)
+    if args.view and args.controller == "all":
+        raise InputError("--view plays one run: choose it with --controller adsmc, smc or ctc (default with --view: adsmc)")
+    controller = args.controller or ("adsmc" if args.view else "all")  # --view computes only the run it shows
+    names = tuple(CONTROLLERS) if controller == "all" else (controller,)
+    drawn = paper_model("paper_2dof") if robot.name == "PaperTwoDof" else robot  # eq. (28) on the fixture's geometry
     pages = _pages(args.html, names) if args.html else {}
     outputs = {"--json": args.json, **{f"the page of {name}": page for name, page in pages.items()}}
     inputs = source_files(robot)
     if pages:
         from .viz.scene import mesh_files
 
-        inputs += mesh_files(robot)
+        inputs += mesh_files(drawn)
     folder = Path(args.out) if args.out else None
     figures = {f"the figure of {name}": folder / f"{robot.name}_{name}.png" for name in names} if folder else {}
     comparison = {"the comparison figure": folder / f"{robot.name}_comparison.png"} if folder and len(names) > 1 else {}
     check_outputs({**outputs, **figures, **comparison}, inputs, folder)
-    scenario = robot_scenario(robot, args.duration).stepped_by(args.plant).with_gains(_gains(args.gain))
+    scenario = (paper_scenario(robot, args.duration or DURATION) if drawn is not robot else robot_scenario(robot, args.duration))
+    scenario = scenario.stepped_by(args.plant).with_gains(_gains(args.gain))
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant, engine = scenario.description, rows[0][1].info["plant"]
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {plant_in_words(engine)}; the plant has what the controllers' model does not: "
@@ -224,7 +222,7 @@ def _run(args) -> int:
         from .viz import export_html
 
         for name, result in rows:
-            print(f"wrote {export_html(robot, result, pages[name])}")
+            print(f"wrote {export_html(drawn, result, pages[name])}")
     if args.json:
         document = json_ready(
             {"robot": robot.name, "duration": rows[0][1].t[-1], "plant": plant, "engine": engine,
@@ -239,7 +237,7 @@ def _run(args) -> int:
 
         name, result = rows[0]
         print(f"playing the {name} run live")
-        show(robot, result, loop=True, open_browser=args.open)
+        show(drawn, result, loop=True, open_browser=args.open)
     return 0
 
 
@@ -301,7 +299,7 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     paper = commands.add_parser("paper", help="reproduce the paper's study (Table 2) on both paper models")
     paper.add_argument("--out", default="adsmc-paper", type=_given("a folder"), metavar="DIR", help="folder for the figures (default ./adsmc-paper)")
-    paper.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write every printed number as JSON")
+    paper.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write every printed number as JSON (default: none)")
     paper.add_argument("--duration", type=_seconds(), default=10.0, metavar="S", help="run length [s] (default 10)")
     paper.add_argument("--no-figures", action="store_true", help="skip the figures")
     paper.add_argument("--no-html", action="store_true", help="skip the offline HTML playback of each run")
@@ -312,14 +310,16 @@ def _parser() -> argparse.ArgumentParser:
                        help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
     paper.set_defaults(run=_paper)
     run = commands.add_parser("run", help="run a robot's default scenario with each controller")
-    run.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")
-    run.add_argument("--controller", choices=(*CONTROLLERS, "all"), default="all")
+    run.add_argument("robot", type=_given("a robot"), metavar="ROBOT",
+                     help="PaperTwoDof (the paper's scenario), a bundled name, .urdf, MJCF or robot file")
+    run.add_argument("--controller", choices=(*CONTROLLERS, "all"),
+                     help="the controller to run (default all; with --view, adsmc: it computes only the run it shows)")
     run.add_argument("--plant", choices=tuple(PLANTS), default="pinocchio",
                      help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (default pinocchio)")
     run.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default: the robot file's)")
-    run.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write the metrics as JSON")
-    run.add_argument("--out", type=_given("a folder"), metavar="DIR", help="write one figure per controller into DIR")
-    run.add_argument("--html", type=_given("a file path"), metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added)")
+    run.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write every printed number as JSON (default: none)")
+    run.add_argument("--out", type=_given("a folder"), metavar="DIR", help="write one figure per controller and their comparison into DIR (default: none)")
+    run.add_argument("--html", type=_given("a file path"), metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added; default: none)")
     run.add_argument("--view", action="store_true", help="then play the first controller's run live in the browser (Ctrl-C stops)")
     run.add_argument("--open", action="store_true", help="with --view, open the browser")
     run.add_argument("--package-dir", type=_given("a folder"), action="append", metavar="DIR",
@@ -328,11 +328,11 @@ def _parser() -> argparse.ArgumentParser:
                      help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
     run.set_defaults(run=_run)
     sweep = commands.add_parser("sweep", help="a Monte Carlo study over a robot's uncertainty, on processes or Dask")
-    sweep.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf or robot file")
-    sweep.add_argument("--samples", type=_integer(1), required=True, metavar="N")
+    sweep.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf, MJCF or robot file")
+    sweep.add_argument("--samples", type=_integer(1), required=True, metavar="N", help="how many samples to draw (required)")
     sweep.add_argument("--seed", type=_integer(0), default=0, metavar="S", help="the same seed gives the same table (default 0)")
-    sweep.add_argument("--out", required=True, type=_given("a file path"), metavar="PATH", help="the CSV table; rerunning with it resumes")
-    sweep.add_argument("--dask", type=_given("local or a scheduler address"), metavar="local|ADDRESS", help="run on a Dask LocalCluster or an existing scheduler")
+    sweep.add_argument("--out", required=True, type=_given("a file path"), metavar="PATH", help="the CSV table (required); rerunning with it resumes")
+    sweep.add_argument("--dask", type=_given("local or a scheduler address"), metavar="local|ADDRESS", help="run on a Dask LocalCluster or an existing scheduler (default: worker processes here)")
     sweep.add_argument("--workers", type=_integer(1), metavar="K", help="worker processes (default: every core)")
     sweep.add_argument("--controllers", type=_given("a list of controllers"), metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
     sweep.add_argument("--study", type=_given("a study file"), metavar="FILE", help="a study file (TOML) instead of the robot's default study")
@@ -343,8 +343,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
     sweep.set_defaults(run=_sweep)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
-    robots.add_argument("robots", nargs="*", type=_given("a robot"), metavar="ROBOT", help="bundled name, .urdf or robot file")
-    robots.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write the descriptions as JSON")
+    robots.add_argument("robots", nargs="*", type=_given("a robot"), metavar="ROBOT",
+                        help="PaperTwoDof, a bundled name, .urdf, MJCF or robot file (default: PaperTwoDof and every bundled robot)")
+    robots.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write the descriptions as JSON (default: none)")
     robots.set_defaults(run=_robots)
     return parser
 

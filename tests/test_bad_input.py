@@ -415,14 +415,14 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["robots", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (mjcf_arm, paper_2dof, ur5), "
+        (["robots", "ur55"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, paper_2dof, ur5), "
          "a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         (["frobnicate"], "adsmc: error: argument command: invalid choice: 'frobnicate'"),
         (["robots", "--jsn"], "adsmc: error: unrecognized arguments: --jsn"),
         (["robots", "ur5", "--json", "/nonexistent-dir/out.json"],
          "adsmc: error: cannot write /nonexistent-dir/out.json: No such file or directory (/nonexistent-dir)"),
         ([], "adsmc: error: the following arguments are required: command"),
-        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected a bundled name (mjcf_arm, paper_2dof, ur5), "
+        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, paper_2dof, ur5), "
          "a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: invalid choice: 'pid'"),
         (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0 [s], got '-1'"),

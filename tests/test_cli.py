@@ -18,7 +18,7 @@ from conftest import TREE_URDF, run_cli, run_script
 def test_robots_describes_every_bundled_robot():
     result = run_cli("robots")
     assert result.returncode == 0, result.stderr
-    assert result.stdout.startswith("mjcf_arm: Hand-written 4-joint MJCF arm")
+    assert result.stdout.startswith("PaperTwoDof: ") and "\n\nmjcf_arm: Hand-written 4-joint MJCF arm" in result.stdout
     assert f"\n  mjcf: {adsmc.load_robot('mjcf_arm').mjcf_path}\n" in result.stdout
     assert "\npaper_2dof: " in result.stdout and "\nur5: Universal Robots UR5" in result.stdout
     assert "shoulder_pan_joint" in result.stdout and "base_yaw" in result.stdout
@@ -168,3 +168,62 @@ def test_a_sweep_takes_gains_as_constants_of_its_study(tmp_path):
     study = tmp_path / "study.toml"
     study.write_text('robot = "paper_2dof"\nduration = 0.1\n[parameters]\n"adsmc.delta" = 20\n')
     assert adsmc.Study.from_file(study).parameters == {"adsmc.delta": [20.0, 20.0]}  # a number is a constant
+
+
+def test_one_robot_naming_across_the_commands(tmp_path):
+    """PaperTwoDof, the name a sweep takes for eq. (28), is a robot for run and robots too:
+    run gives it the paper's scenario, and draws it on the fixture's geometry."""
+    out = tmp_path / "run.json"
+    result = run_cli("run", "PaperTwoDof", "--duration", 0.5, "--controller", "adsmc", "--json", out, "--html", tmp_path / "p.html")
+    assert result.returncode == 0, result.stderr
+    assert "the paper's d1 (mismatched) and d2 (matched)" in result.stdout.splitlines()[0]
+    assert json.loads(out.read_text())["joints"] == ["base_yaw", "elbow"]
+    assert (tmp_path / "p.html").stat().st_size > 0
+    described = run_cli("robots", "PaperTwoDof", "--json", tmp_path / "robots.json")
+    assert described.returncode == 0, described.stderr
+    assert described.stdout.startswith("PaperTwoDof: the paper's 2-DOF arm as eq. (28) in closed form")
+    (info,) = json.loads((tmp_path / "robots.json").read_text())["robots"]
+    assert info["total_mass"] is None and [j["type"] for j in info["joints"]] == ["eq. (28)", "eq. (28)"]
+    np.testing.assert_allclose(info["mass_matrix_eigenvalues_at_home"], np.linalg.eigvalsh(adsmc.PaperTwoDof().mass_matrix([0, 0])))
+    listed = run_cli("robots")
+    assert listed.stdout.startswith("PaperTwoDof: ") and "\nur5: " in listed.stdout
+    unknown = run_cli("run", "PaperTwoDOF")
+    assert unknown.returncode == 2 and unknown.stderr.startswith(
+        "adsmc: error: unknown robot 'PaperTwoDOF': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, ")
+
+
+def test_view_plays_one_run_and_computes_only_that_one(tmp_path):
+    refused = run_cli("run", "paper_2dof", "--view", "--controller", "all")
+    assert refused.returncode == 2 and refused.stderr == (
+        "adsmc: error: --view plays one run: choose it with --controller adsmc, smc or ctc (default with --view: adsmc)\n")
+    process = subprocess.Popen([str(Path(sys.executable).with_name("adsmc")), "run", "paper_2dof", "--view", "--duration", "0.2"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lines = []
+        while not lines or "waiting for a browser" not in lines[-1]:
+            line = process.stdout.readline()
+            assert line, process.stderr.read()
+            lines.append(line)
+    finally:
+        process.terminate()
+        process.wait(timeout=60)
+    rows = [line.split()[:2] for line in lines[2:] if not line.startswith(("playing", "adsmc viewer"))]
+    assert rows == [["adsmc", "base_yaw"], ["adsmc", "elbow"]]  # one run, the one shown
+    assert any(line.startswith("playing the adsmc run live") for line in lines)
+
+
+def test_every_command_and_option_says_what_it_does_and_its_default():
+    import argparse
+
+    from adsmc.cli import _parser
+
+    (commands,) = [action for action in _parser()._actions if isinstance(action, argparse._SubParsersAction)]
+    assert {action.dest: bool(action.help) for action in commands._choices_actions} == dict.fromkeys(commands.choices, True)
+    for name, command in commands.choices.items():
+        for action in command._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            assert action.help, (name, action.dest)
+            optional = action.option_strings and not action.required and not isinstance(action, argparse._StoreTrueAction)
+            assert not optional or "default" in action.help, (name, action.option_strings)
+    assert run_cli("run", "--help").stdout.count("default") >= 8

@@ -65,6 +65,7 @@ class PaperTwoDof(Dynamics):
     """
 
     name = "PaperTwoDof"
+    description = "the paper's 2-DOF arm as eq. (28) in closed form, with Table 1 (no body: drawn on the fixture paper_2dof)"
     nq = 2
     nv = 2
     joint_names = ("base_yaw", "elbow")
