@@ -66,3 +66,23 @@ def test_a_reference_beyond_the_joint_limits_is_refused(fixture_robot):
         reference.check_limits(fixture_robot, np.linspace(0, 2, 201))
     assert str(caught.value) == "the reference leaves the limits [-2, 2] of joint 'elbow' at t = 0.3 s: q_d = 2.02254"  # 2.5 sin(pi t) > 2 from t = 0.2952
     assert isinstance(caught.value, ValueError)
+
+
+def test_continuous_joints_centres_may_be_given_as_angles(tree_robot):
+    """With robot=, one position per joint (continuous joints' as angles) is the same
+    reference as the configuration with their (cos, sin)."""
+    angles = [0.5, 0.2, 0.05, -2.5]
+    q = np.array([np.cos(0.5), np.sin(0.5), 0.2, 0.05, np.cos(-2.5), np.sin(-2.5)])
+    times = np.linspace(0, 2, 9)
+    for by_angle, by_configuration in (
+        (adsmc.Sinusoid(angles, 0.1, 0.5, robot=tree_robot), adsmc.Sinusoid(q, 0.1, 0.5, robot=tree_robot)),
+        (adsmc.MultiSine(angles, [(0.1, 0.5)], robot=tree_robot), adsmc.MultiSine(q, [(0.1, 0.5)], robot=tree_robot)),
+        (adsmc.Quintic(angles, [0.6, 0.1, 0.0, 3.0], 1.0, robot=tree_robot),
+         adsmc.Quintic(q, [np.cos(0.6), np.sin(0.6), 0.1, 0.0, np.cos(3.0), np.sin(3.0)], 1.0, robot=tree_robot)),
+        (adsmc.Spline([0, 1], [angles, [0.6, 0.1, 0.0, 3.0]], robot=tree_robot),
+         adsmc.Spline([0, 1], [q, [np.cos(0.6), np.sin(0.6), 0.1, 0.0, np.cos(3.0), np.sin(3.0)]], robot=tree_robot)),
+    ):
+        for a, b in zip(by_angle.sample(times), by_configuration.sample(times)):
+            np.testing.assert_allclose(a, b, atol=1e-12)
+    with pytest.raises(adsmc.InputError, match=r"^configuration must have shape \(6,\), got shape \(5,\)"):
+        adsmc.Sinusoid([0.5, 0.2, 0.05, -2.5, 0.0], 0.1, 0.5, robot=tree_robot)

@@ -3,7 +3,9 @@
 Each reference is a tangent-space offset ``dq(t)`` (length nv) from an origin
 configuration (length nq): ``q_d = origin (+) dq(t)``, ``v_d = dq'(t)``, ``a_d = dq''(t)``.
 For robots with nq == nv that is plain addition; for continuous joints pass ``robot=`` so
-the offset is applied with the robot's ``integrate`` (on the circle). Units: rad (m for
+the offset is applied with the robot's ``integrate`` (on the circle), and a centre,
+start, goal or waypoint may then be given as one position per joint (length nv), a
+continuous joint's as its angle [rad], instead of a configuration with its (cos, sin). Units: rad (m for
 prismatic joints), rad/s, rad/s^2; frequencies in Hz.
 
 ``sample(times)`` evaluates many instants at once (one numpy call per quantity);
@@ -22,15 +24,23 @@ from ..errors import TrajectoryError
 __all__ = ["MultiSine", "Quintic", "Reference", "Sinusoid", "Spline"]
 
 
-def _configuration(name: str, value) -> np.ndarray:
-    """A configuration of any length (its robot, when one is given, checks the length)."""
+def _configuration(name: str, value, robot=None) -> np.ndarray:
+    """A configuration of any length (its robot, when one is given, checks the length).
+    For a ``robot`` with continuous joints, one value per joint (length nv) is read as
+    joint positions, a continuous joint's as its angle [rad], and made a configuration."""
     try:
         size = None if isinstance(value, (str, bytes)) else np.size(value)
     except ValueError:  # a ragged nested list
         size = None
     if size is None:
         raise TrajectoryError(f"{name} must be a configuration (a vector of numbers), got {shown(value)}")
-    return as_vector(name, value, size)
+    vector = as_vector(name, value, size)
+    if robot is None or robot.nq == robot.nv or size != robot.nv:
+        return vector
+    q, layout = np.empty(robot.nq), robot.tangent_layout()
+    for (start, continuous), position in zip(layout, vector):
+        q[start:start + 1 + continuous] = (np.cos(position), np.sin(position)) if continuous else position
+    return q
 
 
 class Reference(ABC):
@@ -132,7 +142,7 @@ class Sinusoid(Reference):
     """
 
     def __init__(self, center, amplitude, frequency, phase=0.0, robot=None):
-        self.origin = _configuration("center", center)
+        self.origin = _configuration("center", center, robot)
         nv = robot.nv if robot is not None else self.origin.size
         self.amplitude = per_joint("amplitude", amplitude, nv, FINITE, "rad", TrajectoryError)
         self.frequency = per_joint("frequency", frequency, nv, NONNEGATIVE, "Hz", TrajectoryError)
@@ -163,7 +173,7 @@ class MultiSine(Reference):
     """
 
     def __init__(self, center, components, robot=None):
-        self.origin = _configuration("center", center)
+        self.origin = _configuration("center", center, robot)
         if not components:
             raise TrajectoryError("MultiSine needs at least one (amplitude, frequency, phase) component")
         self.parts = [Sinusoid(np.zeros(robot.nv if robot is not None else self.origin.size), *part) for part in components]
@@ -192,8 +202,8 @@ class Quintic(Reference):
     """
 
     def __init__(self, start, goal, duration, robot=None):
-        self.origin = _configuration("start", start)
-        goal = as_vector("goal", goal, self.origin.size)
+        self.origin = _configuration("start", start, robot)
+        goal = as_vector("goal", _configuration("goal", goal, robot), self.origin.size)
         self.duration = number("duration", duration, POSITIVE, "s", TrajectoryError)
         self.distance = goal - self.origin if robot is None else robot.difference(self.origin, goal)
         self.nv = self.distance.size
@@ -225,8 +235,9 @@ class Spline(Reference):
     def __init__(self, times, waypoints, robot=None):
         times = np.array(numbers("Spline times [s]", times, error=TrajectoryError))
         rows = list(waypoints) if isinstance(waypoints, (list, tuple, np.ndarray)) else [waypoints]
-        first = _configuration("Spline waypoint 0", rows[0]) if rows else np.zeros(0)
-        waypoints = np.array([first] + [as_vector(f"Spline waypoint {i}", row, first.size) for i, row in enumerate(rows[1:], 1)])
+        first = _configuration("Spline waypoint 0", rows[0], robot) if rows else np.zeros(0)
+        waypoints = np.array([first] + [as_vector(f"Spline waypoint {i}", _configuration(f"Spline waypoint {i}", row, robot),
+                                                  first.size) for i, row in enumerate(rows[1:], 1)])
         if times.ndim != 1 or times.size < 2 or times.size != waypoints.shape[0]:
             raise TrajectoryError(
                 f"Spline needs at least 2 times and one waypoint per time, got {times.size} times and {waypoints.shape[0]} waypoints"
