@@ -29,8 +29,9 @@ TRANSIENT = 0.05
 
 def plot_result(result, zoom=None, joints=None):
     """Figure of ``result``: rows q and q_d, e, tau (with an inset over ``zoom`` = (t0, t1)
-    [s], default the first 5 % of the run) and, with an observer, D and D_hat; each in
-    its joint's unit (rad, N·m, rad/s²; m, N, m/s² on a prismatic joint). ``joints``:
+    [s], default the first 5 % of the run) and, with an observer, D and D_hat; the
+    torque and D axes scaled to the run after its first :data:`TRANSIENT` (the inset,
+    in the room left above the data, shows the start); each in its joint's unit (rad, N·m, rad/s²; m, N, m/s² on a prismatic joint). ``joints``:
     the joints to draw (names or indices; default all), :data:`COLUMNS` side by side,
     more wrapping onto further rows. Returns the matplotlib Figure."""
     picked = joint_indices(result, joints)
@@ -39,6 +40,7 @@ def plot_result(result, zoom=None, joints=None):
     t = result.t
     zoom = (t[0], t[0] + 0.05 * (t[-1] - t[0])) if zoom is None else zoom
     window = (t >= zoom[0]) & (t <= zoom[1])
+    steady = t >= t[0] + TRANSIENT * (t[-1] - t[0])
     for rows, j in zip(cells, picked):
         rows[0].plot(t, result.q_d_offset[:, j], "k--", linewidth=1, label="q_d")
         rows[0].plot(t, result.q_d_offset[:, j] + result.e[:, j], linewidth=1, label="q")
@@ -48,9 +50,11 @@ def plot_result(result, zoom=None, joints=None):
         inset.plot(t[window], result.tau[window, j], linewidth=0.8)
         inset.set_title(f"tau, t ≤ {zoom[1]:.3g} s", fontsize=6, pad=2)
         inset.tick_params(labelsize=6)
+        _scale_to(rows[2], [result.tau[steady, j]], room_above=0.5)  # the inset shows the start, above the data
         if result.d_hat is not None:
             rows[3].plot(t, result.d_true[:, j], "k--", linewidth=1, label="D")
             rows[3].plot(t, result.d_hat[:, j], linewidth=1, label="D_hat")
+            _scale_to(rows[3], [result.d_true[steady, j], result.d_hat[steady, j]])
     cells[0][0].legend(fontsize=7)
     if result.d_hat is not None:
         cells[0][3].legend(fontsize=7)
@@ -147,14 +151,16 @@ def plot_comparison(results: dict, title: str = "", joints=None):
     return figure
 
 
-def _scale_to(axis, series) -> None:
-    """Limit ``axis`` to the range of ``series`` (the run after its transient), padded."""
+def _scale_to(axis, series, room_above: float = 0.0) -> None:
+    """Limit ``axis`` to the range of ``series`` (the run after its transient), padded,
+    the data in the lower ``1 - room_above`` of the axis."""
     values = np.concatenate([np.asarray(x, dtype=float) for x in series])
     values = values[np.isfinite(values)]
     if values.size:
         low, high = values.min(), values.max()
         pad = 0.1 * (high - low) or 0.1 * max(abs(high), 1e-12)
-        axis.set_ylim(low - pad, high + pad)
+        low, high = low - pad, high + pad
+        axis.set_ylim(low, high + room_above / (1 - room_above) * (high - low))
 
 
 def _scale_log_to(axis, series) -> None:

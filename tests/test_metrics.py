@@ -68,6 +68,25 @@ def test_the_settling_band_follows_the_references_motion_not_its_offset(offset, 
     assert settle[0] == settle[1] == t[np.flatnonzero(t >= 1.0)[0]]
 
 
+def test_a_runs_torque_and_d_are_scaled_after_the_start_and_the_inset_covers_no_data():
+    t = np.linspace(0.0, 2.0, 401)
+    e = np.column_stack([np.exp(-t)])
+    tau = np.column_stack([np.sin(3 * t)])
+    tau[:4] = 1e4  # the start's spike: shown by the inset, not setting the axis
+    d = np.column_stack([np.cos(t)])
+    d_hat = d.copy()
+    d_hat[:4] = -1e5
+    figure = made_result(e, tau, t, np.zeros_like(e), d_hat=d_hat, d_true=d).plot()
+    torque, disturbance = figure.axes[2], figure.axes[3]
+    low, high = torque.get_ylim()
+    assert high < 10 and low > -2 and disturbance.get_ylim()[0] > -2
+    (inset,) = torque.child_axes
+    assert inset.get_title() == "tau, t ≤ 0.1 s" and max(line.get_ydata().max() for line in inset.get_lines()) == 1e4
+    inset_bottom = inset.get_position().y0  # figure coordinates
+    top_of_data = torque.transData.transform((0, np.sin(3 * t[4:]).max()))[1]
+    assert figure.transFigure.inverted().transform((0, top_of_data))[1] < inset_bottom
+
+
 def test_figure_of_a_run_has_the_papers_panels(tmp_path, fixture_robot):
     result = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0, 0], 0.3, 0.5), 1.0, q0=[0.1, 0])
     figure = result.plot()
