@@ -174,10 +174,25 @@ def test_bad_locked_joints_are_refused(locked, message):
     assert str(caught.value) == message
 
 
-def test_mujoco_refuses_a_robot_with_locked_joints():
+def test_mujoco_steps_a_urdf_with_its_locked_joints_fixed_where_they_are_locked(tree_robot, rng):
+    """MuJoCo's M and bias forces of the tree with its slide and a continuous joint locked
+    equal the reduced model's; an MJCF's joints are not locked, so it is refused."""
     pytest.importorskip("mujoco")
-    robot = adsmc.load_robot("ur5", locked_joints=["wrist_3_joint"])
+    from adsmc.robots.mujoco_bridge import dynamics_difference
+
+    for robot in (adsmc.load_robot(TREE_URDF, locked_joints={"slide": 0.15, "wrist": 2.0, "yaw": -1.0}),
+                  adsmc.load_robot("ur5", locked_joints={"wrist_1_joint": -1.5})):
+        plant = adsmc.MuJoCoPlant(robot)
+        assert plant.model.nv == robot.nv
+        assert dynamics_difference(robot, plant.model, plant.layout, states=200) < 1e-12
+    ur5 = robot
+    reference = adsmc.Sinusoid(ur5.home, 0.2, 0.5)
+    runs = [adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 1.0, plant=plant) for plant in (None, adsmc.MuJoCoPlant(ur5))]
+    assert np.abs(runs[0].q - runs[1].q).max() < 1e-8  # the same closed loop on either engine
+    arm = adsmc.load_robot("mjcf_arm", locked_joints=["tool_slide"])
+    assert arm.mujoco["armature"] == [0.01, 0.01, 0.005]  # the file's four values, the slide's dropped
+    assert adsmc.robot_scenario(arm).reference.nv == 3
     with pytest.raises(adsmc.InputError) as caught:
-        adsmc.MuJoCoPlant(robot)
-    assert str(caught.value) == ("robot 'ur5' has locked joints (wrist_3_joint); MuJoCo would step its file with every "
-                                 "joint free: use the Pinocchio plant")
+        adsmc.MuJoCoPlant(arm)
+    assert str(caught.value) == ("robot 'mjcf_arm' has locked joints (tool_slide); an MJCF's joints cannot be locked for MuJoCo "
+                                 "yet (a URDF's can): use the Pinocchio plant")

@@ -21,7 +21,7 @@ from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
 from ..native import build_model
-from .locking import locked_positions, reduced_model
+from .locking import free_joints_of, locked_positions, reduced_model
 from .mjcf import check_parsed, compile_mjcf, mjcf_files, parse_mjcf
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
@@ -210,7 +210,10 @@ def _from_model_file(
         positions = (locked_positions(robot, locked, f"{source}: key 'model.locked_joints'", RobotFileError) if in_file
                      else locked_positions(robot, locked))
         model, home = reduced_model(robot, positions)
-        robot = RobotDynamics(model, home=home, locked_joints=positions, **details)
+        free = [j for j, name in enumerate(robot.joint_names) if name not in positions]
+        tables = {key: free_joints_of(details[key], free, robot.nv) for key in ("scenario", "mujoco")}
+        tables["gains"] = {name: free_joints_of(values, free, robot.nv) for name, values in (gains or {}).items()}
+        robot = RobotDynamics(model, home=home, locked_joints=positions, **{**details, **tables})
     check_mass_matrix(robot)
     for key in ("armature", "damping", "frictionloss"):  # one number or one per joint: the length is known now
         if key in robot.mujoco:

@@ -5,7 +5,8 @@ bodies are fused rigidly with their parents' at a fixed position, and the robot 
 remains has only the other joints (``pin.buildReducedModel``). ``locked_joints`` is a
 list of joint names, locked at the robot's home, or a dict {name: position} [rad for a
 revolute or continuous joint (an angle), m for a prismatic one], each position within
-the joint's limits.
+the joint's limits. A robot file's per-joint lists may give every joint of the file
+(the locked ones' values are dropped) or only those that remain.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from ..checks import FINITE, number
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError
 
-__all__ = ["locked_positions", "reduced_model"]
+__all__ = ["free_joints_of", "locked_positions", "reduced_model"]
 
 
 def locked_positions(robot: RobotDynamics, locked, source: str = "locked_joints", error=InputError) -> dict:
@@ -71,3 +72,10 @@ def reduced_model(robot: RobotDynamics, positions: dict) -> tuple[pin.Model, np.
     home = np.concatenate([q[robot.model.joints[robot.model.getJointId(name)].idx_q:][:joint.nq]
                            for name, joint in zip(model.names[1:], model.joints[1:])])
     return model, home
+
+
+def free_joints_of(table: dict | None, free: list, joints: int) -> dict:
+    """``table`` (a robot file's table) with each list of one value per joint of the file
+    (``joints`` long) cut to the ``free`` joints' values; other values as they are."""
+    return {key: [value[j] for j in free] if isinstance(value, list) and len(value) == joints else value
+            for key, value in (table or {}).items()}

@@ -73,7 +73,7 @@ def mujoco_model(robot):
     ------
     InputError
         ``robot`` has no model file (e.g. the closed-form eq. (28): no body to simulate),
-        or has locked joints (its file has them free).
+        or is an MJCF with locked joints (a URDF's are made fixed joints).
     ModelError
         MuJoCo cannot compile it (its message, on one line).
     """
@@ -82,14 +82,15 @@ def mujoco_model(robot):
     if mjcf is None and urdf is None:
         raise InputError(f"robot {getattr(robot, 'name', robot)!r} has no URDF or MJCF for MuJoCo to load (a model "
                          "built in code, such as eq. (28), has no body to simulate)")
-    if getattr(robot, "locked_joints", None):
-        raise InputError(f"robot {robot.name!r} has locked joints ({', '.join(robot.locked_joints)}); MuJoCo would step "
-                         "its file with every joint free: use the Pinocchio plant")
+    locked = getattr(robot, "locked_joints", {})
+    if locked and mjcf is not None:
+        raise InputError(f"robot {robot.name!r} has locked joints ({', '.join(locked)}); an MJCF's joints cannot be locked "
+                         "for MuJoCo yet (a URDF's can): use the Pinocchio plant")
     try:
         if mjcf is not None:
             model = mujoco.MjModel.from_xml_path(str(mjcf))
         else:
-            model = mujoco.MjModel.from_xml_string(_urdf_for_dynamics(urdf))
+            model = mujoco.MjModel.from_xml_string(_urdf_for_dynamics(urdf, locked))
     except ValueError as error:
         raise ModelError(f"{mjcf or urdf}: MuJoCo cannot load it: {' '.join(str(error).split())}") from None
     raise_held_warnings()
@@ -98,8 +99,13 @@ def mujoco_model(robot):
     return model
 
 
-def _urdf_for_dynamics(urdf) -> str:
+def _urdf_for_dynamics(urdf, locked: dict) -> str:
+    """The URDF's text for MuJoCo: no geometry, MuJoCo's compiler options, and each joint
+    of ``locked`` ({name: position [rad, m]}) a fixed joint at that position."""
     root = ElementTree.parse(urdf).getroot()
+    for joint in root.findall("joint"):
+        if joint.get("name") in locked:
+            _fix(joint, locked[joint.get("name")])
     for link in root.findall("link"):
         for element in link.findall("visual") + link.findall("collision"):
             link.remove(element)
@@ -108,6 +114,29 @@ def _urdf_for_dynamics(urdf) -> str:
     extension = ElementTree.SubElement(root, "mujoco")
     ElementTree.SubElement(extension, "compiler", discardvisual="true", fusestatic="false", angle="radian")
     return ElementTree.tostring(root, encoding="unicode")
+
+
+def _fix(joint, position: float) -> None:
+    """Make the URDF ``joint`` element a fixed joint whose origin is where its child is at
+    ``position`` (a rotation about its axis [rad], or a slide along it [m])."""
+    import pinocchio as pin
+
+    origin = joint.find("origin")
+    origin = ElementTree.SubElement(joint, "origin") if origin is None else origin
+    xyz = np.array([float(x) for x in origin.get("xyz", "0 0 0").split()])
+    rotation = pin.rpy.rpyToMatrix(*[float(x) for x in origin.get("rpy", "0 0 0").split()])
+    axis = joint.find("axis")
+    axis = np.array([float(x) for x in (axis.get("xyz", "1 0 0") if axis is not None else "1 0 0").split()])
+    axis /= np.linalg.norm(axis)
+    if joint.get("type") == "prismatic":
+        xyz = xyz + rotation @ axis * position
+    else:
+        rotation = rotation @ pin.AngleAxis(position, axis).matrix()
+    origin.set("xyz", " ".join(repr(float(x)) for x in xyz))
+    origin.set("rpy", " ".join(repr(float(x)) for x in pin.rpy.matrixToRpy(rotation)))
+    joint.set("type", "fixed")
+    for child in [child for child in joint if child.tag != "origin" and child.tag not in ("parent", "child")]:
+        joint.remove(child)
 
 
 class Layout:

@@ -17,8 +17,9 @@ The schema (documented for users in ``robots/README.md``):
     Optional ``package_dirs`` (list of strings): folders that resolve ``package://``
     mesh URIs, relative to the robot file. Optional ``locked_joints``: joints held still
     (a gripper's fingers), a list of names (locked at ``home``) or a table of name =
-    position [rad, m]. The per-joint lists below are then those of the joints that
-    remain; ``home`` still covers every joint of the file.
+    position [rad, m]. The per-joint lists below may then give every joint of the
+    file (the locked ones' values are dropped) or only those that remain; ``home``
+    covers every joint of the file.
 ``[defaults]`` (table, optional)
     ``home`` (list of numbers, length nq): a configuration to start from [rad, m].
 ``[scenario]`` (table, optional): the default study of ``adsmc run ROBOT``
