@@ -1,6 +1,7 @@
 """Monte Carlo studies (adsmc.studies.sweeps): the same table on any executor, failures recorded,
 interrupted studies resumed, sampled parameters physically valid, bad studies refused."""
 
+import os
 import re
 import signal
 import subprocess
@@ -77,7 +78,7 @@ sweep(Study.default("PaperTwoDof", duration=1.0), 40, seed=5, out=sys.argv[1], w
 def test_an_interrupted_study_resumes_to_the_uninterrupted_table(tmp_path):
     partial = tmp_path / "partial.csv"
     owner = subprocess.Popen([sys.executable, "-c", INTERRUPTED, str(partial)], stderr=subprocess.PIPE, text=True)
-    for line in owner.stderr:  # "sweep: 4/40 samples, ..." (a line every 10 % off a terminal)
+    for line in owner.stderr:  # "sweep: 4/40 samples [...]" (a line every tenth of the samples off a terminal)
         if line.startswith("sweep: ") and int(line.split()[1].split("/")[0]) >= 4:
             break
     owner.send_signal(signal.SIGTERM)
@@ -242,42 +243,70 @@ def test_a_sweep_runs_the_robot_files_duration_and_knows_its_study_by_any_path(t
     assert result.returncode == 0, result.stderr
 
 
-def test_progress_says_what_a_resume_took_from_the_table(tmp_path):
-    from conftest import run_cli
-
-    out = tmp_path / "s.csv"
-    assert run_cli("sweep", "PaperTwoDof", "--samples", 2, "--duration", 0.05, "--out", out, "--workers", 1).returncode == 0
-    resumed = run_cli("sweep", "PaperTwoDof", "--samples", 4, "--duration", 0.05, "--out", out, "--workers", 1)
-    lines = [line for line in resumed.stderr.splitlines() if line.startswith("sweep: ")]
-    assert lines and all(" samples (2 more from the table), " in line for line in lines), resumed.stderr
-    assert lines[-1].startswith("sweep: 2/2 samples")
+PROGRESS = """
+import sys
+from adsmc.studies.sweeps import Study, sweep
+study = Study.default("PaperTwoDof", duration=0.05)
+for samples in sys.argv[2:]:
+    sweep(study, int(samples), out=sys.argv[1], workers=1, plot=False)
+"""
 
 
+@pytest.mark.slow
+def test_progress_off_a_terminal_is_a_few_plain_lines_and_says_what_a_resume_took(tmp_path):
+    """On a pipe: no carriage return or escape sequence, a line at the start, after each
+    tenth of the samples and at the end, not one per sample; a resume counts what it took
+    from the table and says so."""
+    done = subprocess.run([sys.executable, "-c", PROGRESS, str(tmp_path / "s.csv"), "25", "40"], capture_output=True,
+                          timeout=300)
+    assert done.returncode == 0 and done.stdout == b"", done.stderr
+    assert b"\r" not in done.stderr and b"\x1b" not in done.stderr and done.stderr.endswith(b"\n")
+    lines = done.stderr.decode().splitlines()
+    first = [line for line in lines if "from the table" not in line]
+    resumed = [line for line in lines if "from the table" in line]
+    assert first + resumed == lines and all(re.fullmatch(r"sweep: \d+/\d+ samples.* \[.*\]", line) for line in lines)
+    assert first[0].startswith("sweep: 0/25 samples [") and first[-1].startswith("sweep: 25/25 samples [")
+    assert 3 <= len(first) <= 12  # 25 samples: 0, then every 3, then the end (its last count said once)
+    counts = [int(line.split()[1].split("/")[0]) for line in first]
+    assert counts == sorted(set(counts))
+    assert resumed[0].startswith("sweep: 25/40 samples, 25 from the table [")
+    assert resumed[-1].startswith("sweep: 40/40 samples, 25 from the table [") and 3 <= len(resumed) <= 12
+
+
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform == "win32", reason="a pseudo-terminal")
-def test_progress_on_a_terminal_rewrites_one_line_cleanly(tmp_path):
-    """In place on a terminal: each report returns to the line's start and clears what a
-    longer earlier one left (it had left stray characters)."""
-    import os
-    import pty
+def test_progress_on_a_terminal_is_one_bar_rewritten_in_place(tmp_path):
+    """On a terminal 80 columns wide: each report returns to the line's start, is no
+    wider than the terminal (a wider one would wrap and leave lines behind) and covers
+    what a longer one left; one line break ends each sweep's bar."""
+    import fcntl
+    import struct
+    import termios
 
-    leader, follower = pty.openpty()
-    script = ("from adsmc.studies.sweeps import Study, sweep\n"
-              "sweep(Study.default('PaperTwoDof', duration=0.05), 3, workers=1)\n")
-    done = subprocess.run([sys.executable, "-c", script], stderr=follower, stdout=subprocess.DEVNULL, timeout=300)
+    leader, follower = os.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
+    done = subprocess.Popen([sys.executable, "-c", PROGRESS, str(tmp_path / "s.csv"), "6", "12"], stderr=follower,
+                            stdout=subprocess.DEVNULL)
     os.close(follower)
     written = b""
     while True:
         try:
             chunk = os.read(leader, 4096)
-        except OSError:
+        except OSError:  # the terminal's other end closed
             break
         if not chunk:
             break
         written += chunk
     os.close(leader)
-    assert done.returncode == 0
+    assert done.wait(300) == 0
     text = written.decode().replace("\r\n", "\n")  # the terminal writes a line's end as \r\n
-    reports = text.split("\r")[1:]
-    assert len(reports) == 3 and all(report.startswith("sweep: ") and report.rstrip("\n").endswith("\x1b[K")
-                                     for report in reports), text
-    assert text.endswith("\n") and text.count("\n") == 1  # one line, ended once
+    assert "\x1b" not in text and text.endswith("\n") and text.count("\n") == 2, text  # two sweeps, a line each
+    for bar, samples, said in zip(text.split("\n")[:2], (6, 12), ("", ", 6 from the table")):
+        reports = bar.split("\r")
+        assert reports[0] == "" and len(reports) >= 3, bar
+        shown = ""
+        for report in reports[1:]:
+            assert report.startswith("sweep: ") and len(report) <= 80, report
+            shown = report + shown[len(report):]  # what the terminal's line holds now
+        assert shown.rstrip() == reports[-1].rstrip()  # nothing of a longer report left over
+        assert re.match(rf"sweep: 100%\|.*\| {samples}/{samples} samples{said} \[", reports[-1]), reports[-1]

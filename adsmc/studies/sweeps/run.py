@@ -13,6 +13,8 @@ import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 
+from tqdm import tqdm
+
 from ...checks import NONNEGATIVE, flag, instance, integer, number, text
 from ...checks import path as check_path
 from ...errors import GainError, InputError, MissingDependencyError, StudyError
@@ -29,31 +31,55 @@ __all__ = ["dask_executor", "sweep", "sweep_outputs"]
 _BYTES_PER_VALUE = 100  # a value in a row held in memory: its float and its slot in the row's dict
 
 
-class _Progress:
-    """A one-line progress report on stderr: in place on a terminal (each line clears
-    what the last one left), every 10 % otherwise; ``resumed`` samples came from the
-    table and are said, not counted."""
+class _Bar(tqdm):
+    """tqdm without its monitor thread, which would refresh a bar between its counts."""
 
-    def __init__(self, total: int, enabled: bool, resumed: int = 0):
-        self.total, self.done, self.start, self.enabled = total, 0, time.monotonic(), enabled and total > 0
-        self.tty, self.shown = sys.stderr.isatty(), -1
-        self.resumed = f" ({resumed} more from the table)" if resumed else ""
+    monitor_interval = 0
+
+
+class _Lines:
+    """What tqdm writes to off a terminal: each of its refreshes (a carriage return, the
+    report, spaces over what a longer one left) as a plain line of its own."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def write(self, text: str) -> None:
+        line = text.replace("\r", "").rstrip()
+        if line:
+            self.stream.write(line + "\n")
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+class _Progress:
+    """Progress on stderr, through tqdm: on a terminal a bar rewritten in place; off one
+    (a pipe, a log file) plain lines, no carriage return, at the start, after each tenth
+    of the samples left and at the end. The ``resumed`` samples, which came from the
+    table, are counted in (tqdm's ``initial``: the rate is of this run's) and said."""
+
+    def __init__(self, samples: int, resumed: int, enabled: bool):
+        self.bar, stream = None, sys.stderr
+        if not enabled or stream is None:
+            return
+        self.tty = tty = bool(getattr(stream, "isatty", lambda: False)())
+        layout = "{desc}: " + ("{percentage:3.0f}%|{bar}| " if tty else "") + (
+            "{n_fmt}/{total_fmt} samples{postfix} [{elapsed}<{remaining}, {rate_fmt}]")
+        self.bar = _Bar(total=samples, initial=resumed, desc="sweep", unit="sample", bar_format=layout,
+                        postfix=f"{resumed} from the table" if resumed else None, file=stream if tty else _Lines(stream),
+                        dynamic_ncols=tty, mininterval=0.1 if tty else 0.0, maxinterval=math.inf,
+                        miniters=1 if tty else max(1, math.ceil((samples - resumed) / 10)))
 
     def step(self) -> None:
-        self.done += 1
-        if not self.enabled:
-            return
-        decile = 10 * self.done // self.total
-        if not self.tty and decile == self.shown:
-            return
-        self.shown = decile
-        elapsed = time.monotonic() - self.start
-        rate = self.done / elapsed if elapsed > 0 else 0.0
-        left = (self.total - self.done) / rate if rate else math.inf
-        line = f"sweep: {self.done}/{self.total} samples{self.resumed}, {rate:.2f}/s, {left:.0f} s left"
-        print(("\r" + line + "\x1b[K") if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
-        if self.tty and self.done == self.total:
-            print(file=sys.stderr)
+        if self.bar is not None:
+            self.bar.update()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            if not self.tty and self.bar.n == self.bar.last_print_n:
+                self.bar.leave = False  # its last line holds the final count already
+            self.bar.close()
 
 
 def _worker_start(parent: int) -> None:
@@ -143,7 +169,9 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
         ``workers`` local processes, at most the cores this process may use (default:
         all of them). They end with the sweep, also when it is interrupted or killed.
     progress : bool
-        Report progress on stderr.
+        Report progress on stderr (tqdm): a bar in place on a terminal, otherwise a line
+        at the start, after each tenth of the samples and at the end; a resume says how
+        many samples it took from the table.
 
     Returns
     -------
@@ -223,13 +251,12 @@ def _inputs(study: Study) -> list:
 
 def _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint) -> SweepResult:
     pending = [i for i in range(samples) if i not in by_sample]
-    report = _Progress(len(pending), progress, resumed=samples - len(pending))
 
     def table() -> SweepResult:
         return SweepResult(study, seed, layout.names, sorted_rows(by_sample, study), layout.joints)
 
     pool = _pool(workers or cores()) if executor is None and pending else None
-    lost = []
+    lost, report = [], _Progress(samples, samples - len(pending), progress)
     with sigterm_as_exit():  # SIGTERM, like Ctrl-C, still writes the finished samples
         try:
             with _sigterm_waiting():  # until every worker is started and known, so that a stop ends them all
@@ -249,6 +276,7 @@ def _run(study, samples, seed, layout, by_sample, out, executor, workers, progre
                 _stop(pool)
             raise
         finally:
+            report.close()
             if out is not None:
                 write_atomic(out, table().csv())
             if pool is not None:
