@@ -1,11 +1,15 @@
 """Monte Carlo studies (adsmc.studies.sweeps): the same table on any executor, failures recorded,
 interrupted studies resumed, sampled parameters physically valid, bad studies refused."""
 
+import json
 import os
 import re
 import signal
 import subprocess
 import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -84,65 +88,77 @@ def test_an_interrupted_study_resumes_to_the_uninterrupted_table(tmp_path):
     owner.send_signal(signal.SIGTERM)
     owner.wait(60)
     assert owner.returncode == 128 + signal.SIGTERM
-    finished = {line.split(",")[0] for line in partial.read_text().splitlines()[2:]}
+    finished = {line.split(",")[0] for line in partial.read_text().splitlines()[1:]}
     assert 4 <= len(finished) < 40  # the samples done when the signal came, written on the way out
     study = Study.default("PaperTwoDof", duration=1.0)
     resumed = sweep(study, 40, seed=5, out=partial, workers=2, progress=False)
     whole = sweep(study, 40, seed=5, out=tmp_path / "whole.csv", workers=2, progress=False)
     assert partial.read_text() == (tmp_path / "whole.csv").read_text() == resumed.csv() == whole.csv()
+    assert (tmp_path / "partial.csv.json").read_bytes() == (tmp_path / "whole.csv.json").read_bytes()  # no trace of the stop
     assert (tmp_path / "whole.png").stat().st_size > 0
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"{name}.{suffix}" for name in ("partial", "whole")
-                                                          for suffix in ("csv", "parquet", "png")]
+                                                          for suffix in ("csv", "csv.json", "parquet", "png")]
 
 
-def test_the_parquet_table_holds_the_csv_rows_and_the_study(tmp_path):
+FAILING = Study("PaperTwoDof", {"table1": 1.0, "adsmc.delta": [-2.0, 0.02]}, duration=0.2)  # some runs fail
+
+
+@pytest.fixture(scope="module")
+def with_failures(tmp_path_factory):
+    """A table with failed runs (an error text with commas, NaN metrics), never-settled
+    runs (inf) and a sampled gain; its files."""
+    out = tmp_path_factory.mktemp("failing") / "s.csv"
+    result = sweep(FAILING, 3, seed=1, out=out, workers=1, progress=False, plot=False)
+    assert 0 < len(result.failures()) < len(result.rows) and any("," in row["error"] for row in result.failures())
+    assert np.isinf(result.column("settling_time_elbow")).any()
+    return result, out
+
+
+def test_the_parquet_table_holds_the_csv_rows_and_the_metadata(with_failures):
     pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow (the test extra) writes the Parquet table")
-    study = Study("PaperTwoDof", {"table1": 1.0, "adsmc.delta": [-2.0, 0.02]}, duration=0.2)
-    result = sweep(study, 3, seed=1, out=tmp_path / "s.csv", workers=1, progress=False, plot=False)
-    assert 0 < len(result.failures()) < len(result.rows)  # error text and NaN metrics in some rows
-    table = pq.read_table(tmp_path / "s.parquet")
+    result, out = with_failures
+    table = pq.read_table(out.with_suffix(".parquet"))
     assert table.column_names == result.columns
-    assert table.schema.metadata[b"adsmc sweep"].decode() == result.provenance()
-    assert (tmp_path / "s.csv").read_text().splitlines()[0] == "# adsmc sweep " + result.provenance()
+    assert [str(t) for t in table.schema.types[:4]] == ["int64", "string", "string", "double"]
+    metadata = json.loads(table.schema.metadata[b"adsmc"])
+    beside = json.loads(Path(f"{out}.json").read_text())
+    assert metadata == result.metadata == {k: v for k, v in beside.items() if k not in ("csv", "csv_before")}
+    assert metadata["seed"] == 1 and metadata["study"]["parameters"]["adsmc.delta"] == [-2.0, 0.02]
+    assert "delta" not in metadata["gains"]["adsmc"] and metadata["gains"]["adsmc"]["c"] == [40.0, 40.0]  # sampled: a column
     for stored, row in zip(table.to_pylist(), result.rows, strict=True):
         assert stored.keys() == row.keys()
+        assert stored["error"] == (row["error"] or None)  # null where the run succeeded
         for name, value in row.items():
+            if name == "error":
+                continue
             if isinstance(value, float) and np.isnan(value):
                 assert np.isnan(stored[name]), name
             else:
                 assert stored[name] == value and type(stored[name]) is type(value), name  # floats bit-exact
 
 
-def test_a_sweep_is_a_table_pandas_reads(tmp_path):
-    pytest.importorskip("pandas", reason="pandas is the extra 'pandas', part of the test extra")
-    study = Study("PaperTwoDof", {"table1": 1.0, "adsmc.delta": [-2.0, 0.02]}, duration=0.2)
-    result = sweep(study, 3, seed=1, workers=1, progress=False, plot=False)
-    frame = result.to_dataframe()
-    assert list(frame.columns) == result.columns and len(frame) == len(result.rows) == 6
-    assert frame["sample"].tolist() == [row["sample"] for row in result.rows]
-    column = next(name for name in result.columns if name.startswith("rmse_"))
-    assert np.array_equal(frame[column].to_numpy(), result.column(column), equal_nan=True)  # NaN where a run failed
+def test_pandas_reads_the_csv_with_its_defaults_as_the_tables_dataframe(with_failures, tmp_path):
+    pandas = pytest.importorskip("pandas", reason="pandas is the extra 'pandas', part of the test extra")
+    result, out = with_failures
+    frame = pandas.read_csv(out)
+    pandas.testing.assert_frame_equal(frame, result.to_dataframe(), check_exact=True)
+    assert frame["sample"].dtype == np.int64 and frame["error"].isna().sum() == len(result.rows) - len(result.failures())
+    assert all(frame[name].dtype == np.float64 for name in result.columns[3:])
+    assert np.isinf(frame["settling_time_elbow"]).any() and frame["rmse_elbow"].isna().sum() == len(result.failures())
+    assert np.array_equal(frame["rmse_elbow"].to_numpy(), result.column("rmse_elbow"), equal_nan=True)
+    clean = sweep(SMALL, 2, seed=3, out=tmp_path / "c.csv", workers=1, progress=False, plot=False)
+    pandas.testing.assert_frame_equal(pandas.read_csv(tmp_path / "c.csv"), clean.to_dataframe(), check_exact=True)
+    assert pandas.read_csv(tmp_path / "c.csv")["error"].isna().all()  # no run failed: nothing in the column
 
 
 def test_resuming_another_study_is_refused(tmp_path):
     out = tmp_path / "s.csv"
     sweep(Study.default("PaperTwoDof", duration=0.2), 1, out=out, workers=1, progress=False, plot=False)
-    with pytest.raises(adsmc.StudyError, match="line 1: it holds another study or seed"):
+    with pytest.raises(adsmc.StudyError, match=r"s\.csv\.json: seed is 0 there and 1 in this sweep"):
         sweep(Study.default("PaperTwoDof", duration=0.2), 1, seed=1, out=out, workers=1, progress=False)
     resumed = sweep(Study.default("PaperTwoDof", duration=0.2), 1, seed=np.int64(0), out=out, workers=1, progress=False,
                     plot=False)
     assert resumed.csv() == out.read_text()  # a numpy seed is the same seed
-
-
-
-def test_a_table_whose_provenance_wrote_whole_numbers_as_ints_resumes(tmp_path):
-    """Earlier releases wrote ``"duration": 1`` for a study file's ``duration = 1``; it is the
-    same study as ``1.0``."""
-    out, study = tmp_path / "s.csv", Study.default("PaperTwoDof", duration=1)
-    written = sweep(study, 1, out=out, workers=1, progress=False, plot=False)
-    assert '"duration": 1.0' in out.read_text()
-    out.write_text(out.read_text().replace('"duration": 1.0', '"duration": 1'), encoding="utf-8")
-    assert sweep(study, 1, out=out, workers=1, progress=False, plot=False).csv() == written.csv()
 
 
 def test_table1_draws_stay_in_range_and_positive_definite():
@@ -212,7 +228,7 @@ def test_the_command_prints_the_summary_and_refuses_bad_values(tmp_path):
     result = run_cli(*command)
     assert result.returncode == 0, result.stderr
     assert "ADSMC below SMC on base_yaw: 100.0 % of 2 samples" in result.stdout
-    assert out.read_text().startswith("# adsmc sweep ")
+    assert out.read_text().startswith("sample,controller,error,") and json.loads(Path(f"{out}.json").read_text())["seed"] == 0
     for bad, message in ((["--samples", "0"], "argument --samples: expected an integer >= 1, got '0'"),
                          (["--controllers", "adsmc,pid"], "study controllers must be distinct names among adsmc, smc, ctc")):
         result = run_cli(*command, *bad)
@@ -234,7 +250,7 @@ def test_a_sweep_runs_the_robot_files_duration_and_knows_its_study_by_any_path(t
                      '"\n[scenario]\nduration = 0.05\n')
     out = tmp_path / "s.csv"
     assert run_cli("sweep", robot, "--samples", 1, "--out", out, "--workers", 1).returncode == 0
-    assert '"duration": 0.05' in out.read_text().splitlines()[0]
+    assert json.loads(Path(f"{out}.json").read_text())["study"]["duration"] == 0.05
     (tmp_path / "study.toml").write_text('robot = "r.toml"\nduration = 0.05\n[parameters]\nmass = 0.1\n')
     elsewhere = tmp_path / "sub"
     elsewhere.mkdir()
@@ -310,3 +326,37 @@ def test_progress_on_a_terminal_is_one_bar_rewritten_in_place(tmp_path):
             shown = report + shown[len(report):]  # what the terminal's line holds now
         assert shown.rstrip() == reports[-1].rstrip()  # nothing of a longer report left over
         assert re.match(rf"sweep: 100%\|.*\| {samples}/{samples} samples{said} \[", reports[-1]), reports[-1]
+
+
+class Counting(ThreadPoolExecutor):
+    """An executor that counts the samples it was given."""
+
+    submitted = 0
+
+    def submit(self, *args, **kwargs):
+        self.submitted += 1
+        return super().submit(*args, **kwargs)
+
+
+def test_a_base_scenario_that_cannot_run_fails_before_any_sample(tmp_path, monkeypatch):
+    """A MuJoCo plant on a machine without MuJoCo: every sample would fail; the sweep
+    fails at once, in one line, with no sample given to the executor and no file written
+    (it had run all 200 and written a table of failures)."""
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
+    study = Study("paper_2dof", {"mass": 0.1}, duration=0.5, plant="mujoco")
+    start = time.monotonic()
+    with Counting(2) as executor, pytest.raises(adsmc.MissingDependencyError) as caught:
+        sweep(study, 200, out=tmp_path / "s.csv", executor=executor)
+    assert str(caught.value) == "MuJoCoPlant needs MuJoCo: pip install 'adsmc[mujoco]'"
+    assert executor.submitted == 0 and list(tmp_path.iterdir()) == []
+    assert time.monotonic() - start < 10
+
+
+def test_the_base_scenario_is_built_as_a_sample_is_with_the_studys_constant_gains(tmp_path):
+    from adsmc.studies.sweeps.sampling import base_record
+
+    plant, gains = base_record(Study("paper_2dof", {"mass": 0.1, "adsmc.delta": 20, "smc.c": [2, 5]}, duration=0.1))
+    assert plant["engine"] == "pinocchio" and plant["substeps"] == 1
+    assert gains["adsmc"]["delta"] == [20.0, 20.0] and "c" not in gains["smc"] and gains["smc"]["kappa"] == [5.0, 5.0]
+    plant, _ = base_record(Study("paper_2dof", duration=0.1, plant="mujoco-euler"))
+    assert plant["engine"] == "mujoco" and plant["integrator"] == "Euler"

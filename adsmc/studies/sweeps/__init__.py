@@ -1,6 +1,7 @@
 """Monte Carlo and parameter studies: a base scenario plus distributions
 (:mod:`~adsmc.studies.sweeps.study`), one sample's runs (:mod:`~adsmc.studies.sweeps.sampling`),
-the table (:mod:`~adsmc.studies.sweeps.table`) and the running of it all on processes or
+the table (:mod:`~adsmc.studies.sweeps.table`) and its metadata
+(:mod:`~adsmc.studies.sweeps.metadata`), and the running of it all on processes or
 Dask (:mod:`~adsmc.studies.sweeps.run`)."""
 
 from .run import dask_executor, sweep, sweep_outputs

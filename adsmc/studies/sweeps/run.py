@@ -1,5 +1,7 @@
-"""Running a study: its samples on any ``concurrent.futures.Executor`` (local processes by
-default, or a Dask cluster), the table checkpointed as it grows and resumed from it."""
+"""Running a study: its base scenario built once, then its samples on any
+``concurrent.futures.Executor`` (local processes by default, or a Dask cluster), the
+table and its metadata checkpointed as it grows and resumed from it, the progress
+reported through tqdm."""
 
 from __future__ import annotations
 
@@ -19,12 +21,13 @@ from ...checks import NONNEGATIVE, flag, instance, integer, number, text
 from ...checks import path as check_path
 from ...errors import GainError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
-from ...io import check_file_name, check_outputs, exclusive, lock_path, write_atomic
+from ...io import check_file_name, check_outputs, exclusive, lock_path
 from ...resources import check_fits, cores
 from ...robots import source_files
-from .sampling import base_scenario, columns, run_sample, sample_parameters
+from .metadata import metadata_path, record
+from .sampling import base_record, base_scenario, columns, run_sample, sample_parameters
 from .study import Study
-from .table import SweepResult, parquet_available, read_finished, sorted_rows, write_parquet
+from .table import SweepResult, parquet_available, read_finished, sorted_rows, write_parquet, write_table
 
 __all__ = ["dask_executor", "sweep", "sweep_outputs"]
 
@@ -133,11 +136,12 @@ def _stop(pool: ProcessPoolExecutor) -> None:
 
 
 def sweep_outputs(out, plot: bool = True) -> dict:
-    """The files a sweep writes for its table ``out``, by label: the table, its lock,
-    its figure (with ``plot``) and, where pyarrow is installed, its Parquet twin."""
+    """The files a sweep writes for its table ``out``, by label: the table, its metadata
+    (``<out>.json``), its lock, its figure (with ``plot``) and, where pyarrow is
+    installed, its Parquet twin."""
     check_path("out", out)
     out = check_file_name(out)  # a file name, before names are derived from it
-    outputs = {"--out": out, "its lock": lock_path(out)}
+    outputs = {"--out": out, "its metadata": metadata_path(out), "its lock": lock_path(out)}
     if plot:
         outputs["its figure"] = out.with_suffix(".png")
     if parquet_available():
@@ -157,13 +161,17 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     seed : int
         Sample i draws from ``numpy.random.default_rng([seed, i])``, >= 0.
     out : path, optional
-        The CSV table. Written atomically every ``checkpoint`` seconds, at the end and
-        when interrupted; a rerun with the same study, seed and ``out`` checks the whole
-        table and skips the samples it holds. One process at a time writes it (a lock
-        beside it). Also writes ``<out>.png`` (the RMSE distribution per controller and
-        joint, with ``plot``) and, where pyarrow is installed (extra ``parquet``),
-        ``<out>.parquet``: the rows, the study and seed in its ``adsmc sweep`` metadata.
-        None of them may be the robot's files or one another (``--out s.png``).
+        The CSV table (:mod:`~adsmc.studies.sweeps.table`: what ``pandas.read_csv``
+        reads with its defaults) and beside it ``<out>.json``, its metadata (the study,
+        seed, versions, plant, gains and the CSV's SHA-256:
+        :mod:`~adsmc.studies.sweeps.metadata`). Written atomically every ``checkpoint``
+        seconds, at the end and when interrupted; a rerun with the same study, seed and
+        ``out`` checks both files whole and skips the samples the table holds. One
+        process at a time writes them (a lock beside them). Also writes ``<out>.png``
+        (the RMSE distribution per controller and joint, with ``plot``) and, where
+        pyarrow is installed (extra ``parquet``), ``<out>.parquet``: the rows, the
+        metadata in its schema metadata ``adsmc``. None of them may be the robot's files
+        or one another (``--out s.png``).
     executor : concurrent.futures.Executor, optional
         E.g. a Dask client's ``get_executor()`` (see :func:`dask_executor`); default:
         ``workers`` local processes, at most the cores this process may use (default:
@@ -184,10 +192,15 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     ResourceError
         The table of ``samples`` samples would not fit in memory.
     StudyError
-        ``out`` holds another study or seed, or a table that is not whole (the message
-        names the first bad line; the file is left as it was); a gain range refused
-        whole; every run failed (the table is written first); or workers (not samples)
-        failed, and rerunning with the same ``out`` runs the rest.
+        The base scenario cannot run (checked once, before any sample); ``out`` holds a
+        table of another study, seed, plant, gains or versions, a table that is not
+        whole, one without its metadata or not the one its metadata names, or a table of
+        an earlier release (the message names the file, the first bad line or what
+        differs; the files are left as they were); a gain range refused whole; every run
+        failed (the table is written first); or workers (not samples) failed, and
+        rerunning with the same ``out`` runs the rest.
+    MissingDependencyError
+        The study's plant needs MuJoCo, which is not installed.
     OutputError
         An output cannot be written, would overwrite an input or another output, or
         another process is writing ``out``.
@@ -204,17 +217,20 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     _check_gain_ranges(study)
     check_fits(float(samples) * len(study.controllers) * len(layout.names) * _BYTES_PER_VALUE,
                f"the table of {samples} samples", "run fewer samples")
+    if out is not None:
+        outputs = sweep_outputs(out, plot)
+        out = outputs["--out"]
+        check_outputs(outputs, _inputs(study))
+    metadata = record(study, seed, layout.names, *base_record(study))  # the base built once, before any sample
     if out is None:
-        return _run(study, samples, seed, layout, {}, None, executor, workers, progress, checkpoint)
-    outputs = sweep_outputs(out, plot)
-    out = outputs["--out"]
-    check_outputs(outputs, _inputs(study))
+        return _run(study, samples, seed, layout, metadata, {}, None, None, executor, workers, progress, checkpoint)
     with exclusive(out) as table_file:
-        by_sample = {}
+        by_sample, before = {}, None
         if table_file.exists():  # all of them: rewriting the file loses none
-            by_sample = read_finished(table_file, study, seed, samples, layout.names,
-                                      lambda index: sample_parameters(study, seed, index))
-        result = _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint)
+            by_sample, before = read_finished(table_file, outputs["its metadata"], study, samples, metadata,
+                                              lambda index: sample_parameters(study, seed, index))
+        result = _run(study, samples, seed, layout, metadata, by_sample, out, before, executor, workers, progress,
+                      checkpoint)
         if plot:
             from ...plots import save_figure
 
@@ -249,11 +265,12 @@ def _inputs(study: Study) -> list:
     return source_files(base_scenario(study).robot)
 
 
-def _run(study, samples, seed, layout, by_sample, out, executor, workers, progress, checkpoint) -> SweepResult:
+def _run(study, samples, seed, layout, metadata, by_sample, out, before, executor, workers, progress,
+         checkpoint) -> SweepResult:
     pending = [i for i in range(samples) if i not in by_sample]
 
     def table() -> SweepResult:
-        return SweepResult(study, seed, layout.names, sorted_rows(by_sample, study), layout.joints)
+        return SweepResult(study, seed, layout.names, sorted_rows(by_sample, study), layout.joints, metadata)
 
     pool = _pool(workers or cores()) if executor is None and pending else None
     lost, report = [], _Progress(samples, samples - len(pending), progress)
@@ -269,7 +286,7 @@ def _run(study, samples, seed, layout, by_sample, out, executor, workers, progre
                     lost.append((futures[future], error))
                 report.step()
                 if out is not None and time.monotonic() - written > checkpoint:
-                    write_atomic(out, table().csv())
+                    before = write_table(out, table(), before)
                     written = time.monotonic()
         except BaseException:
             if pool is not None:
@@ -278,7 +295,7 @@ def _run(study, samples, seed, layout, by_sample, out, executor, workers, progre
         finally:
             report.close()
             if out is not None:
-                write_atomic(out, table().csv())
+                write_table(out, table(), before, last=True)
             if pool is not None:
                 pool.shutdown(wait=True, cancel_futures=True)
     result = table()

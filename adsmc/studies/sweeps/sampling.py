@@ -12,17 +12,20 @@ from functools import lru_cache
 
 import numpy as np
 
-from ...errors import StudyError
+from ...controllers import gains_of
+from ...errors import MissingDependencyError, StudyError
 from ...paper import MODELS as PAPER_MODELS
 from ...paper import PaperTwoDof, paper_disturbance, paper_model, paper_scenario, table1
 from ...robots import load_robot
+from ...sim.plants import Plant, RigidBodyPlant
 from ...sim.scenario import Scenario
 from ...sim.sensors import Sensor
 from ..robot_scenario import robot_scenario
 from .study import Study
 from .table import Columns
 
-__all__ = ["REDRAWS", "base_scenario", "columns", "draw", "run_sample", "sample_parameters", "sample_scenario"]
+__all__ = ["REDRAWS", "base_record", "base_scenario", "columns", "constant_gains", "draw", "run_sample",
+           "sample_parameters", "sample_scenario"]
 
 #: draws of Table 1's parameters before a sample is given up as not positive definite
 REDRAWS = 1000
@@ -134,3 +137,53 @@ def run_sample(study: Study, seed: int, index: int) -> list:
         except Exception as error:  # one failing run is recorded in its row
             rows.append(table.row(index, name, values, None, f"{type(error).__name__}: {error}"))
     return rows
+
+
+def constant_gains(study: Study, controller: str) -> dict:
+    """The gains of ``controller`` the study fixes (a range [x, x]), by name."""
+    return {name.partition(".")[2]: spec[0] for name, spec in study.parameters.items()
+            if name.partition(".")[0] == controller and spec[0] == spec[1]}
+
+
+def _centre(study: Study) -> dict:
+    """A sample's parameters at the centre of every distribution, by column name."""
+    values = {}
+    for name, spec in study.parameters.items():
+        if name == "table1":
+            values.update({f"a{i + 1}": float(x) for i, x in enumerate(table1()[0])})
+        elif name not in ("mass", "inertia") and "." not in name:  # a factor 1 is what a missing value is
+            values[name] = (spec[0] + spec[1]) / 2
+    return values
+
+
+def base_record(study: Study) -> tuple[dict, dict]:
+    """The base scenario built once as a sample is, at the centre of the distributions,
+    with each controller and the study's constant gains, before any sample runs: a base
+    that cannot run fails here, not in every sample. Returns what the table's metadata
+    records of it: the plant's :meth:`~adsmc.sim.plants.Plant.describe` and each
+    controller's gains (:func:`adsmc.controllers.gains_of`; a gain the study samples is a
+    column of the table instead).
+
+    Raises
+    ------
+    StudyError
+        The base scenario or a controller cannot be built (the message says why).
+    MissingDependencyError
+        Its plant needs what is not installed (MuJoCo).
+    """
+    base = base_scenario(study)
+    try:
+        scenario = sample_scenario(study, base, _centre(study), 0)
+        plant = scenario.plant
+        plant = plant if isinstance(plant, Plant) else RigidBodyPlant(plant or scenario.robot, scenario.substeps)
+        gains = {}
+        for name in study.controllers:
+            sampled = {key.partition(".")[2] for key in study.parameters if key.partition(".")[0] == name}
+            kept = gains_of(scenario.controller(name, **constant_gains(study, name)))
+            gains[name] = {key: value for key, value in kept.items() if key not in sampled - set(constant_gains(study, name))}
+        return plant.describe(), gains
+    except MissingDependencyError:
+        raise
+    except Exception as error:  # whatever the base raises, every sample would
+        raise StudyError(f"the study's base scenario ({study.robot}, plant {study.plant}) cannot run, so no sample can: "
+                         f"{type(error).__name__}: {' '.join(str(error).split())}") from None

@@ -1,5 +1,13 @@
-"""A study's table: its columns, one row per (sample, controller), written as CSV (and
-Parquet where pyarrow is installed), read back to resume, and summarised."""
+"""A study's table: its columns, one row per (sample, controller), written as a CSV file
+with its metadata beside it (:mod:`~adsmc.studies.sweeps.metadata`) and as Parquet where
+pyarrow is installed, read back to resume, and summarised.
+
+The CSV is plain, what ``pandas.read_csv`` reads with its defaults: a header line, then
+one line per row; ``sample`` an integer, ``controller`` a name, ``error`` empty (NaN to
+pandas) or why the run failed, every other column a float written exactly (its shortest
+repr): ``nan`` where a run failed or a metric does not apply (no observer, a joint that
+does not move), ``inf`` for a settling time never reached.
+"""
 
 from __future__ import annotations
 
@@ -16,14 +24,14 @@ import numpy as np
 from ...errors import StudyError
 from ...io import read_input, write_atomic
 from ...optional import require
+from .metadata import FORMAT, LEFT, fingerprint, metadata_path, metadata_text, read_metadata
 from .study import Study
 
-__all__ = ["HEADER", "METRICS", "Columns", "SweepResult", "parquet_available", "provenance", "read_finished", "sorted_rows",
-           "summary_table", "write_parquet"]
+__all__ = ["METRICS", "Columns", "SweepResult", "parquet_available", "read_finished", "sorted_rows", "summary_table",
+           "write_parquet", "write_table"]
 
 METRICS = ("rmse", "mse", "max_error", "settling_time", "rms_torque", "chattering", "observer_error_rms")
-#: the first line of the CSV starts so, followed by :func:`provenance`
-HEADER = "# adsmc sweep "
+_EARLIER = b"# adsmc sweep "  # the first line of an earlier release's table: its study and seed
 
 
 class Columns:
@@ -54,41 +62,33 @@ class Columns:
         return row
 
 
-def provenance(study: Study, seed: int) -> str:
-    """The study and seed that make a table, as JSON."""
-    return json.dumps({"study": study.describe(), "seed": seed}, sort_keys=True)
-
-
 @dataclass
 class SweepResult:
     """The table of a study: one row (a dict) per (sample, controller), sorted;
     ``columns`` their names, ``joint_names`` the robot's joints (by default read off the
-    ``rmse_<joint>`` columns)."""
+    ``rmse_<joint>`` columns), ``metadata`` what made it (:func:`record`; by default the
+    study and the seed alone)."""
 
     study: Study
     seed: int
     columns: list
     rows: list
     joint_names: tuple = ()
+    metadata: dict | None = None
 
     def __post_init__(self):
         if not self.joint_names:
             self.joint_names = tuple(name[len("rmse_"):] for name in self.columns if name.startswith("rmse_"))
+        if self.metadata is None:
+            self.metadata = {"format": FORMAT, "study": self.study.describe(), "seed": int(self.seed)}
 
     def column(self, name: str, controller: str | None = None) -> np.ndarray:
         """The values of column ``name`` (float), for one controller or all rows."""
         return np.array([row[name] for row in self.rows if controller in (None, row["controller"])], dtype=float)
 
-    def provenance(self) -> str:
-        """The study and seed that made the table, as JSON (the CSV's ``#`` line, the
-        Parquet file's ``adsmc sweep`` metadata)."""
-        return provenance(self.study, self.seed)
-
     def csv(self) -> str:
-        """The table as CSV: a ``#`` line with the study and seed, a header, the rows
-        (floats written exactly)."""
+        """The table as CSV (module doc): a header, the rows, floats written exactly."""
         out = io.StringIO()
-        out.write(HEADER + self.provenance() + "\n")
         writer = csv.writer(out, lineterminator="\n")
         writer.writerow(self.columns)
         for row in self.rows:
@@ -96,8 +96,8 @@ class SweepResult:
         return out.getvalue()
 
     def to_dataframe(self):
-        """The table as a pandas DataFrame (the extra ``pandas``), its columns in order,
-        one row per (sample, controller).
+        """The table as a pandas DataFrame (the extra ``pandas``): what ``pandas.read_csv``
+        reads from its CSV with its defaults, ``error`` NaN where the run succeeded.
 
         Returns
         -------
@@ -109,7 +109,8 @@ class SweepResult:
             pandas is not installed.
         """
         pandas = require("pandas", "pandas", "SweepResult.to_dataframe")
-        return pandas.DataFrame(self.rows, columns=self.columns)
+        rows = [{**row, "error": row["error"] or math.nan} for row in self.rows]
+        return pandas.DataFrame(rows, columns=self.columns)
 
     def failures(self) -> list:
         """The rows of runs that failed."""
@@ -125,6 +126,22 @@ class SweepResult:
         from ...plots import plot_sweep
 
         return plot_sweep(self)
+
+
+def write_table(out: Path, result: SweepResult, before: dict | None, last: bool = False) -> dict:
+    """Write ``result``'s CSV to ``out`` and its metadata beside it, in the order that
+    keeps them matched (:mod:`~adsmc.studies.sweeps.metadata`): if the table changes, the
+    metadata naming it and ``before`` (the :func:`fingerprint` of the table ``out`` holds
+    now), then the table; then, with ``last`` or if nothing changed, the metadata naming
+    the table alone. Return the table's fingerprint."""
+    data = result.csv().encode("utf-8")
+    now, metadata = fingerprint(data), metadata_path(out)
+    if now != before:
+        write_atomic(metadata, metadata_text(result.metadata, now, before))
+        write_atomic(out, data)
+    if last or now == before:
+        write_atomic(metadata, metadata_text(result.metadata, now, None))
+    return now
 
 
 class _BadLine(Exception):
@@ -145,27 +162,6 @@ def _number(text: str) -> float:
     return value
 
 
-def _unique_keys(pairs) -> dict:
-    keys = [key for key, _ in pairs]
-    if len(set(keys)) != len(keys):
-        raise ValueError("a key twice")
-    return dict(pairs)
-
-
-def _as_data(value):
-    """``value`` (parsed JSON) compared as data: a number is a number whether written 2
-    or 2.0, and a bool is not a number."""
-    if isinstance(value, bool):
-        return ("bool", value)
-    if isinstance(value, (int, float)):
-        return ("number", float(value))
-    if isinstance(value, list):
-        return [_as_data(x) for x in value]
-    if isinstance(value, dict):
-        return {key: _as_data(x) for key, x in value.items()}
-    return value
-
-
 def _text(data: bytes) -> str:
     """The table's bytes as text: UTF-8, without NUL bytes."""
     try:
@@ -179,23 +175,16 @@ def _text(data: bytes) -> str:
     return text
 
 
-def _rows(text: str, study: Study, seed: int, samples: int, names: list, expected_parameters) -> dict:
-    first, _, body = text.partition("\n")
-    try:  # compared as data: a table written with duration = 2 is the study of duration 2.0
-        same = first.startswith(HEADER) and _as_data(json.loads(first[len(HEADER):], object_pairs_hook=_unique_keys)) == (
-            _as_data(json.loads(provenance(study, seed))))
-    except ValueError:
-        same = False
-    if not same:
-        raise _BadLine(1, "it holds another study or seed (or is no adsmc sweep table)")
-    reader = csv.reader(io.StringIO(body, newline=""), strict=True)
+def _rows(text: str, study: Study, samples: int, names: list, expected_parameters) -> dict:
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
     by_sample, lines = {}, {}
     try:
         header = next(reader, None)
         if header != names:
-            raise _BadLine(2, f"expected the columns {', '.join(names)}; got {', '.join(header or ['none'])}")
+            got = ", ".join(name if name.isprintable() else repr(name) for name in header or ["none"])
+            raise _BadLine(1, f"expected the columns {', '.join(names)}; got {got}")
         for fields in reader:
-            number = 1 + reader.line_num
+            number = reader.line_num
             if len(fields) != len(names):
                 raise _BadLine(number, f"expected {len(names)} fields, got {len(fields)}")
             row = dict(zip(names, fields))
@@ -220,7 +209,7 @@ def _rows(text: str, study: Study, seed: int, samples: int, names: list, expecte
             by_sample.setdefault(index, []).append(row)
             lines.setdefault(index, number)
     except csv.Error as error:
-        raise _BadLine(1 + reader.line_num, f"not CSV: {error}") from None
+        raise _BadLine(reader.line_num, f"not CSV: {error}") from None
     for index, rows in by_sample.items():
         if len(rows) != len(study.controllers):
             raise _BadLine(lines[index], f"sample {index} has rows for {', '.join(r['controller'] for r in rows)} "
@@ -236,36 +225,49 @@ def sorted_rows(by_sample: dict, study: Study) -> list:
 def _written_so(text: str, written: str) -> None:
     """Refuse a table that holds the right rows but is not written as a sweep writes it
     (line ends, quoting, spacing, order, the last line break): only the sweep's own
-    tables are resumed. (Line 1 is compared as data: earlier releases wrote 1 for 1.0.)"""
-    ours, theirs = written.split("\n")[1:], text.split("\n")[1:]
-    if ours == theirs:
+    tables are resumed."""
+    if text == written:
         return
-    line = next((n for n, (a, b) in enumerate(zip(ours, theirs), 2) if a != b), 1 + min(len(ours), len(theirs)))
+    ours, theirs = written.split("\n"), text.split("\n")
+    line = next((n for n, (a, b) in enumerate(zip(ours, theirs), 1) if a != b), min(len(ours), len(theirs)))
     raise _BadLine(line, "not written as a sweep writes its tables (line ends, quoting, spacing or order)")
 
 
-def read_finished(path: Path, study: Study, seed: int, samples: int, names: list, expected_parameters) -> dict:
-    """The rows of the samples a previous run of the same study finished, by sample,
-    after checking the whole table: the ``#`` line (the same study and seed), the
-    columns ``names``, on every line the field count, a sample in [0, ``samples``), one
-    of the study's controllers, numbers where numbers go, the parameters the seed draws
-    for the sample (``expected_parameters(index)``, a dict), no (sample, controller)
-    twice and every sample complete. The file is only read.
+def read_finished(path: Path, metadata: Path, study: Study, samples: int, expected: dict, expected_parameters):
+    """The rows of the samples a previous run of the same study finished, by sample, and
+    the :func:`fingerprint` of the table, after checking it all. The metadata: the JSON
+    a sweep writes, of the record ``expected`` (:func:`record`: the same study, seed,
+    plant, gains, versions, columns). The table: the columns, on every line the field
+    count, a sample in [0, ``samples``), one of the study's controllers, numbers where
+    numbers go, the parameters the seed draws for the sample (``expected_parameters(index)``,
+    a dict), no (sample, controller) twice, every sample complete, written as a sweep
+    writes it, and the very table the metadata names. The files are only read.
 
     Raises
     ------
     StudyError
-        One line naming the file, the first bad line and what is wrong with it.
+        One line naming the file, the first bad line or what differs, and what is wrong.
     """
     data = read_input(path, "the table", StudyError)
+    if data.startswith(_EARLIER):
+        raise StudyError(f"{path}: a table of an earlier adsmc release (its study on a first line '# adsmc sweep ...'), "
+                         f"which this release does not resume: it keeps the study in {metadata.name} beside the table; "
+                         "the file is left as it is (choose another output, or remove it to start again)")
+    recorded = read_metadata(metadata, path, expected)
     try:
         text = _text(data)
-        by_sample = _rows(text, study, seed, samples, names, expected_parameters)
-        _written_so(text, SweepResult(study, seed, names, sorted_rows(by_sample, study)).csv())
+        by_sample = _rows(text, study, samples, expected["columns"], expected_parameters)
+        _written_so(text, SweepResult(study, expected["seed"], expected["columns"], sorted_rows(by_sample, study)).csv())
     except _BadLine as bad:
-        raise StudyError(f"{path}, line {bad.number}: {bad.reason}; the file is left as it is "
-                         "(choose another output, or remove it to start again)") from None
-    return by_sample
+        raise StudyError(f"{path}, line {bad.number}: {bad.reason}; {LEFT}") from None
+    found = fingerprint(data)
+    if found not in (recorded["csv"], recorded["csv_before"]):
+        named = recorded["csv"]
+        raise StudyError(f"{path}: not the table {metadata.name} names ({named['rows']} rows, {named['bytes']} bytes, "
+                         f"SHA-256 {named['sha256'][:12]}...; this file: {found['rows']} rows, {found['bytes']} bytes, "
+                         f"SHA-256 {found['sha256'][:12]}...): edited, truncated or replaced after the sweep wrote it; "
+                         f"{LEFT}")
+    return by_sample, found
 
 
 def parquet_available() -> bool:
@@ -274,14 +276,18 @@ def parquet_available() -> bool:
 
 
 def write_parquet(result: SweepResult, path: Path) -> bool:
-    """Write the table as Parquet (the study and seed in its ``adsmc sweep`` schema
-    metadata) if pyarrow is installed; return whether it was written."""
+    """Write the table as Parquet if pyarrow is installed (sample int64, controller and
+    error strings, the error null where the run succeeded, the rest float64; the
+    metadata as JSON in its schema metadata ``adsmc``); return whether it was written."""
     if not parquet_available():
         return False
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.Table.from_pylist(result.rows).replace_schema_metadata({"adsmc sweep": result.provenance()})
+    types = {"sample": pa.int64(), "controller": pa.string(), "error": pa.string()}
+    schema = pa.schema([(name, types.get(name, pa.float64())) for name in result.columns],
+                       metadata={"adsmc": json.dumps(result.metadata, sort_keys=True)})
+    table = pa.Table.from_pylist([{**row, "error": row["error"] or None} for row in result.rows], schema=schema)
     buffer = pa.BufferOutputStream()
     pq.write_table(table, buffer)
     write_atomic(path, buffer.getvalue().to_pybytes())
