@@ -9,7 +9,9 @@ screenshots). It opens paused at t = 0 with meshcat's animation controls (play, 
 reset, a time scrubber, the speed) under "Animations" in the control panel; a link to
 ``file.html#t=2.5`` opens paused at 2.5 s. Paused, the same file renders the same image
 every time. When the last command has run and two frames have been drawn,
-``window.adsmcReady`` is true.
+``window.adsmcReady`` is true. The page also runs the live page's overlay
+(:data:`adsmc.viz.server.OVERLAY_JS`: the legend, and the camera kept whole in a narrow
+page).
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ import umsgpack
 from ..checks import text
 from ..io import check_outputs, write_atomic
 from ..robots import source_files
-from .scene import Recorder, RobotScene, check_flags, frames_of, mesh_files
+from .scene import GHOST_COLOR, GHOST_OPACITY, Recorder, RobotScene, check_flags, frames_of, mesh_files
+from .server import OVERLAY_JS
 
 __all__ = ["export_html", "page"]
 
@@ -79,22 +82,28 @@ def page(commands: list[dict], title: str) -> str:
         "</head>\n<body>\n<div id=\"meshcat-pane\"></div>\n"
         f"<script>\n{VIEWER_JS.read_text(encoding='utf-8')}\n</script>\n"
         f"<script id=\"adsmc-commands\" type=\"application/json\">{json.dumps(encoded)}</script>\n"
-        f"<script>{_PLAYER}</script>\n</body>\n</html>\n"
+        f"<script>{_PLAYER}</script>\n<script>{OVERLAY_JS}</script>\n</body>\n</html>\n"
     )
 
 
 def export_html(robot, result, path, fps: float = 30.0, ghost: bool = True, end_effector_path: bool = True,
-                frame: str | None = None, autoplay: bool = False, loop: bool = True, title: str | None = None) -> Path:
+                frame: str | None = None, autoplay: bool = False, loop: bool = True, title: str | None = None,
+                ghost_color=GHOST_COLOR, ghost_opacity: float = GHOST_OPACITY) -> Path:
     """Write the run ``result`` of ``robot`` as one offline HTML file at ``path``
     (atomically) and return its path.
 
     fps : display frames per second; the run is decimated to it (the file stays small).
     ghost : draw the reference as a translucent robot.
+    ghost_color, ghost_opacity : its colour (RGB, each in [0, 1]) and opacity (in (0, 1]).
     end_effector_path : draw the paths of ``frame`` (default: the model's last frame) on
         the run (red) and on the reference (blue).
     autoplay : start playing on load (then two renders may differ); default paused at t = 0.
     loop : repeat the animation.
     title : the page's title (default "<controller> on <robot>").
+
+    The camera is fitted to the robot, the ghost and the paths over the whole run
+    (:func:`adsmc.viz.scene.framing`); a legend in the page's corner names what is drawn,
+    in its colours, with the controller and the time.
 
     Returns
     -------
@@ -114,7 +123,8 @@ def export_html(robot, result, path, fps: float = 30.0, ghost: bool = True, end_
     frames = frames_of(robot, result, fps)
     check_outputs({"the page": path}, source_files(robot) + mesh_files(robot))
     recorder = Recorder()
-    scene = RobotScene(meshcat.Visualizer(window=recorder), robot, ghost=ghost, frame=frame)
+    scene = RobotScene(meshcat.Visualizer(window=recorder), robot, ghost=ghost, frame=frame, ghost_color=ghost_color,
+                       ghost_opacity=ghost_opacity)
     scene.stage(frames, path=end_effector_path)
     scene.viewer.set_animation(scene.animation(frames), play=autoplay, repetitions=math.inf if loop else 1)
     return write_atomic(path, page(recorder.commands, title))

@@ -26,7 +26,7 @@ import zmq
 from ..checks import POSITIVE, number
 from ..errors import AdsmcError
 from ..interrupts import StopRequest, signals_as_stop, sigterm_as_exit
-from .scene import RobotScene, check_flags, frames_of
+from .scene import GHOST_COLOR, GHOST_OPACITY, RobotScene, check_flags, check_ghost, frames_of
 
 __all__ = ["Viewer", "ViewerError", "show"]
 
@@ -133,20 +133,23 @@ def play(scene: RobotScene, frames, speed: float = 1.0, loop: bool = False, stop
             if stop:
                 return
             scene.pose(q, q_d)
+            scene.show_time(t)
         if not loop:
             return
 
 
 def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = True, end_effector_path: bool = True,
-         frame: str | None = None, fps: float = 30.0, open_browser: bool = False, wait: bool = True) -> None:
+         frame: str | None = None, fps: float = 30.0, open_browser: bool = False, wait: bool = True,
+         ghost_color=GHOST_COLOR, ghost_opacity: float = GHOST_OPACITY) -> None:
     """Play the run ``result`` of ``robot`` live in the browser.
 
     Starts a meshcat server on 127.0.0.1, prints its URL (``open_browser`` also opens
-    it), sends the robot's visual geometry (white background, a camera framing the
-    motion; the reference as a translucent ghost and the end-effector paths unless
-    turned off), waits for a browser to connect (``wait``), then replays the motion at
-    ``speed`` times real time, ``fps`` frames per second, once or (``loop``) until
-    Ctrl-C. The server stops on return, Ctrl-C and SIGTERM; Ctrl-C then returns
+    it), sends the robot's visual geometry (white background, a camera fitted to the
+    motion, a legend in the page's corner; the reference as a translucent ghost of
+    ``ghost_color`` (RGB in [0, 1]) and ``ghost_opacity`` (in (0, 1]) and the end-effector
+    paths unless turned off), waits for a browser to connect (``wait``), then replays the
+    motion at ``speed`` times real time, ``fps`` frames per second, once or (``loop``)
+    until Ctrl-C. The server stops on return, Ctrl-C and SIGTERM; Ctrl-C then returns
     normally, SIGTERM raises ``SystemExit(128 + SIGTERM)``.
 
     Raises
@@ -158,9 +161,11 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     """
     speed = number("speed", speed, POSITIVE)
     check_flags(loop=loop, ghost=ghost, end_effector_path=end_effector_path, open_browser=open_browser, wait=wait)
+    check_ghost(ghost_color, ghost_opacity)  # before the server starts
     frames = frames_of(robot, result, fps)
     with sigterm_as_exit(), Viewer() as viewer:
-        scene = RobotScene(viewer.visualizer, robot, ghost=ghost, frame=frame)
+        scene = RobotScene(viewer.visualizer, robot, ghost=ghost, frame=frame, ghost_color=ghost_color,
+                           ghost_opacity=ghost_opacity)
         scene.stage(frames, path=end_effector_path)
         with signals_as_stop(signal.SIGINT, signal.SIGTERM) as stop:  # from the printed URL on
             print(f"adsmc viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
