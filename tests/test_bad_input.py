@@ -772,7 +772,7 @@ def test_a_sweep_whose_runs_all_fail_says_so_in_one_line_and_keeps_its_table(tmp
     assert errors == [result.stderr.splitlines()[-1]] and errors[0].startswith(
         "adsmc: error: every run failed (4 of 4; the first: GainError: delta must be a number > 0")
     assert errors[0].endswith(f"; the table is in {out}")
-    rows = out.read_text().splitlines()[2:]
+    rows = out.read_text().splitlines()[1:]
     assert len(rows) == 4 and all(',"GainError: ' in row for row in rows)
     assert not (tmp_path / "f.png").exists()  # nothing to plot: the plot is not attempted
 

@@ -163,8 +163,9 @@ def test_a_sweep_takes_gains_as_constants_of_its_study(tmp_path):
     result = run_cli("sweep", "paper_2dof", "--samples", 1, "--duration", 0.1, "--gain", "adsmc.delta=20", "--out", out,
                      "--workers", 1)
     assert result.returncode == 0, result.stderr
-    first = json.loads(out.read_text().splitlines()[0].removeprefix("# adsmc sweep "))
-    assert first["study"]["parameters"]["adsmc.delta"] == [20.0, 20.0]
+    metadata = json.loads(Path(f"{out}.json").read_text())  # the table's metadata, beside it
+    assert metadata["study"]["parameters"]["adsmc.delta"] == [20.0, 20.0]
+    assert metadata["gains"]["adsmc"]["delta"] == [20.0, 20.0]  # the gain the runs had
     study = tmp_path / "study.toml"
     study.write_text('robot = "paper_2dof"\nduration = 0.1\n[parameters]\n"adsmc.delta" = 20\n')
     assert adsmc.Study.from_file(study).parameters == {"adsmc.delta": [20.0, 20.0]}  # a number is a constant

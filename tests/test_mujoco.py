@@ -254,15 +254,17 @@ def test_a_sweep_on_mujoco_records_its_plant_and_resumes_only_as_such(tmp_path):
     result = run_cli("sweep", "paper_2dof", "--plant", "mujoco", "--samples", 2, "--duration", 0.2, "--out", out, "--workers", 1)
     assert result.returncode == 0, result.stderr
     assert "seed 0, plant stepped by mujoco" in result.stdout
-    assert '"plant": "mujoco"' in out.read_text().splitlines()[0]
+    metadata = json.loads(Path(f"{out}.json").read_text())
+    assert metadata["study"]["plant"] == "mujoco" and metadata["plant"]["engine"] == "mujoco" and "mujoco" in metadata["versions"]
     before = out.read_bytes()
     again = run_cli("sweep", "paper_2dof", "--samples", 3, "--duration", 0.2, "--out", out, "--workers", 1)
-    assert again.returncode == 2 and "it holds another study or seed" in again.stderr and out.read_bytes() == before
+    assert again.returncode == 2 and 'study.plant is "mujoco" there and "pinocchio" in this sweep' in again.stderr
+    assert out.read_bytes() == before
     on_pinocchio = run_cli("sweep", "paper_2dof", "--samples", 2, "--duration", 0.2, "--out", tmp_path / "p.csv", "--workers", 1)
     assert on_pinocchio.returncode == 0
-    rows = [line.split(",") for line in out.read_text().splitlines()[2:]]
-    reference = [line.split(",") for line in (tmp_path / "p.csv").read_text().splitlines()[2:]]
-    header = out.read_text().splitlines()[1].split(",")
+    rows = [line.split(",") for line in out.read_text().splitlines()[1:]]
+    reference = [line.split(",") for line in (tmp_path / "p.csv").read_text().splitlines()[1:]]
+    header = out.read_text().splitlines()[0].split(",")
     assert len(rows) == len(reference) == 4  # 2 samples x 2 controllers
     column = header.index(next(name for name in header if name.startswith("rmse")))
     for a, b in zip(rows, reference):

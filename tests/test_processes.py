@@ -8,6 +8,7 @@ for good; SIGTERM did not end a sweep whose workers were busy or starting; huge 
 and sample counts failed deep inside numpy; --dask to a silent server hung for minutes.)
 """
 
+import json
 import signal
 import socket
 import subprocess
@@ -135,9 +136,9 @@ def test_sigterm_ends_a_sweep_without_waiting_for_its_samples(tmp_path):
     print(f"SIGTERM to exit: {took:.2f} s")
     assert took < 30  # a sample takes minutes: the sweep did not wait for one
     lines = (tmp_path / "s.csv").read_text().splitlines()
-    assert lines[0].startswith("# adsmc sweep ") and lines[1].startswith("sample,controller,error,")
-    assert len(lines) == 2  # no sample finished; the table is whole and empty
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv"]
+    assert len(lines) == 1 and lines[0].startswith("sample,controller,error,")  # no sample finished: whole and empty
+    assert json.loads((tmp_path / "s.csv.json").read_text())["csv"]["rows"] == 0  # its metadata names that table
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.csv.json"]
 
 
 @pytest.mark.slow
