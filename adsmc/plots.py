@@ -185,10 +185,11 @@ def _gains_caption(runs) -> str:
 
 def plot_sweep(result):
     """The RMSE distribution of a study (:func:`adsmc.sweep`): one panel per joint, a box
-    per controller (log scale; whiskers 5-95 %), failed runs left out. Returns the Figure."""
+    per controller (log scale; whiskers 5-95 %; in the joint's unit), failed runs left
+    out. Returns the Figure."""
     joints = result.joint_names
     figure, axes = plt.subplots(1, len(joints), figsize=(max(3.0 * len(joints), 4.0), 3.2), squeeze=False)
-    for axis, joint in zip(axes[0], joints):
+    for axis, joint, unit in zip(axes[0], joints, result.joint_units):
         data = [result.column(f"rmse_{joint}", c) for c in result.study.controllers]
         data = [values[np.isfinite(values)] for values in data]
         axis.boxplot(data, whis=(5, 95), showfliers=False)
@@ -197,7 +198,7 @@ def plot_sweep(result):
         axis.set_title(joint, fontsize=9)
         axis.grid(alpha=0.3, which="both")
         axis.tick_params(labelsize=7)
-    axes[0, 0].set_ylabel("RMSE [rad]", fontsize=9)
+        axis.set_ylabel(f"RMSE [{unit}]", fontsize=9)
     samples = len({row["sample"] for row in result.rows})
     figure.suptitle(f"{result.study.robot}: {samples} samples of {', '.join(result.study.parameters) or 'the base scenario'}",
                     fontsize=10)

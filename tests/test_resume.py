@@ -191,7 +191,7 @@ METADATA = {
     "not UTF-8": (lambda m: b"\xff" + m, "not UTF-8 text"),
     "empty": (lambda m: b"", "not the JSON a sweep writes (Expecting value: line 1 column 1"),
     "a list": (lambda m: b"[1, 2]", "expected an object of the keys columns, csv, csv_before, format, gains, plant, "
-                                    "seed, study, versions; got a JSON list"),
+                                    "seed, study, units, versions; got a JSON list"),
     "an extra key": (lambda m: metadata_edit(m, lambda d: d.update(note="mine")), "got columns, csv, csv_before, "
                      "format, gains, note, plant"),
     "a key missing": (lambda m: metadata_edit(m, lambda d: d.pop("gains")), "got columns, csv, csv_before, format, plant"),
@@ -218,6 +218,7 @@ METADATA = {
     "another format": (lambda m: metadata_edit(m, lambda d: put(d, ["format"], "adsmc sweep table 1")),
                        'format is "adsmc sweep table 1" there and "adsmc sweep table 2" in this sweep'),
     "other columns": (lambda m: metadata_edit(m, lambda d: d["columns"].reverse()), 'columns[0] is "observer_error_rms_elbow"'),
+    "other units": (lambda m: metadata_edit(m, lambda d: put(d, ["units", "elbow"], "m")), 'units.elbow is "m" there and "rad" in'),
     "a fingerprint that is none": (lambda m: metadata_edit(m, lambda d: put(d, ["csv", "sha256"], "x" * 64)),
                                    "csv must be {sha256, bytes, rows} of a CSV, got {"),
     "a negative count": (lambda m: metadata_edit(m, lambda d: put(d, ["csv", "rows"], -6)), "csv must be {sha256"),

@@ -360,3 +360,16 @@ def test_the_base_scenario_is_built_as_a_sample_is_with_the_studys_constant_gain
     assert gains["adsmc"]["delta"] == [20.0, 20.0] and "c" not in gains["smc"] and gains["smc"]["kappa"] == [5.0, 5.0]
     plant, _ = base_record(Study("paper_2dof", duration=0.1, plant="mujoco-euler"))
     assert plant["engine"] == "mujoco" and plant["integrator"] == "Euler"
+
+
+def test_a_sweep_on_a_prismatic_joint_says_its_unit(tmp_path):
+    from conftest import TREE_URDF
+
+    study = adsmc.Study(str(TREE_URDF), {}, controllers=("adsmc",), duration=0.1)
+    result = adsmc.sweep(study, 1, out=tmp_path / "t.csv", workers=1)
+    assert result.joint_units == ("rad", "rad", "m", "rad")
+    metadata = json.loads((tmp_path / "t.csv.json").read_text())
+    assert metadata["units"] == {"yaw": "rad", "shoulder": "rad", "slide": "m", "wrist": "rad"}
+    rows = [line.split() for line in adsmc.studies.summary_table(result).splitlines()[1:5]]
+    assert [(row[1], row[-1]) for row in rows] == [("yaw", "rad"), ("shoulder", "rad"), ("slide", "m"), ("wrist", "rad")]
+    assert [axis.get_ylabel() for axis in result.plot().axes] == ["RMSE [rad]", "RMSE [rad]", "RMSE [m]", "RMSE [rad]"]

@@ -5,7 +5,8 @@ It holds :func:`record`: ``format``, ``study`` (:meth:`Study.describe`), ``seed`
 ``versions`` (adsmc, numpy, pinocchio, and mujoco for a MuJoCo plant), ``plant`` (the base
 plant's :meth:`adsmc.sim.plants.Plant.describe`), ``gains`` (each controller's, the
 study's constant gains included; a gain the study samples is a column of the table
-instead) and ``columns``; then ``csv``, the :func:`fingerprint` (``sha256``, ``bytes``,
+instead), ``columns`` and ``units`` (each joint's position unit, ``rad`` or ``m``: its
+metrics are in rad or m, N·m or N); then ``csv``, the :func:`fingerprint` (``sha256``, ``bytes``,
 ``rows``) of the CSV it describes, and ``csv_before``, that of the CSV it replaces (or
 null). A sweep writes the metadata, then the CSV, each atomically, and once it ends the
 metadata again without ``csv_before`` (:func:`adsmc.studies.sweeps.table.write_table`): a
@@ -34,7 +35,7 @@ __all__ = ["FORMAT", "LEFT", "fingerprint", "metadata_path", "metadata_text", "r
 FORMAT = "adsmc sweep table 2"
 #: how a refused resume ends: what happened to the files, and what to do
 LEFT = "the table and its metadata are left as they are (choose another output, or remove both to start again)"
-_COMPARED = ("format", "study", "seed", "plant", "gains", "versions", "columns")
+_COMPARED = ("format", "study", "seed", "plant", "gains", "versions", "columns", "units")
 
 
 def _versions(study: Study) -> dict:
@@ -52,9 +53,10 @@ def _versions(study: Study) -> dict:
 
 def record(study: Study, seed: int, columns, plant: dict, gains: dict) -> dict:
     """What makes a table (module doc), as plain JSON data: the study, the seed, this
-    process's versions, the base plant's description and the controllers' gains."""
+    process's versions, the base plant's description, the controllers' gains, and the
+    table's :class:`~adsmc.studies.sweeps.table.Columns` (names, joints' units)."""
     data = {"format": FORMAT, "study": study.describe(), "seed": int(seed), "versions": _versions(study),
-            "plant": plant, "gains": gains, "columns": list(columns)}
+            "plant": plant, "gains": gains, "columns": list(columns.names), "units": dict(zip(columns.joints, columns.units))}
     return json.loads(json.dumps(json_ready(data), allow_nan=False))
 
 

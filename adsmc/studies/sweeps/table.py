@@ -36,10 +36,11 @@ _EARLIER = b"# adsmc sweep "  # the first line of an earlier release's table: it
 
 class Columns:
     """The columns of ``study``'s table on ``robot`` (the base scenario's model): sample,
-    controller, error, the sampled parameters, then each metric per joint."""
+    controller, error, the sampled parameters, then each metric per joint; ``units`` each
+    joint's position unit (rad or m: its metrics are in rad or m, N·m or N)."""
 
     def __init__(self, study: Study, robot):
-        self.study, self.joints = study, tuple(robot.joint_names)
+        self.study, self.joints, self.units = study, tuple(robot.joint_names), tuple(robot.joint_units)
         self.parameters = []
         for name in study.parameters:
             if name == "table1":
@@ -67,7 +68,7 @@ class SweepResult:
     """The table of a study: one row (a dict) per (sample, controller), sorted;
     ``columns`` their names, ``joint_names`` the robot's joints (by default read off the
     ``rmse_<joint>`` columns), ``metadata`` what made it (:func:`record`; by default the
-    study and the seed alone)."""
+    study and the seed alone), ``joint_units`` each joint's position unit (default rad)."""
 
     study: Study
     seed: int
@@ -75,10 +76,12 @@ class SweepResult:
     rows: list
     joint_names: tuple = ()
     metadata: dict | None = None
+    joint_units: tuple = ()
 
     def __post_init__(self):
         if not self.joint_names:
             self.joint_names = tuple(name[len("rmse_"):] for name in self.columns if name.startswith("rmse_"))
+        self.joint_units = tuple(self.joint_units) or ("rad",) * len(self.joint_names)
         if self.metadata is None:
             self.metadata = {"format": FORMAT, "study": self.study.describe(), "seed": int(self.seed)}
 
@@ -299,14 +302,14 @@ def summary_table(result: SweepResult) -> str:
     failed runs; with adsmc and smc both run, the share of samples where ADSMC's RMSE is
     the lower (paired by sample)."""
     controllers, joints = result.study.controllers, result.joint_names
-    lines = [f"{'ctrl':<6} {'joint':<22} {'median RMSE':>12} {'5 %':>10} {'95 %':>10} {'failed':>7}"]
+    lines = [f"{'ctrl':<6} {'joint':<22} {'median RMSE':>12} {'5 %':>10} {'95 %':>10} {'failed':>7}  unit"]
     for controller in controllers:
         failed = sum(1 for row in result.rows if row["controller"] == controller and row["error"])
-        for joint in joints:
+        for joint, unit in zip(joints, result.joint_units):
             values = result.column(f"rmse_{joint}", controller)
             values = values[np.isfinite(values)]
             low, median, high = np.percentile(values, [5, 50, 95]) if values.size else (math.nan,) * 3
-            lines.append(f"{controller:<6} {joint:<22} {median:>12.4g} {low:>10.4g} {high:>10.4g} {failed:>7}")
+            lines.append(f"{controller:<6} {joint:<22} {median:>12.4g} {low:>10.4g} {high:>10.4g} {failed:>7}  {unit}")
     if "adsmc" in controllers and "smc" in controllers:
         for joint in joints:
             adsmc, smc = result.column(f"rmse_{joint}", "adsmc"), result.column(f"rmse_{joint}", "smc")
