@@ -266,7 +266,7 @@ def _sweep(args) -> int:
         if args.duration is not None:
             options["duration"] = args.duration
         elif args.robot not in PAPER_MODELS:  # a robot file's default run length, as adsmc run has it
-            options["duration"] = load_robot(args.robot).scenario.get("duration", options.get("duration", 10.0))
+            options["duration"] = _load(args.robot).scenario.get("duration", options.get("duration", 10.0))
         if args.plant is not None:
             options["plant"] = args.plant
         study = Study.default(args.robot, **options)

@@ -467,8 +467,8 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--gain", "ctc.kp=3"],
          "adsmc: error: study parameter ctc.kp is for ctc, which the study does not run"),
         (["paper", "--plant", "MuJoCo"], "adsmc: error: argument --plant: invalid choice: 'MuJoCo'"),
-        (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected a bundled "
-         "name (mjcf_arm, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
+        (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof "
+         "(eq. (28) in closed form), a bundled name (mjcf_arm, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         # empty strings were taken for a flag not given
         (["robots", "ur5", "--json", ""], "adsmc: error: argument --json: expected a file path, got ''"),
         (["run", ""], "adsmc: error: argument ROBOT: expected a robot, got ''"),
