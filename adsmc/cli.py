@@ -191,7 +191,7 @@ def _run(args) -> int:
     drawn = paper_model("paper_2dof") if robot.name == "PaperTwoDof" else robot  # eq. (28) on the fixture's geometry
     pages = _pages(args.html, names) if args.html else {}
     outputs = {"--json": args.json, **{f"the page of {name}": page for name, page in pages.items()}}
-    inputs = source_files(robot)
+    inputs = source_files(robot) + (source_files(drawn) if drawn is not robot else [])
     if pages:
         from .viz.scene import mesh_files
 
@@ -316,16 +316,16 @@ def _parser() -> argparse.ArgumentParser:
                      help="the controller to run (default all; with --view, adsmc: it computes only the run it shows)")
     run.add_argument("--plant", choices=tuple(PLANTS), default="pinocchio",
                      help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (default pinocchio)")
-    run.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default: the robot file's)")
+    run.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default: the robot file's; PaperTwoDof 10)")
     run.add_argument("--json", type=_given("a file path"), metavar="PATH", help="also write every printed number as JSON (default: none)")
     run.add_argument("--out", type=_given("a folder"), metavar="DIR", help="write one figure per controller and their comparison into DIR (default: none)")
     run.add_argument("--html", type=_given("a file path"), metavar="PATH", help="write an offline HTML playback (one per controller: PATH with its name added; default: none)")
-    run.add_argument("--view", action="store_true", help="then play the first controller's run live in the browser (Ctrl-C stops)")
+    run.add_argument("--view", action="store_true", help="then play the run live in the browser, the only one computed (Ctrl-C stops; default: no)")
     run.add_argument("--open", action="store_true", help="with --view, open the browser")
     run.add_argument("--package-dir", type=_given("a folder"), action="append", metavar="DIR",
                      help="a folder that resolves the meshes' package:// URIs (repeatable; default: found above the URDF)")
     run.add_argument("--gain", type=_gain, action="append", metavar="CONTROLLER.NAME=VALUE",
-                     help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
+                     help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the robot file's [gains], else the paper's)")
     run.set_defaults(run=_run)
     sweep = commands.add_parser("sweep", help="a Monte Carlo study over a robot's uncertainty, on processes or Dask")
     sweep.add_argument("robot", type=_given("a robot"), metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf, MJCF or robot file")
@@ -340,7 +340,7 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--plant", choices=tuple(PLANTS),
                        help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (default pinocchio)")
     sweep.add_argument("--gain", type=_gain, action="append", metavar="CONTROLLER.NAME=VALUE",
-                       help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the paper's gains)")
+                       help="set a gain, e.g. adsmc.delta=20 (repeatable; default: the robot file's [gains], else the paper's)")
     sweep.set_defaults(run=_sweep)
     robots = commands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", type=_given("a robot"), metavar="ROBOT",

@@ -11,6 +11,7 @@ command line chooses Agg).
 from __future__ import annotations
 
 import io
+from numbers import Integral
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -74,13 +75,14 @@ def joint_indices(result, joints) -> list:
     names = result.joint_names
     if joints is None:
         return list(range(len(names)))
-    if isinstance(joints, (str, int)) or not all(isinstance(j, (str, int)) and not isinstance(j, bool) for j in joints):
+    if isinstance(joints, (str, Integral)) or not isinstance(joints, (list, tuple, np.ndarray)) or not all(
+            isinstance(j, (str, Integral)) and not isinstance(j, (bool, np.bool_)) for j in joints):
         raise InputError(f"joints must be a list of joint names or indices, got {joints!r}")
-    picked = [names.index(j) if j in names else j for j in joints]
-    if not picked or len(set(picked)) != len(picked) or any(not isinstance(j, int) or not 0 <= j < len(names) for j in picked):
+    picked = [names.index(j) if isinstance(j, str) and j in names else j for j in joints]
+    if not picked or len(set(picked)) != len(picked) or any(not isinstance(j, Integral) or not 0 <= j < len(names) for j in picked):
         raise InputError(f"joints must name some of {', '.join(names)} once each (or their indices 0-{len(names) - 1}), "
                          f"got {list(joints)!r}")
-    return picked
+    return [int(j) for j in picked]
 
 
 #: a quantity's name on a figure's axis and the kind of its unit (:data:`UNITS`)

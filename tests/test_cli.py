@@ -186,6 +186,9 @@ def test_one_robot_naming_across_the_commands(tmp_path):
     (info,) = json.loads((tmp_path / "robots.json").read_text())["robots"]
     assert info["total_mass"] is None and [j["type"] for j in info["joints"]] == ["eq. (28)", "eq. (28)"]
     np.testing.assert_allclose(info["mass_matrix_eigenvalues_at_home"], np.linalg.eigvalsh(adsmc.PaperTwoDof().mass_matrix([0, 0])))
+    fixture = adsmc.load_robot("paper_2dof").urdf_path  # PaperTwoDof is drawn from it: no output may be it
+    overwrite = run_cli("run", "PaperTwoDof", "--duration", 0.1, "--controller", "adsmc", "--html", fixture)
+    assert overwrite.returncode == 2 and f"would overwrite the URDF of paper_2dof {fixture}" in overwrite.stderr
     listed = run_cli("robots")
     assert listed.stdout.startswith("PaperTwoDof: ") and "\nur5: " in listed.stdout
     unknown = run_cli("run", "PaperTwoDOF")

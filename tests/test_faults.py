@@ -9,7 +9,9 @@ import io
 import numpy as np
 import pytest
 
-from adsmc.studies.faults import FAULTS, GAMMA_MAX, fault_run, task_torque
+import adsmc
+
+from adsmc.studies.faults import FAULTS, GAMMA_MAX, fault_run, fault_scenario, task_torque
 
 #: worst |e| after 1 s [rad] each fault may leave on each robot, with gamma_max set: 3 times
 #: the values measured by `python -m adsmc.studies.faults` (the README's table)
@@ -66,3 +68,16 @@ def test_the_fault_table_has_a_command_line():
     with contextlib.redirect_stderr(io.StringIO()) as err:
         assert main(["nope"]) == 2
     assert err.getvalue().startswith("python -m adsmc.studies.faults: error: unknown robot 'nope'") and err.getvalue().count("\n") == 1
+
+
+def test_a_fault_on_a_short_prismatic_stroke_stays_in_its_limits(tree_robot):
+    """The faults' sinusoid is the robot's default one: 0.3 rad, or less where a joint has
+    less room (the tree's slide, limits -0.1 to 0.2 m: 0.075 m)."""
+    from adsmc.studies.faults import _summary
+
+    scenario = fault_scenario(tree_robot, "noise")
+    np.testing.assert_allclose(scenario.reference.amplitude, [0.3, 0.3, 0.075, 0.3])
+    result = scenario.replace(duration=1.5).run(adsmc.ADSMC(tree_robot))
+    rmse, max_error, _ = _summary(result)
+    worst = int(np.argmax(result.metrics(after=1.0)["rmse"]))
+    assert rmse.endswith(" " + result.joint_units[worst]) and max_error.split()[1] in ("rad", "m")

@@ -22,7 +22,7 @@ def made_result(e, tau, t, q_d, d_hat=None, d_true=None):
 
 def test_metrics_by_hand():
     t = np.linspace(0.0, 2.0, 201)
-    q_d = np.column_stack([np.sin(t), 2 * np.sin(t)])  # ranges [0, 0.909] and [0, 1.819]: bands 0.0182, 0.0364
+    q_d = np.column_stack([np.sin(t), 2 * np.sin(t)])  # ranges [0, 1] and [0, 2] over t in [0, 2]: bands 0.02, 0.04
     e = np.column_stack([0.1 * np.exp(-5 * t), np.where(t < 1.5, 0.2, 0.0)])
     tau = np.column_stack([np.where(np.arange(t.size) % 2, 1.0, -1.0), np.ones_like(t)])
     m = made_result(e, tau, t, q_d, d_hat=np.zeros_like(e), d_true=np.ones_like(e)).metrics()
@@ -51,7 +51,7 @@ def test_settling_never_and_absolute_bands():
     assert str(caught.value) == "band (a fraction of the reference's motion) must be a number in (0, 1), got 1.5"
     with pytest.raises(adsmc.InputError) as caught:
         result.metrics(band={"absolute": [0.1, 0.0]})
-    assert str(caught.value) == "band['absolute'] must be a number > 0 [rad] or 2 of them (one per joint), got [0.1, 0.0]"
+    assert str(caught.value) == "band['absolute'] must be a number > 0 [rad or m] or 2 of them (one per joint), got [0.1, 0.0]"
     for bad in (True, "0.04", {"absolute": -1.0}, {"relative": 0.1}):
         with pytest.raises(adsmc.InputError, match="^band"):
             result.metrics(band=bad)
@@ -85,6 +85,17 @@ def test_a_runs_torque_and_d_are_scaled_after_the_start_and_the_inset_covers_no_
     inset_bottom = inset.get_position().y0  # figure coordinates
     top_of_data = torque.transData.transform((0, np.sin(3 * t[4:]).max()))[1]
     assert figure.transFigure.inverted().transform((0, top_of_data))[1] < inset_bottom
+
+
+def test_the_band_of_a_continuous_joint_crossing_pi_is_its_amplitude(tree_robot):
+    """yaw about pi: its offset from neutral wraps from pi to -pi, its motion is 0.3 rad."""
+    centre = [np.pi, 0.0, 0.05, 0.0]  # one position per joint, angles for the continuous ones
+    reference = adsmc.Sinusoid(centre, [0.3, 0.1, 0.02, 0.1], 0.5, robot=tree_robot)
+    result = adsmc.simulate(tree_robot, adsmc.ComputedTorque(tree_robot), reference, 2.0, q0=reference(0.0)[0])
+    assert np.ptp(result.q_d_offset[:, 0]) > 6  # wrapped
+    shifted = adsmc.Result(**{**result.__dict__, "e": np.where(result.t[:, None] < 1.0, 0.013, 0.011) * np.ones_like(result.e)})
+    settle = shifted.metrics(band=0.04)["settling_time"]  # bands 0.012 on yaw (0.04 x 0.3), ...
+    assert settle[0] == result.t[np.flatnonzero(result.t >= 1.0)[0]]
 
 
 def test_figure_of_a_run_has_the_papers_panels(tmp_path, fixture_robot):
@@ -170,6 +181,8 @@ def test_many_joints_wrap_four_to_a_row_and_joints_picks_some():
     some = result.plot(joints=["j3", 5])
     assert [axis.get_title() for axis in some.axes if axis.get_title().startswith("j")] == ["j3", "j5"]
     assert some.get_size_inches()[0] == 2 * 3.6
+    numpy = result.plot(joints=np.array([5, 3]))  # numpy's integers are indices too
+    assert [axis.get_title() for axis in numpy.axes if axis.get_title().startswith("j")] == ["j5", "j3"]
     for bad, message in (
         (["j17"], "joints must name some of j0, j1"),
         ([3, "j3"], "joints must name some of"),
@@ -177,6 +190,8 @@ def test_many_joints_wrap_four_to_a_row_and_joints_picks_some():
         ("j3", "joints must be a list of joint names or indices, got 'j3'"),
         ([True], "joints must be a list of joint names or indices, got [True]"),
         ([17], "joints must name some of"),
+        ((j for j in [1]), "joints must be a list of joint names or indices, got <generator"),
+        ([-1], "joints must name some of"),
     ):
         with pytest.raises(adsmc.InputError, match="^" + re.escape(message)):
             result.plot(joints=bad)

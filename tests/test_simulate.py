@@ -239,10 +239,43 @@ def test_a_result_saved_loads_back_the_same(tmp_path, fixture_robot, tree_robot)
         for name in ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat", "q_d_offset"):
             original, loaded = getattr(result, name), getattr(back, name)
             assert (original is None and loaded is None) or np.array_equal(original, loaded), name  # bit for bit
-        assert (back.joint_names, back.robot, back.controller, back.mode, back.dt) == (
-            result.joint_names, result.robot, result.controller, result.mode, result.dt)
+        assert (back.joint_names, back.joint_units, back.robot, back.controller, back.mode, back.dt) == (
+            result.joint_names, result.joint_units, result.robot, result.controller, result.mode, result.dt)
         assert back.info == result.info and back.metrics()["rmse"].tolist() == result.metrics()["rmse"].tolist()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run0.npz", "run1.npz"]  # no temporary left
+
+
+def rewritten_meta(path, change) -> None:
+    """Rewrite the metadata of the saved Result at ``path`` by ``change(meta)``."""
+    import json
+
+    with np.load(path) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    meta = json.loads(bytes(arrays.pop("meta")).decode())
+    change(meta)
+    np.savez(path, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
+
+
+def test_joint_units_are_kept_and_checked_in_a_saved_result(tmp_path, tree_robot):
+    result = adsmc.simulate(tree_robot, adsmc.ComputedTorque(tree_robot), adsmc.Sinusoid(tree_robot.home, 0.01, 1.0, robot=tree_robot), 0.02)
+    path = result.save(tmp_path / "r.npz")
+    assert adsmc.load_result(path).units("effort") == ("N·m", "N·m", "N", "N·m")
+    rewritten_meta(path, lambda meta: meta.pop("joint_units"))  # as saved before units were kept: rad on every joint
+    assert adsmc.load_result(path).joint_units == ("rad",) * 4
+    for bad in (["rad"], [["rad"], "rad", "m", "rad"], ["rad", "rad", "mm", "rad"], "radm"):
+        rewritten_meta(path, lambda meta: meta.update(joint_units=bad))
+        with pytest.raises(adsmc.InputError) as caught:
+            adsmc.load_result(path)
+        assert str(caught.value) == f"{path} is not a saved adsmc Result: its joint_units are not one of rad, m per joint"
+
+
+def test_a_dynamics_that_gives_no_units_runs_in_rad():
+    """A Dynamics that says nothing of units (eq. (28), as a user's own model) has rad on
+    every joint: the interface's default."""
+    model = adsmc.PaperTwoDof()
+    assert "joint_units" not in vars(type(model)) and model.joint_units == ("rad", "rad")
+    result = adsmc.simulate(model, adsmc.ComputedTorque(model), adsmc.Sinusoid([0, 0], 0.1, 1.0), 0.02)
+    assert result.units("effort") == ("N·m", "N·m")
 
 
 @pytest.mark.parametrize("content, says", [

@@ -31,8 +31,7 @@ class Dynamics(ABC):
     """Rigid-body dynamics of a fixed-base robot.
 
     Attributes set by subclasses: ``name``, ``nq``, ``nv``, ``joint_names`` (one per
-    movable joint), ``joint_units`` (the unit of each joint's position, "rad" or "m": a
-    key of :data:`UNITS`), ``lower_position_limit`` and ``upper_position_limit`` (length nq),
+    movable joint), ``lower_position_limit`` and ``upper_position_limit`` (length nq),
     ``velocity_limit`` and ``effort_limit`` (length nv, ``inf`` where none), ``damping``
     [N·m·s/rad] and ``friction`` [N·m] (length nv, the URDF's ``<dynamics>``).
     """
@@ -41,13 +40,19 @@ class Dynamics(ABC):
     nq: int
     nv: int
     joint_names: tuple[str, ...]
-    joint_units: tuple[str, ...]
     lower_position_limit: np.ndarray
     upper_position_limit: np.ndarray
     velocity_limit: np.ndarray
     effort_limit: np.ndarray
     damping: np.ndarray
     friction: np.ndarray
+
+    @property
+    def joint_units(self) -> tuple[str, ...]:
+        """The unit of each joint's position, a key of :data:`UNITS`: "rad" (revolute and
+        continuous joints; every joint of a model that says no otherwise) or "m"
+        (prismatic)."""
+        return ("rad",) * self.nv
 
     # -- argument checks shared by the subclasses ------------------------------------
     def _q(self, q, name: str = "q") -> np.ndarray:

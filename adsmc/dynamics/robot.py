@@ -61,7 +61,7 @@ class RobotDynamics(Dynamics):
         self.nq = model.nq
         self.nv = model.nv
         self.joint_names = tuple(model.names[1:])
-        self.joint_units = tuple("m" if _prismatic(joint) else "rad" for joint in model.joints[1:])
+        self._joint_units = tuple("m" if _prismatic(joint) else "rad" for joint in model.joints[1:])
         self.lower_position_limit = np.array(model.lowerPositionLimit, dtype=float)
         self.upper_position_limit = np.array(model.upperPositionLimit, dtype=float)
         self.velocity_limit = np.array(model.velocityLimit, dtype=float)
@@ -77,6 +77,11 @@ class RobotDynamics(Dynamics):
         #: :meth:`with_inertials`): its file no longer describes them
         self.inertias_changed = False
         self._lower_triangle = np.tril_indices(self.nv, -1)
+
+    @property
+    def joint_units(self) -> tuple[str, ...]:
+        """The unit of each joint's position: "m" for a prismatic joint, "rad" otherwise."""
+        return self._joint_units
 
     def mass_matrix(self, q) -> np.ndarray:
         M = pin.crba(self.model, self.data, self._q(q))

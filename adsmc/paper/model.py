@@ -69,7 +69,6 @@ class PaperTwoDof(Dynamics):
     nq = 2
     nv = 2
     joint_names = ("base_yaw", "elbow")
-    joint_units = ("rad", "rad")
 
     def __init__(self, a=None, form: str = "printed", check_positive_definite: bool = True):
         self.form = choice("form", form, FORMS)

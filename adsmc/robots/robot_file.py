@@ -23,7 +23,8 @@ The schema (documented for users in ``robots/README.md``):
 ``[defaults]`` (table, optional)
     ``home`` (list of numbers, length nq): a configuration to start from [rad, m].
 ``[scenario]`` (table, optional): the default study of ``adsmc run ROBOT``
-    ``duration`` [s]; ``amplitude`` [rad] and ``frequency`` [Hz] of the sinusoidal
+    ``duration`` [s]; ``amplitude`` [rad, m] (default 0.3, or half the room between home
+    and the nearer limit where that is less) and ``frequency`` [Hz] of the sinusoidal
     reference about ``home`` (a number or one per joint); and what the plant has that the
     controllers' model does not know: ``payload_mass`` [kg] at ``payload_frame`` (a frame
     name), ``viscous`` [N·m·s/rad] and ``coulomb`` [N·m] friction (a number or one per
@@ -129,7 +130,7 @@ _SCHEMA = {
     },
     "scenario": {
         "duration": (_number(POSITIVE, "s"), False),
-        "amplitude": (_per_joint(FINITE, "rad"), False),
+        "amplitude": (_per_joint(FINITE, "rad, m"), False),
         "frequency": (_per_joint(NONNEGATIVE, "Hz"), False),
         "payload_mass": (_number(POSITIVE, "kg"), False),
         "payload_frame": (_text, False),

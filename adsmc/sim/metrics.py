@@ -1,10 +1,13 @@
 """Metrics of a recorded run, per joint.
 
+Units are each joint's: rad, N·m, rad/s^2, or m, N, m/s^2 on a prismatic joint.
+
 rmse, mse, max_error : of the tracking error e = q (-) q_d [rad], over t >= ``after``.
 settling_time : the first time after which |e| stays inside the band for good [s]
     (``inf`` if it never settles). The band is ``band`` (4 % by default) times the
     reference's own motion on that joint: half the range its q_d covers over the run (a
-    sinusoid's amplitude), so where the neutral configuration lies does not matter. Or
+    sinusoid's amplitude; a continuous joint's angle taken unwrapped, across ±pi), so
+    where the neutral configuration lies does not matter. Or
     per-joint values [rad, or m on a prismatic joint] when ``band`` is given as
     ``{"absolute": values}``. NaN on a joint whose reference does not move (it has no
     motion to scale a band by; give that joint an absolute band).
@@ -47,9 +50,9 @@ def _band(result, band) -> np.ndarray:
     if isinstance(band, dict):
         if set(band) != {"absolute"}:
             raise InputError(f"band must be a fraction of the reference's motion or {{'absolute': values}}, got {band!r}")
-        values = per_joint("band['absolute']", band["absolute"], result.e.shape[1], unit="rad")
+        values = per_joint("band['absolute']", band["absolute"], result.e.shape[1], unit="rad or m")
     else:
-        motion = np.ptp(result.q_d_offset, axis=0) / 2
+        motion = np.ptp(np.unwrap(result.q_d_offset, axis=0), axis=0) / 2  # a continuous joint's angle unwrapped
         values = number("band (a fraction of the reference's motion)", band, FRACTION) * motion
         values[motion == 0] = np.nan
     return values

@@ -162,6 +162,8 @@ def load_result(path) -> Result:
             arrays = {name: archive[name] if name in archive.files else None for name in ARRAYS}
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, UnicodeDecodeError) as error:
         raise InputError(f"{path} is not a saved adsmc Result: {' '.join(str(error).split()) or type(error).__name__}") from None
+    if isinstance(meta, dict) and isinstance(meta.get("joint_names"), list):  # a file saved before units were kept: rad
+        meta.setdefault("joint_units", ["rad"] * len(meta["joint_names"]))
     if not isinstance(meta, dict) or meta.get("kind") != KIND or any(name not in meta for name in FIELDS):
         raise InputError(f"{path} is not a saved adsmc Result (its metadata is not {KIND!r} with {', '.join(FIELDS)})")
     missing = [name for name in ARRAYS if arrays[name] is None and name not in OPTIONAL]
@@ -171,7 +173,7 @@ def load_result(path) -> Result:
     if len(rows) != 1 or any(arrays[name].dtype.kind != "f" for name in ARRAYS if arrays[name] is not None):
         raise InputError(f"{path} is not a saved adsmc Result: its arrays are not float columns of one length")
     meta["joint_names"] = tuple(meta["joint_names"])
-    if not isinstance(meta["joint_units"], list) or any(unit not in UNITS for unit in meta["joint_units"]) \
-            or len(meta["joint_units"]) != len(meta["joint_names"]):
+    units = meta["joint_units"]
+    if not isinstance(units, list) or len(units) != len(meta["joint_names"]) or not all(isinstance(unit, str) and unit in UNITS for unit in units):
         raise InputError(f"{path} is not a saved adsmc Result: its joint_units are not one of {', '.join(UNITS)} per joint")
     return Result(**arrays, **{name: meta[name] for name in FIELDS})

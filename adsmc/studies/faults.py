@@ -79,10 +79,16 @@ def fault_run(robot, fault: str, gamma_max: float | None = GAMMA_MAX, seed: int 
     return scenario.run(ADSMC(scenario.robot, gamma_max=gamma_max))
 
 
-def _summary(result) -> tuple[float, float, float]:
-    """(worst-joint RMSE after 1 s [rad], worst |e| after 1 s [rad], final gamma_hat [1/s])."""
-    late = result.metrics(after=1.0)
-    return float(late["rmse"].max()), float(late["max_error"].max()), float(result.gamma_hat[-1])
+def _summary(result) -> tuple[str, str, float]:
+    """(worst-joint RMSE after 1 s, worst |e| after 1 s, each with its joint's unit: rad,
+    or m for a prismatic joint; final gamma_hat [1/s])."""
+    late, units = result.metrics(after=1.0), result.units("position")
+
+    def worst(values):
+        j = int(np.argmax(values))
+        return f"{values[j]:.3g} {units[j]}"
+
+    return worst(late["rmse"]), worst(late["max_error"]), float(result.gamma_hat[-1])
 
 
 def main(argv=None) -> int:
@@ -103,13 +109,19 @@ def main(argv=None) -> int:
     except AdsmcError as error:
         print(f"{parser.prog}: error: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
-    print(f"gamma_max = {GAMMA_MAX:g} 1/s, and (unbounded) the paper's law; errors after 1 s [rad], gamma_hat at the end [1/s]")
-    print(f"{'robot':<11} {'fault':<15} {'RMSE':>9} {'max |e|':>9} {'gamma':>7}   {'RMSE':>9} {'max |e|':>9} {'gamma':>9} (unbounded)")
-    for name, robot in robots:
-        for fault in FAULTS:
-            bounded, unbounded = (_summary(fault_run(robot, fault, gamma_max=g)) for g in (GAMMA_MAX, None))
-            print(f"{name:<11} {fault:<15} {bounded[0]:>9.3g} {bounded[1]:>9.3g} {bounded[2]:>7.3g}   "
-                  f"{unbounded[0]:>9.3g} {unbounded[1]:>9.3g} {unbounded[2]:>9.3g}", flush=True)
+    print(f"gamma_max = {GAMMA_MAX:g} 1/s, and (unbounded) the paper's law; errors after 1 s (worst joint), gamma_hat at "
+          "the end [1/s]")
+    print(f"{'robot':<11} {'fault':<15} {'RMSE':>13} {'max |e|':>13} {'gamma':>7}   {'RMSE':>13} {'max |e|':>13} {'gamma':>9} "
+          "(unbounded)")
+    try:
+        for name, robot in robots:
+            for fault in FAULTS:
+                bounded, unbounded = (_summary(fault_run(robot, fault, gamma_max=g)) for g in (GAMMA_MAX, None))
+                print(f"{name:<11} {fault:<15} {bounded[0]:>13} {bounded[1]:>13} {bounded[2]:>7.3g}   "
+                      f"{unbounded[0]:>13} {unbounded[1]:>13} {unbounded[2]:>9.3g}", flush=True)
+    except AdsmcError as error:
+        print(f"{parser.prog}: error: {' '.join(str(error).split())}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -84,7 +84,8 @@ def paper_table(rows: list[dict], split: float = STEADY_AFTER) -> str:
                 f"{paper['settling_time'][j]:>8.4g} {row['rmse'][j]:>11.4g} {paper['e_mse'][j]:>8.4g} "
                 f"{row['mse'][j]:>11.3g} {row['rmse_transient'][j]:>10.4g} {row['rmse_steady'][j]:>11.4g} {estimate[j]:>9.3g}"
             )
-    lines.append("estimate: steady RMS error from d1 alone: d1/(c sqrt 2) for SMC, d1/((1 + h/Delta) sqrt 2) for ADSMC "
+    lines.append("RMSE t<, t>= and estimate in rad; estimate: steady RMS error from d1 alone: d1/(c sqrt 2) for SMC, "
+                 "d1/((1 + h/Delta) sqrt 2) for ADSMC, with the run's gains "
                  '(docs/paper-notes.md, "Classic SMC keeps a steady error under d1")')
     return "\n".join(lines)
 

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError, RobotFileError
+from ..controllers import CONTROLLERS
+from ..errors import GainError, RobotFileError
 from ..sim.disturbances import Friction
 from ..sim.metrics import settling_text
 from ..sim.scenario import Scenario
@@ -19,10 +20,10 @@ AMPLITUDE, FREQUENCY = 0.3, 0.25  # [rad], [Hz]: the sinusoid when the robot fil
 DURATION = 10.0  # [s]
 
 
-def home_sinusoid(robot, amplitude=AMPLITUDE, frequency=FREQUENCY) -> Sinusoid:
-    """q_d(t) = home (+) amplitude sin(2 pi frequency t) on every joint (amplitude [rad],
-    frequency [Hz], each a number or one per joint)."""
-    return Sinusoid(robot.home, amplitude, frequency, robot=robot)
+def home_sinusoid(robot, amplitude=None, frequency=FREQUENCY) -> Sinusoid:
+    """q_d(t) = home (+) amplitude sin(2 pi frequency t) on every joint (amplitude [rad, m;
+    default :func:`default_amplitude`], frequency [Hz], each a number or one per joint)."""
+    return Sinusoid(robot.home, default_amplitude(robot) if amplitude is None else amplitude, frequency, robot=robot)
 
 
 def default_amplitude(robot) -> np.ndarray:
@@ -56,7 +57,7 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Sc
         value the controller refuses.
     """
     table = getattr(robot, "scenario", {})
-    reference = home_sinusoid(robot, table.get("amplitude", default_amplitude(robot)), table.get("frequency", FREQUENCY))
+    reference = home_sinusoid(robot, table.get("amplitude"), table.get("frequency", FREQUENCY))
     plant, notes = robot, []
     if "payload_mass" in table:
         plant = robot.with_payload(table["payload_mass"], table.get("payload_frame"))
@@ -77,11 +78,15 @@ def _with_file_gains(scenario: Scenario, robot) -> Scenario:
     """``scenario`` with the robot file's ``[gains.<controller>]``, each controller built
     once so that a bad name or value is refused now, naming the file."""
     gains = getattr(robot, "gains", {})
+    unknown = sorted(set(gains) - set(CONTROLLERS))
+    if unknown:
+        raise RobotFileError(f"{robot.robot_file}: table 'gains': there is no controller {unknown[0]!r} "
+                             f"(controllers: {', '.join(CONTROLLERS)})")
     try:
-        scenario = scenario.with_gains(gains)
+        scenario = scenario.with_gains(gains)  # refuses a gain the controller has not
         for name in gains:
-            scenario.controller(name)
-    except InputError as error:
+            scenario.controller(name)  # refuses a value
+    except GainError as error:
         raise RobotFileError(f"{robot.robot_file}: table 'gains': {error}") from None
     return scenario
 
