@@ -148,6 +148,13 @@ def test_a_robot_file_locks_joints_and_names_itself_in_errors(tmp_path):
     table = write(tmp_path, "table.toml", text.replace("LOCKED", "{ slide = 0.2 }"))
     assert adsmc.load_robot(table).locked_joints == {"slide": 0.2}
     assert adsmc.load_robot(table, locked_joints={"slide": -0.1, "wrist": 1.0}).locked_joints == {"slide": -0.1, "wrist": 1.0}
+    twice = write(tmp_path, "twice.toml", text.replace("LOCKED", '["slide", "slide"]'))
+    with pytest.raises(adsmc.RobotFileError) as caught:
+        adsmc.load_robot(twice, locked_joints=["wrist"])  # the file's own mistake, named as such
+    assert str(caught.value) == f"{twice}: key 'model.locked_joints' must name each joint once, got ['slide', 'slide']"
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.load_robot(table, locked_joints=["yaw", "shoulder", "wrist"])
+    assert str(caught.value) == "locked_joints and the robot file's must leave at least one joint of tree free, got all of them"
     bad = write(tmp_path, "bad.toml", text.replace("LOCKED", '["elbow"]'))
     with pytest.raises(adsmc.RobotFileError) as caught:
         adsmc.load_robot(bad)

@@ -156,18 +156,9 @@ def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...], locked=None)
         mujoco=spec.mujoco,
         gains=spec.gains,
         mjcf=spec.mjcf is not None,
-        locked=_merged_locks(spec.locked_joints, locked),
-        in_file=spec.locked_joints is not None and locked is None,
+        locked=locked,
+        locked_in_file=spec.locked_joints,
     )
-
-
-def _merged_locks(in_file, given):
-    """The robot file's locked joints with those given to :func:`load_robot` (a dict
-    each; a list locks at home)."""
-    if in_file is None or given is None:
-        return given if in_file is None else in_file
-    as_dict = [value if isinstance(value, dict) else dict.fromkeys(value) for value in (in_file, given)]
-    return {**as_dict[0], **as_dict[1]}
 
 
 def _from_model_file(
@@ -183,11 +174,11 @@ def _from_model_file(
     gains: dict | None = None,
     mjcf: bool | None = None,
     locked=None,
-    in_file: bool = False,
+    locked_in_file=None,
 ) -> RobotDynamics:
     """The robot of the URDF or MJCF ``path`` (``mjcf``: which; None: by its suffix), with
-    the joints ``locked`` locked (:mod:`adsmc.robots.locking`; ``in_file``: as the robot
-    file ``source`` says, and errors name it)."""
+    the joints of its robot file's ``locked_in_file`` and then of ``locked`` locked
+    (:mod:`adsmc.robots.locking`; the second overrides, errors name where each came from)."""
     if mjcf is None:
         mjcf = path.suffix.lower() != ".urdf"
     if mjcf:
@@ -206,9 +197,12 @@ def _from_model_file(
     robot = RobotDynamics(model, home=home, **details)
     if mjcf:
         check_parsed(path, robot, compiled)
-    if locked:
-        positions = (locked_positions(robot, locked, f"{source}: key 'model.locked_joints'", RobotFileError) if in_file
-                     else locked_positions(robot, locked))
+    if locked or locked_in_file:
+        positions = {**locked_positions(robot, locked_in_file or [], f"{source}: key 'model.locked_joints'", RobotFileError),
+                     **locked_positions(robot, locked or [])}
+        if len(positions) == robot.nv:
+            raise InputError(f"locked_joints and the robot file's must leave at least one joint of {robot.name} free, "
+                             "got all of them")
         model, home = reduced_model(robot, positions)
         free = [j for j, name in enumerate(robot.joint_names) if name not in positions]
         tables = {key: free_joints_of(details[key], free, robot.nv) for key in ("scenario", "mujoco")}
