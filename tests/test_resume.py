@@ -191,7 +191,7 @@ METADATA = {
     "not UTF-8": (lambda m: b"\xff" + m, "not UTF-8 text"),
     "empty": (lambda m: b"", "not the JSON a sweep writes (Expecting value: line 1 column 1"),
     "a list": (lambda m: b"[1, 2]", "expected an object of the keys columns, csv, csv_before, format, gains, plant, "
-                                    "seed, study, units, versions; got a JSON list"),
+                                    "seed, sources, study, units, versions; got a JSON list"),
     "an extra key": (lambda m: metadata_edit(m, lambda d: d.update(note="mine")), "got columns, csv, csv_before, "
                      "format, gains, note, plant"),
     "a key missing": (lambda m: metadata_edit(m, lambda d: d.pop("gains")), "got columns, csv, csv_before, format, plant"),
@@ -200,7 +200,7 @@ METADATA = {
     "a seed in a string": (lambda m: m.replace(b'"seed": 2', b'"seed": "2"'), 'seed is "2" there and 2 in this sweep'),
     "a bool for the seed": (lambda m: m.replace(b'"seed": 2', b'"seed": true'), "seed is true there and 2 in this"),
     "another seed": (lambda m: m.replace(b'"seed": 2', b'"seed": 9'), "seed is 9 there and 2 in this sweep: the table "
-                     "was made by another study, seed, plant, gains or versions"),
+                     "was made by another study, seed, robot file, plant, gains or versions"),
     "another study": (lambda m: metadata_edit(m, lambda d: put(d, ["study", "duration"], 0.2)),
                       "study.duration is 0.2 there and 0.1 in this sweep"),
     "another parameter": (lambda m: metadata_edit(m, lambda d: put(d, ["study", "parameters"], {"table1": 0.5})),

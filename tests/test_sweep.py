@@ -161,6 +161,28 @@ def test_resuming_another_study_is_refused(tmp_path):
     assert resumed.csv() == out.read_text()  # a numpy seed is the same seed
 
 
+def test_a_sweep_resumes_only_on_the_robot_files_it_was_made_from(tmp_path, monkeypatch):
+    """A robot file edited between two runs of a sweep (its scenario, so every metric) is
+    another study; the same file named by another path is the same one."""
+    from adsmc.robots import bundled_dir
+
+    robot = tmp_path / "arm.toml"
+    robot.write_text(f'name = "arm"\ndescription = "d"\n[model]\nurdf = "{bundled_dir("urdf") / "paper_2dof.urdf"}"\n'
+                     "[scenario]\namplitude = 0.3\n")
+    out = tmp_path / "s.csv"
+    monkeypatch.chdir(tmp_path)
+    sweep(Study("arm.toml", {}, duration=0.1), 1, out=out, workers=1, progress=False, plot=False)
+    again = sweep(Study(f"../{tmp_path.name}/arm.toml", {}, duration=0.1), 2, out=out, workers=1,
+                  progress=False, plot=False)
+    assert len(again.rows) == 4  # resumed: sample 0 from the table
+    before = out.read_bytes()
+    robot.write_text(robot.read_text().replace("amplitude = 0.3", "amplitude = 0.6"))
+    with pytest.raises(adsmc.StudyError, match=r"s\.csv\.json: sources\.the robot file of arm is \"[0-9a-f]{64}\" there "
+                       r"and \"[0-9a-f]{64}\" in this sweep: the table was made by another study, seed, robot file"):
+        sweep(Study("arm.toml", {}, duration=0.1), 3, out=out, workers=1, progress=False, plot=False)
+    assert out.read_bytes() == before
+
+
 def test_table1_draws_stay_in_range_and_positive_definite():
     nominal, half_width = table1()
     base = base_scenario(SMALL)

@@ -5,7 +5,8 @@ It holds :func:`record`: ``format``, ``study`` (:meth:`Study.describe`), ``seed`
 ``versions`` (adsmc, numpy, pinocchio, and mujoco for a MuJoCo plant), ``plant`` (the base
 plant's :meth:`adsmc.sim.plants.Plant.describe`), ``gains`` (each controller's, the
 study's constant gains included; a gain the study samples is a column of the table
-instead), ``columns`` and ``units`` (each joint's position unit, ``rad`` or ``m``: its
+instead), ``sources`` (the SHA-256 of each file the robot is read from: its robot file,
+URDF or MJCF and what an MJCF includes), ``columns`` and ``units`` (each joint's position unit, ``rad`` or ``m``: its
 metrics are in rad or m, N·m or N); then ``csv``, the :func:`fingerprint` (``sha256``, ``bytes``,
 ``rows``) of the CSV it describes, and ``csv_before``, that of the CSV it replaces (or
 null). A sweep writes the metadata, then the CSV, each atomically, and once it ends the
@@ -35,7 +36,7 @@ __all__ = ["FORMAT", "LEFT", "fingerprint", "metadata_path", "metadata_text", "r
 FORMAT = "adsmc sweep table 2"
 #: how a refused resume ends: what happened to the files, and what to do
 LEFT = "the table and its metadata are left as they are (choose another output, or remove both to start again)"
-_COMPARED = ("format", "study", "seed", "plant", "gains", "versions", "columns", "units")
+_COMPARED = ("format", "study", "seed", "plant", "gains", "versions", "sources", "columns", "units")
 
 
 def _versions(study: Study) -> dict:
@@ -51,11 +52,13 @@ def _versions(study: Study) -> dict:
     return found
 
 
-def record(study: Study, seed: int, columns, plant: dict, gains: dict) -> dict:
+def record(study: Study, seed: int, columns, sources: list, plant: dict, gains: dict) -> dict:
     """What makes a table (module doc), as plain JSON data: the study, the seed, this
-    process's versions, the base plant's description, the controllers' gains, and the
-    table's :class:`~adsmc.studies.sweeps.table.Columns` (names, joints' units)."""
+    process's versions, the robot's ``sources`` ((label, path) pairs: what each holds
+    now), the base plant's description, the controllers' gains, and the table's
+    :class:`~adsmc.studies.sweeps.table.Columns` (names, joints' units)."""
     data = {"format": FORMAT, "study": study.describe(), "seed": int(seed), "versions": _versions(study),
+            "sources": {label: hashlib.sha256(Path(path).read_bytes()).hexdigest() for label, path in sources},
             "plant": plant, "gains": gains, "columns": list(columns.names), "units": dict(zip(columns.joints, columns.units))}
     return json.loads(json.dumps(json_ready(data), allow_nan=False))
 
@@ -176,5 +179,5 @@ def read_metadata(path: Path, table: Path, expected: dict) -> dict:
         found = _difference(data[key], expected[key], key)
         if found:
             raise StudyError(f"{path}: {found[0]} is {_shown(found[1])} there and {_shown(found[2])} in this sweep: the "
-                             f"table was made by another study, seed, plant, gains or versions; {LEFT}")
+                             f"table was made by another study, seed, robot file, plant, gains or versions; {LEFT}")
     return data

@@ -221,7 +221,7 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
         outputs = sweep_outputs(out, plot)
         out = outputs["--out"]
         check_outputs(outputs, _inputs(study))
-    metadata = record(study, seed, layout, *base_record(study))  # the base built once, before any sample
+    metadata = record(study, seed, layout, _inputs(study), *base_record(study))  # the base built once, before any sample
     if out is None:
         return _run(study, samples, seed, layout, metadata, {}, None, None, executor, workers, progress, checkpoint)
     with exclusive(out) as table_file:

@@ -26,12 +26,14 @@ import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from ...checks import FINITE, POSITIVE, Bound, choice, number, numbers, text
 from ...checks import path as check_path
 from ...controllers import CONTROLLERS, gain_names
 from ...errors import StudyError
 from ...io import read_input, read_toml
+from ...robots.load import MODEL_SUFFIXES
 from ...paper import MODELS as PAPER_MODELS
 from ...sim.scenario import PLANTS
 
@@ -39,6 +41,8 @@ __all__ = ["FRACTIONS", "RANGES", "Study"]
 
 FRACTIONS = ("table1", "mass", "inertia")  # one number each
 RANGES = ("d1_scale", "d2_scale", "disturbance_frequency", "position_noise", "velocity_noise")
+#: what names a robot by its file (load_robot's model files and robot files)
+_FILE_SUFFIXES = (*MODEL_SUFFIXES, ".toml")
 _KEYS = ("robot", "parameters", "controllers", "duration", "dt", "plant")
 
 
@@ -156,8 +160,10 @@ class Study:
         return dataclasses.replace(self, parameters={**self.parameters, **parameters})
 
     def describe(self) -> dict:
-        """The definition as plain data (the table's provenance)."""
-        return {"robot": self.robot, "parameters": self.parameters, "controllers": list(self.controllers),
+        """The definition as plain data (the table's provenance); a robot named by its
+        file's path as the absolute path, however it was written."""
+        robot = os.path.realpath(self.robot) if Path(self.robot).suffix.lower() in _FILE_SUFFIXES else self.robot
+        return {"robot": robot, "parameters": self.parameters, "controllers": list(self.controllers),
                 "duration": self.duration, "dt": self.dt, "plant": self.plant}
 
     def _checked(self, name, value):
