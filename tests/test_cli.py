@@ -68,7 +68,10 @@ def paper_json(result, out) -> dict:
 
 def test_paper_prints_table2_and_writes_every_printed_number(tmp_path):
     out = tmp_path / "paper.json"
-    paper_json(run_cli("paper", "--duration", "2", "--no-figures", "--no-html", "--json", out, cwd=tmp_path), out)
+    result = run_cli("paper", "--duration", "2", "--no-figures", "--no-html", "--json", out, cwd=tmp_path)
+    paper_json(result, out)
+    said = "run length 2 s, controller at 1 kHz with zero-order hold, plant stepped by Pinocchio"  # what was run
+    assert said in result.stdout and json.loads(out.read_text())["choices"][1].startswith(said)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["paper.json"]
 
 

@@ -5,11 +5,12 @@ What the paper gets wrong and what we chose: docs/paper-notes.md."""
 
 from .disturbance import paper_disturbance
 from .model import FORMS, PaperTwoDof
-from .scenario import CHOICES, MODELS, paper_model, paper_reference, paper_scenario, smc_f_half
+from .scenario import CHOICES, MODELS, choices, paper_model, paper_reference, paper_scenario, smc_f_half
 from .tables import TABLE1, TABLE1_RANGE, TABLE2, table1
 
 __all__ = [
     "CHOICES",
+    "choices",
     "FORMS",
     "MODELS",
     "PaperTwoDof",

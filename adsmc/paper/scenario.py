@@ -18,16 +18,23 @@ from ..sim.trajectories import Sinusoid
 from .disturbance import paper_disturbance
 from .model import PaperTwoDof
 
-__all__ = ["CHOICES", "DURATION", "MODELS", "Q0", "V0", "paper_model", "paper_reference", "paper_scenario", "smc_f_half"]
+__all__ = ["CHOICES", "DURATION", "choices", "MODELS", "Q0", "V0", "paper_model", "paper_reference", "paper_scenario", "smc_f_half"]
 
 Q0, V0 = (0.05, 0.1), (0.0, 0.0)  # [rad], [rad/s]
 DURATION = 10.0  # [s]
 #: the two models of the paper's robot: eq. (28) with Table 1, and the URDF fixture
 MODELS = ("PaperTwoDof", "paper_2dof")
 
+def choices(duration: float = DURATION, stepped_by: str = "RK4") -> tuple:
+    """What we chose where the paper is silent, for a study of ``duration`` [s] whose plant
+    is stepped by ``stepped_by`` (in words)."""
+    return (CHOICES[0], f"run length {duration:g} s, controller at 1 kHz with zero-order hold, plant stepped by "
+                        f"{stepped_by} (the paper names no solver)", *CHOICES[1:])
+
+
+#: the choices that do not depend on how the study is run (:func:`choices` adds its run length and plant)
 CHOICES = (
     "desired trajectory q_d(t) = (sin t, sin t) rad (Figure 2 is not in the text)",
-    f"run length {DURATION:g} s, controller at 1 kHz with zero-order hold, plant by RK4 (solver not given)",
     "classic SMC: f_mid = 0, f_half = max |d2_i| along the reference (f_p, f_m not given)",
     "settling time: first time after which |e| stays within 4 % of the reference's amplitude, half the range of q_d (definition not given)",
     "E_MSE (rad) compared with our RMSE; the MSE [rad^2] is given beside it",

@@ -2,7 +2,7 @@
 eq. (28) with Table 1 (:class:`adsmc.PaperTwoDof`) and the URDF fixture ``paper_2dof``.
 
 The scenario is :func:`adsmc.paper.paper_scenario`; what the paper leaves open and what we
-chose is :data:`adsmc.paper.CHOICES`, printed with the results.
+chose is :func:`adsmc.paper.choices`, printed with the results.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from ..checks import POSITIVE, choice, flag, number
 from ..checks import path as check_path
 from ..io import check_outputs, json_ready, write_atomic
 from ..robots import source_files
-from ..paper import CHOICES, MODELS, TABLE2, paper_model, paper_scenario
+from ..paper import MODELS, TABLE2, choices, paper_model, paper_scenario
 from ..paper.disturbance import D1_AMPLITUDE
 from ..paper.scenario import DURATION
 from ..sim.metrics import settling_text
@@ -151,12 +151,13 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
              "eq. (28) in closed form has no body for MuJoCo to simulate")
     echo(paper_table(rows, _split(duration)))
     echo("Our choices where the paper is silent:")
-    for item in CHOICES:
+    chosen = choices(duration, plant_in_words(engine))
+    for item in chosen:
         echo(f"  - {item}")
     written = [kind for kind, wanted in (("figures", figures), ("HTML playback", html)) if wanted]
     if written:
         echo(f"{' and '.join(written).capitalize()}: {out_dir}/")
-    document = json_ready({"runs": rows, "paper": TABLE2, "choices": list(CHOICES), "duration": duration, "plant": engine})
+    document = json_ready({"runs": rows, "paper": TABLE2, "choices": list(chosen), "duration": duration, "plant": engine})
     if json_path is not None:
         write_atomic(json_path, json.dumps(document, indent=2) + "\n")
     return document
