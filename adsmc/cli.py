@@ -46,15 +46,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"adsmc: error: {_one_line(message)}\n")
 
 
-def _paper_fixture_table(robot) -> str:
+def _paper_fixture_table(robot) -> tuple[str, list]:
+    """The eq. (28) parameters the fixture realizes against Table 1: as printed, and as data."""
     from .paper import table1
-    from .paper.fixture import deviation_table, eq28_parameters
+    from .paper.fixture import deviation_table, deviations, eq28_parameters
 
     nominal, half_width = table1()
     a_hat = eq28_parameters(robot.model)
     return "  eq. (28) parameters of the fixture against Table 1:\n" + "\n".join(
         "  " + row for row in deviation_table(a_hat, nominal, half_width).splitlines()
-    )
+    ), deviations(a_hat, nominal, half_width)
 
 
 def _load(name: str, package_dirs=None):
@@ -88,10 +89,11 @@ def _robots(args) -> int:
         infos.append(info)
         print(description_text(info, _one_line))
         if robot.name == "paper_2dof":  # however it was named: bundled name, URDF or robot file
-            print(_paper_fixture_table(robot))
+            table, info["eq28"] = _paper_fixture_table(robot)
+            print(table)
         print()
     if args.json:
-        write_atomic(args.json, json.dumps({"robots": infos}, indent=2) + "\n")
+        write_atomic(args.json, json.dumps(json_ready({"robots": infos}), indent=2, allow_nan=False) + "\n")
         print(f"wrote {args.json}")
     return 0
 
@@ -230,7 +232,7 @@ def _run(args) -> int:
                                                          zip(rows[0][1].units("position"), rows[0][1].units("effort"))],
              "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics()} for name, result in rows]}
         )
-        write_atomic(args.json, json.dumps(document, indent=2) + "\n")
+        write_atomic(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
         print(f"wrote {args.json}")
     if args.view:
         from .viz import show

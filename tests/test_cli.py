@@ -36,6 +36,24 @@ def test_robots_json_holds_every_printed_number(tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
+def test_robots_json_is_strict_json_with_the_fixtures_table(tmp_path):
+    """No bare Infinity or NaN (JSON has none): an infinite limit is the text "inf"; the
+    fixture's eq. (28) table printed is in the JSON too."""
+    out = tmp_path / "robots.json"
+    result = run_cli("robots", "PaperTwoDof", "paper_2dof", "--json", out)
+    assert result.returncode == 0, result.stderr
+
+    def refuse(constant):
+        raise AssertionError(f"bare {constant} in the JSON")
+
+    paper, fixture = json.loads(out.read_text(), parse_constant=refuse)["robots"]
+    assert paper["joints"][0]["velocity_limit"] == "inf" and paper["joints"][0]["lower"] is None
+    assert [row["parameter"] for row in fixture["eq28"]] == [f"a{i}" for i in range(1, 9)]
+    for row in fixture["eq28"]:
+        assert (f"| {row['parameter']} | {row['table1'] * 1e3:.2f} | {row['half_width'] * 1e3:.2f} | {row['a_hat'] * 1e3:.4f} | "
+                f"{row['deviation']:+.2f} |") in result.stdout
+
+
 def test_robots_accepts_a_urdf_path(tmp_path):
     out = tmp_path / "tree.json"
     result = run_cli("robots", TREE_URDF, "--json", out)

@@ -316,11 +316,19 @@ def urdf_text(arm: ArmInertials) -> str:
 """
 
 
+def deviations(a_hat, nominal, half_width) -> list:
+    """``a_hat`` against Table 1, one dict per parameter: its name, Table 1's value and
+    ± (SI units), a_hat, and the deviation in units of the ±."""
+    return [{"parameter": f"a{i}", "table1": float(t), "half_width": float(s), "a_hat": float(a), "deviation": float((a - t) / s)}
+            for i, (a, t, s) in enumerate(zip(a_hat, nominal, half_width), start=1)]
+
+
 def deviation_table(a_hat, nominal, half_width) -> str:
-    """Markdown table of ``a_hat`` against Table 1, deviations in units of the ± column."""
+    """Markdown table of :func:`deviations`, the values in units of 1e-3."""
     rows = ["| | Table 1 (1e-3) | ± (1e-3) | a_hat (1e-3) | deviation (σ) |", "|---|---|---|---|---|"]
-    for i, (a, t, s) in enumerate(zip(a_hat, nominal, half_width), start=1):
-        rows.append(f"| a{i} | {t * 1e3:.2f} | {s * 1e3:.2f} | {a * 1e3:.4f} | {(a - t) / s:+.2f} |")
+    for row in deviations(a_hat, nominal, half_width):
+        rows.append(f"| {row['parameter']} | {row['table1'] * 1e3:.2f} | {row['half_width'] * 1e3:.2f} | "
+                    f"{row['a_hat'] * 1e3:.4f} | {row['deviation']:+.2f} |")
     return "\n".join(rows)
 
 

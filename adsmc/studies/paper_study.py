@@ -159,5 +159,5 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
         echo(f"{' and '.join(written).capitalize()}: {out_dir}/")
     document = json_ready({"runs": rows, "paper": TABLE2, "choices": list(chosen), "duration": duration, "plant": engine})
     if json_path is not None:
-        write_atomic(json_path, json.dumps(document, indent=2) + "\n")
+        write_atomic(json_path, json.dumps(document, indent=2, allow_nan=False) + "\n")
     return document
