@@ -1,6 +1,7 @@
 """Loading robots (adsmc.robots.load): bundled names, robot files, URDFs, and every bad case."""
 
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -203,3 +204,21 @@ def test_mujoco_steps_a_urdf_with_its_locked_joints_fixed_where_they_are_locked(
         adsmc.MuJoCoPlant(arm)
     assert str(caught.value) == ("robot 'mjcf_arm' has locked joints (tool_slide); an MJCF's joints cannot be locked for MuJoCo "
                                  "yet (a URDF's can): use the Pinocchio plant")
+
+
+def test_a_gripper_whose_joint_and_link_share_a_name_is_locked(tmp_path):
+    """example-robot-data's so100 names a joint and a link "gripper", which stops
+    Pinocchio's buildReducedModel; its jaw is locked all the same, and drawn whole."""
+    from example_robot_data.utils import getModelPath
+
+    from adsmc.viz.scene import visual_model
+
+    path = Path(getModelPath("so_arm_description/urdf/so100.urdf")) / "so_arm_description/urdf/so100.urdf"
+    full = adsmc.load_robot(path)
+    robot = adsmc.load_robot(path, locked_joints={"gripper": 0.3})
+    assert robot.joint_names == full.joint_names[:5]
+    q = full.home.copy()
+    q[5] = 0.3
+    np.testing.assert_allclose(robot.mass_matrix(q[:5]), full.mass_matrix(q)[:5, :5], rtol=1e-12, atol=1e-15)
+    assert [frame.name for frame in robot.model.frames].count("gripper") == 2  # the names given back
+    assert len(visual_model(robot).geometryObjects) == len(visual_model(full).geometryObjects)

@@ -68,10 +68,34 @@ def reduced_model(robot: RobotDynamics, positions: dict) -> tuple[pin.Model, np.
         joint = robot.model.joints[robot.model.getJointId(name)]
         q[joint.idx_q:joint.idx_q + joint.nq] = value if joint.nq == 1 else (math.cos(value), math.sin(value))
     ids = sorted(robot.model.getJointId(name) for name in positions)
-    model = pin.buildReducedModel(robot.model, ids, q)
+    unique, renamed = _unique_frame_names(robot.model)
+    model = _renamed_back(pin.buildReducedModel(unique, ids, q), renamed)
     home = np.concatenate([q[robot.model.joints[robot.model.getJointId(name)].idx_q:][:joint.nq]
                            for name, joint in zip(model.names[1:], model.joints[1:])])
     return model, home
+
+
+def _unique_frame_names(model: pin.Model) -> tuple[pin.Model, dict]:
+    """A copy of ``model`` whose frames that share a name with another (a joint and its
+    link both named "gripper", as example-robot-data's so100 has) are renamed apart, and
+    the new names to the old: Pinocchio's buildReducedModel finds frames by name alone,
+    and stops at a name found twice."""
+    model, names, renamed = pin.Model(model), [frame.name for frame in model.frames], {}
+    for i, frame in enumerate(model.frames):
+        if names.count(frame.name) > 1 and frame.type != pin.FrameType.JOINT:
+            renamed[f"{frame.name}#{i}"] = frame.name
+            frame.name = f"{frame.name}#{i}"
+            model.frames[i] = frame
+    return model, renamed
+
+
+def _renamed_back(model: pin.Model, renamed: dict) -> pin.Model:
+    """``model`` with the frame names :func:`_unique_frame_names` changed given back."""
+    for i, frame in enumerate(model.frames):
+        if frame.name in renamed:
+            frame.name = renamed[frame.name]
+            model.frames[i] = frame
+    return model
 
 
 def free_joints_of(table: dict | None, free: list, joints: int) -> dict:
