@@ -100,6 +100,15 @@ def test_the_meshes_of_a_urdf_loaded_by_path_are_found_above_it(tmp_path):
     assert ur5.package_dirs[-1].name == "share" and len(mesh_files(ur5)) == 7
 
 
+def test_a_package_dir_that_is_no_folder_is_refused(tmp_path):
+    for given, why in ((tmp_path / "nope", "not found"), (TREE_URDF, "a file")):
+        with pytest.raises(adsmc.InputError) as caught:
+            adsmc.load_robot(TREE_URDF, package_dirs=[given])
+        assert str(caught.value) == f"package_dirs entry must be a folder, got {str(given)!r} ({why})"
+    result = run_cli("run", TREE_URDF, "--package-dir", tmp_path / "nope")
+    assert result.returncode == 2 and result.stderr.startswith("adsmc: error: package_dirs entry must be a folder, got ")
+
+
 def test_package_dir_finds_meshes_the_urdf_does_not_say_where(tmp_path):
     urdf = mesh_package(tmp_path / "elsewhere", "my_arm")
     moved = tmp_path / "arm.urdf"

@@ -87,6 +87,9 @@ def load_robot(name_or_path: str | Path, package_dirs=None, locked_joints=None) 
     if package_dirs is not None and not isinstance(package_dirs, (list, tuple)):
         raise InputError(f"package_dirs must be a list of folders, got {type(package_dirs).__name__} {package_dirs!r}")
     extra_dirs = tuple(Path(os.path.realpath(check_path("package_dirs entry", p))) for p in (package_dirs or ()))
+    for given, folder in zip(package_dirs or (), extra_dirs):
+        if not folder.is_dir():
+            raise InputError(f"package_dirs entry must be a folder, got {str(given)!r} ({'a file' if folder.exists() else 'not found'})")
     if locked_joints is not None and not isinstance(locked_joints, (list, tuple, dict)):
         raise InputError(f"locked_joints must be a list of joint names or a dict of joint name to position, got {locked_joints!r}")
     path = check_path("robot", name_or_path)
