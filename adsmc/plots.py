@@ -14,6 +14,7 @@ import io
 from numbers import Integral
 
 import matplotlib.pyplot as plt
+from matplotlib.ticker import NullFormatter
 import numpy as np
 
 from .dynamics.base import UNITS
@@ -60,7 +61,7 @@ def plot_result(result, zoom=None, joints=None):
     if result.d_hat is not None:
         cells[0][3].legend(fontsize=7)
     figure.suptitle(f"{result.controller} on {result.robot} ({result.mode})", fontsize=10)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0, 1, _below_title(figure)))
     return figure
 
 
@@ -138,6 +139,7 @@ def plot_comparison(results: dict, title: str = "", joints=None):
             rows[0].plot(t, np.maximum(np.abs(result.e[:, j]), 1e-12), linewidth=0.9, label=name, zorder=len(runs) - order)
             rows[1].plot(t, result.tau[:, j], linewidth=0.8, label=name, zorder=len(runs) - order)
         rows[0].set_yscale("log")
+        rows[0].yaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels crowd a short axis
         _scale_log_to(rows[0], [np.abs(result.e[steady, j]) for _, result in runs])
         _scale_to(rows[1], [result.tau[steady, j] for _, result in runs])
         if observed:
@@ -149,8 +151,13 @@ def plot_comparison(results: dict, title: str = "", joints=None):
         row.legend(fontsize=7)
     figure.suptitle(title or f"{', '.join(name for name, _ in runs)} on {first.robot}", fontsize=10)
     figure.text(0.01, 0.005, _gains_caption(runs), fontsize=6, va="bottom", wrap=True)
-    figure.tight_layout(rect=(0, 0.04, 1, 1))
+    figure.tight_layout(rect=(0, 0.04, 1, _below_title(figure)))
     return figure
+
+
+def _below_title(figure) -> float:
+    """The top of the axes' area: 0.45 inch below the figure's top, room for its title."""
+    return 1 - 0.45 / figure.get_size_inches()[1]
 
 
 def _scale_to(axis, series, room_above: float = 0.0) -> None:

@@ -176,6 +176,8 @@ def test_many_joints_wrap_four_to_a_row_and_joints_picks_some():
     figure = result.plot()
     assert [axis.get_title() for axis in figure.axes if axis.get_title().startswith("j")] == [f"j{i}" for i in range(17)]
     assert figure.get_size_inches()[0] <= 4 * 3.6 + 1e-9  # 57 inches wide for 16 joints, before
+    figure.canvas.draw()  # the title clears the first row's joint names
+    assert figure._suptitle.get_window_extent().y0 > max(axis.title.get_window_extent().y1 for axis in figure.axes[:4])
     shown = [axis for axis in figure.axes if axis.get_visible() and axis.get_ylabel()]
     assert len(shown) == 17 * 3 and len(figure.axes) == 5 * 3 * 4  # 5 rows of 4 joints; 3 cells hidden
     some = result.plot(joints=["j3", 5])
