@@ -94,7 +94,7 @@ def _robots(args) -> int:
         print()
     if args.json:
         write_atomic(args.json, json.dumps(json_ready({"robots": infos}), indent=2, allow_nan=False) + "\n")
-        print(f"wrote {args.json}")
+        print(_one_line(f"wrote {args.json}"))
     return 0
 
 
@@ -180,7 +180,7 @@ def _paper(args) -> int:
     run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html,
                     plant=args.plant, gains=_gains(args.gain))
     if args.json:
-        print(f"wrote {args.json}")
+        print(_one_line(f"wrote {args.json}"))
     return 0
 
 
@@ -219,12 +219,12 @@ def _run(args) -> int:
             from .plots import plot_comparison
 
             save_figure(plot_comparison(dict(rows), f"{robot.name}: {plant}"), comparison["the comparison figure"])
-        print(f"Figures: {args.out}/")
+        print(_one_line(f"Figures: {args.out}/"))
     if pages:
         from .viz import export_html
 
         for name, result in rows:
-            print(f"wrote {export_html(drawn, result, pages[name])}")
+            print(_one_line(f"wrote {export_html(drawn, result, pages[name])}"))
     if args.json:
         document = json_ready(
             {"robot": robot.name, "duration": rows[0][1].t[-1], "plant": plant, "engine": engine,
@@ -233,7 +233,7 @@ def _run(args) -> int:
              "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics()} for name, result in rows]}
         )
         write_atomic(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
-        print(f"wrote {args.json}")
+        print(_one_line(f"wrote {args.json}"))
     if args.view:
         from .viz import show
 
@@ -282,11 +282,11 @@ def _sweep(args) -> int:
             result = sweep(study, args.samples, args.seed, out=args.out, executor=executor)
     else:
         result = sweep(study, args.samples, args.seed, out=args.out, workers=args.workers)
-    print(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, "
-          f"seed {args.seed}, plant stepped by {study.plant}")
+    print(_one_line(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, "
+                    f"seed {args.seed}, plant stepped by {study.plant}"))
     print(summary_table(result))
     written = [str(path) for label, path in outputs.items() if label != "its lock"]
-    print(f"wrote {', '.join(written[:-1])} and {written[-1]}")
+    print(_one_line(f"wrote {', '.join(written[:-1])} and {written[-1]}"))
     return 0
 
 
@@ -338,7 +338,7 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--workers", type=_integer(1), metavar="K", help="worker processes (default: every core)")
     sweep.add_argument("--controllers", type=_given("a list of controllers"), metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
     sweep.add_argument("--study", type=_given("a study file"), metavar="FILE", help="a study file (TOML) instead of the robot's default study")
-    sweep.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default 10)")
+    sweep.add_argument("--duration", type=_seconds(), metavar="S", help="run length [s] (default: the robot file's, else 10)")
     sweep.add_argument("--plant", choices=tuple(PLANTS),
                        help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (default pinocchio)")
     sweep.add_argument("--gain", type=_gain, action="append", metavar="CONTROLLER.NAME=VALUE",

@@ -252,3 +252,10 @@ def test_every_command_and_option_says_what_it_does_and_its_default():
             optional = action.option_strings and not action.required and not isinstance(action, argparse._StoreTrueAction)
             assert not optional or "default" in action.help, (name, action.option_strings)
     assert run_cli("run", "--help").stdout.count("default") >= 8
+
+
+def test_what_the_command_wrote_is_said_on_one_line_escaped(tmp_path):
+    odd = tmp_path / "e\x1b[31mx\nnew.json"
+    result = run_cli("robots", "paper_2dof", "--json", odd)
+    assert result.returncode == 0 and odd.exists()
+    assert result.stdout.splitlines()[-1] == f"wrote {tmp_path}/e\\x1b[31mx\\nnew.json" and "\x1b" not in result.stdout

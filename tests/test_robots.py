@@ -1,5 +1,6 @@
 """Loading robots (adsmc.robots.load): bundled names, robot files, URDFs, and every bad case."""
 
+import json
 import shutil
 from pathlib import Path
 
@@ -138,6 +139,14 @@ def test_locked_joints_leave_the_free_joints_dynamics_of_the_full_robot(tree_rob
                                    rtol=1e-12, atol=1e-12)
 
 
+def robot_file_locking(tmp_path, name: str, locked: str) -> Path:
+    """A robot file of the bundled robot ``name``'s model with ``[model] locked_joints = locked``."""
+    bundled = (bundled_dir("robots") / f"{name}.toml").read_text()
+    path = tmp_path / f"{name}_locked.toml"
+    path.write_text(bundled.replace('name = "ur5"', 'name = "ur5_locked"').replace("[model]\n", f"[model]\nlocked_joints = {locked}\n"))
+    return path
+
+
 def test_a_locked_ur5_wrist_tracks_and_is_drawn_whole(tmp_path):
     from adsmc.viz.scene import visual_model
 
@@ -147,6 +156,9 @@ def test_a_locked_ur5_wrist_tracks_and_is_drawn_whole(tmp_path):
     result = adsmc.simulate(robot, adsmc.ADSMC(robot), adsmc.Sinusoid(robot.home, 0.2, 0.5), 2.0)
     assert result.metrics(after=1.0)["max_error"].max() < 1e-3
     assert len(visual_model(robot).geometryObjects) == 7  # the locked wrist's link is still there
+    described = run_cli("robots", robot_file_locking(tmp_path, "ur5", '["wrist_3_joint"]'), "--json", tmp_path / "r.json")
+    assert "\n  locked: wrist_3_joint at 0\n" in described.stdout
+    assert json.loads((tmp_path / "r.json").read_text())["robots"][0]["locked_joints"] == {"wrist_3_joint": 0.0}
 
 
 def test_a_robot_file_locks_joints_and_names_itself_in_errors(tmp_path):

@@ -40,8 +40,8 @@ def joint_info(robot, index: int) -> dict:
 
 def describe(robot) -> dict:
     """``robot`` (any Dynamics) as plain data, what ``adsmc robots`` prints and writes as
-    JSON: its names and files, nq and nv, home (neutral for a model without one), joints
-    (:func:`joint_info`), moving mass [kg] (None for a model in closed form), the
+    JSON: its names and files, nq and nv, home (neutral for a model without one), the
+    joints of its file it holds locked ({name: position}), joints (:func:`joint_info`), moving mass [kg] (None for a model in closed form), the
     eigenvalues of M and the gravity torques at home."""
     q = getattr(robot, "home", robot.neutral())
     model = getattr(robot, "model", None)
@@ -53,6 +53,7 @@ def describe(robot) -> dict:
         "nq": robot.nq,
         "nv": robot.nv,
         "home": q.tolist(),
+        "locked_joints": dict(getattr(robot, "locked_joints", {})),
         "joints": [joint_info(robot, j) for j in range(1, robot.nv + 1)],
         "total_mass": None if model is None else float(sum(inertia.mass for inertia in model.inertias[1:])),
         "mass_matrix_eigenvalues_at_home": np.linalg.eigvalsh(robot.mass_matrix(q)).tolist(),
@@ -72,6 +73,8 @@ def description_text(info: dict, shown=str) -> str:
         limits = " ".join(f"{x:>8.3f}" if x is not None else f"{'-':>8}" for x in (joint["lower"], joint["upper"]))
         lines.append(f"  {shown(joint['name']):<22} {joint['type']:<10} {limits} {joint['velocity_limit']:>7.3g} "
                      f"{joint['effort_limit']:>7.3g}  {unit}")
+    if info["locked_joints"]:
+        lines.append("  locked: " + ", ".join(f"{shown(name)} at {x:.4g}" for name, x in info["locked_joints"].items()))
     home = ", ".join(f"{x:.3g}" for x in info["home"])
     eig = ", ".join(f"{x:.3g}" for x in info["mass_matrix_eigenvalues_at_home"])
     gravity = ", ".join(f"{x:.3g} {joint['units']['effort']}" for x, joint in zip(info["gravity_at_home"], info["joints"]))
