@@ -209,6 +209,10 @@ def _run(args) -> int:
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {plant_in_words(engine)}; the plant has what the controllers' model does not: "
           f"{plant}")
     print(scenario_table(rows))
+    for name, values in getattr(robot, "gains", {}).items():  # the paper's gains are the default: say where others came from
+        kept = {k: v for k, v in values.items() if k not in _gains(args.gain).get(name, {})}  # --gain wins
+        if name in names and kept:
+            print(_one_line(f"{name}'s gains from {robot.robot_file}: " + ", ".join(f"{k} = {v}" for k, v in kept.items())))
     if folder:
         from .plots import save_figure
 

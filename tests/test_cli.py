@@ -111,6 +111,7 @@ def test_run_compares_the_controllers_on_a_robot_files_scenario(tmp_path):
     result = run_cli("run", "ur5", "--duration", "0.3", "--json", out)
     assert result.returncode == 0, result.stderr
     assert "2 kg payload at tool0" in result.stdout and "torque limits from the URDF" in result.stdout
+    assert f"\nsmc's gains from {adsmc.load_robot('ur5').robot_file}: c = 40.0, kappa = 200.0\n" in result.stdout
     document = json.loads(out.read_text())
     assert [r["controller"] for r in document["runs"]] == ["adsmc", "smc", "ctc"]
     assert all(len(r["rmse"]) == 6 for r in document["runs"])

@@ -61,6 +61,7 @@ def test_a_robot_files_gains_replace_the_papers_and_the_command_line_overrides_t
     assert result.returncode == 0, result.stderr
     (run,) = json.loads(out.read_text())["runs"]
     assert run["gains"]["c"] == [7, 7] and run["gains"]["kappa"] == [20, 30]
+    assert f"\nsmc's gains from {path}: kappa = [20, 30]\n" in result.stdout  # c is --gain's
 
 
 @pytest.mark.parametrize("gains, message", [
