@@ -310,13 +310,15 @@ class Scenario:
         if unknown:
             raise GainError(f"{name} has no gain {unknown[0]!r} (gains: {', '.join(gain_names(CONTROLLERS[name]))})")
 
-    def _new_plant(self, plant) -> Plant:
-        plant = self.robot if plant is None else plant
+    def new_plant(self, plant=None) -> Plant:
+        """The Plant a run steps: ``plant`` (default :attr:`plant`, else the robot) as
+        it is if it is a Plant, else a Dynamics stepped by our RK4 at :attr:`substeps`."""
+        plant = (self.robot if self.plant is None else self.plant) if plant is None else plant
         return plant if isinstance(plant, Plant) else RigidBodyPlant(plant, self.substeps)
 
     def changed_plant(self, current: Plant) -> Plant:
         """The plant of :attr:`plant_change`, started at ``current``'s state."""
-        later = self._new_plant(self.plant_change[1])
+        later = self.new_plant(self.plant_change[1])
         later.start(current.q, current.v, self.disturbance, self._friction)
         return later
 
@@ -342,7 +344,7 @@ class Scenario:
             raise InputError(f"the controller's model has nq = {model.nq}, nv = {model.nv} but the robot has "
                              f"nq = {robot.nq}, nv = {robot.nv}")
         controller.reset()
-        plant = self._new_plant(self.plant)
+        plant = self.new_plant()
         q_ref, v_ref, _ = self.reference(0.0)
         plant.start(q_ref if self.q0 is None else self.q0, v_ref if self.v0 is None else self.v0,
                     self.disturbance, self._friction)

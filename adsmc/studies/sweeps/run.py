@@ -217,11 +217,12 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     _check_gain_ranges(study)
     check_fits(float(samples) * len(study.controllers) * len(layout.names) * _BYTES_PER_VALUE,
                f"the table of {samples} samples", "run fewer samples")
+    inputs = _inputs(study)
     if out is not None:
         outputs = sweep_outputs(out, plot)
         out = outputs["--out"]
-        check_outputs(outputs, _inputs(study))
-    metadata = record(study, seed, layout, _inputs(study), *base_record(study))  # the base built once, before any sample
+        check_outputs(outputs, inputs)
+    metadata = record(study, seed, layout, inputs, *base_record(study))  # the base built once, before any sample
     if out is None:
         return _run(study, samples, seed, layout, metadata, {}, None, None, executor, workers, progress, checkpoint)
     with exclusive(out) as table_file:
@@ -270,7 +271,7 @@ def _run(study, samples, seed, layout, metadata, by_sample, out, before, executo
     pending = [i for i in range(samples) if i not in by_sample]
 
     def table() -> SweepResult:
-        return SweepResult(study, seed, layout.names, sorted_rows(by_sample, study), layout.joints, metadata, layout.units)
+        return SweepResult(study, seed, layout.names, sorted_rows(by_sample, study), layout.joints, metadata)
 
     pool = _pool(workers or cores()) if executor is None and pending else None
     lost, report = [], _Progress(samples, samples - len(pending), progress)

@@ -17,7 +17,6 @@ from ...errors import MissingDependencyError, StudyError
 from ...paper import MODELS as PAPER_MODELS
 from ...paper import PaperTwoDof, paper_disturbance, paper_model, paper_scenario, table1
 from ...robots import load_robot
-from ...sim.plants import Plant, RigidBodyPlant
 from ...sim.scenario import Scenario
 from ...sim.sensors import Sensor
 from ..robot_scenario import robot_scenario
@@ -174,14 +173,13 @@ def base_record(study: Study) -> tuple[dict, dict]:
     base = base_scenario(study)
     try:
         scenario = sample_scenario(study, base, _centre(study), 0)
-        plant = scenario.plant
-        plant = plant if isinstance(plant, Plant) else RigidBodyPlant(plant or scenario.robot, scenario.substeps)
         gains = {}
         for name in study.controllers:
-            sampled = {key.partition(".")[2] for key in study.parameters if key.partition(".")[0] == name}
-            kept = gains_of(scenario.controller(name, **constant_gains(study, name)))
-            gains[name] = {key: value for key, value in kept.items() if key not in sampled - set(constant_gains(study, name))}
-        return plant.describe(), gains
+            constant = constant_gains(study, name)
+            sampled = {key.partition(".")[2] for key in study.parameters if key.partition(".")[0] == name} - set(constant)
+            kept = gains_of(scenario.controller(name, **constant))
+            gains[name] = {key: value for key, value in kept.items() if key not in sampled}
+        return scenario.new_plant().describe(), gains
     except MissingDependencyError:
         raise
     except Exception as error:  # whatever the base raises, every sample would

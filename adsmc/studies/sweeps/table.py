@@ -68,7 +68,7 @@ class SweepResult:
     """The table of a study: one row (a dict) per (sample, controller), sorted;
     ``columns`` their names, ``joint_names`` the robot's joints (by default read off the
     ``rmse_<joint>`` columns), ``metadata`` what made it (:func:`record`; by default the
-    study and the seed alone), ``joint_units`` each joint's position unit (default rad)."""
+    study and the seed alone)."""
 
     study: Study
     seed: int
@@ -76,14 +76,19 @@ class SweepResult:
     rows: list
     joint_names: tuple = ()
     metadata: dict | None = None
-    joint_units: tuple = ()
 
     def __post_init__(self):
         if not self.joint_names:
             self.joint_names = tuple(name[len("rmse_"):] for name in self.columns if name.startswith("rmse_"))
-        self.joint_units = tuple(self.joint_units) or ("rad",) * len(self.joint_names)
         if self.metadata is None:
             self.metadata = {"format": FORMAT, "study": self.study.describe(), "seed": int(self.seed)}
+
+    @property
+    def joint_units(self) -> tuple:
+        """Each joint's position unit, rad or m, as the metadata records it (rad where it
+        records none): its metrics are in rad or m, N·m or N."""
+        units = self.metadata.get("units", {})
+        return tuple(units.get(joint, "rad") for joint in self.joint_names)
 
     def column(self, name: str, controller: str | None = None) -> np.ndarray:
         """The values of column ``name`` (float), for one controller or all rows."""
