@@ -203,14 +203,15 @@ def _run(args) -> int:
     comparison = {"the comparison figure": folder / f"{robot.name}_comparison.png"} if folder and len(names) > 1 else {}
     check_outputs({**outputs, **figures, **comparison}, inputs, folder)
     scenario = (paper_scenario(robot, args.duration or DURATION) if drawn is not robot else robot_scenario(robot, args.duration))
-    scenario = scenario.stepped_by(args.plant).with_gains(_gains(args.gain))
+    given = _gains(args.gain)
+    scenario = scenario.stepped_by(args.plant).with_gains(given)
     rows = [(name, scenario.run(scenario.controller(name))) for name in names]
     plant, engine = scenario.description, rows[0][1].info["plant"]
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {plant_in_words(engine)}; the plant has what the controllers' model does not: "
           f"{plant}")
     print(scenario_table(rows))
     for name, values in getattr(robot, "gains", {}).items():  # the paper's gains are the default: say where others came from
-        kept = {k: v for k, v in values.items() if k not in _gains(args.gain).get(name, {})}  # --gain wins
+        kept = {k: v for k, v in values.items() if k not in given.get(name, {})}  # --gain wins
         if name in names and kept:
             print(_one_line(f"{name}'s gains from {robot.robot_file}: " + ", ".join(f"{k} = {v}" for k, v in kept.items())))
     if folder:

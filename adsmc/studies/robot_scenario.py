@@ -30,11 +30,10 @@ def default_amplitude(robot) -> np.ndarray:
     """The sinusoid's amplitude on each joint when the robot file gives none [rad, m]:
     :data:`AMPLITUDE`, or half the way from home to the nearer position limit where that
     is less (a short prismatic stroke, a home near a limit)."""
-    room = np.full(robot.nv, np.inf)
-    for joint in robot.model.joints[1:]:
-        if joint.nq == joint.nv:  # revolute or prismatic: limits apply
-            home = robot.home[joint.idx_q]
-            room[joint.idx_v] = min(home - robot.lower_position_limit[joint.idx_q], robot.upper_position_limit[joint.idx_q] - home)
+    index, continuous = robot.tangent_layout().T
+    home = robot.home[index]
+    room = np.minimum(home - robot.lower_position_limit[index], robot.upper_position_limit[index] - home)
+    room[continuous == 1] = np.inf  # a continuous joint has no limits
     return np.minimum(AMPLITUDE, 0.5 * np.maximum(room, 0.0))
 
 
