@@ -2,8 +2,10 @@
 each plant, as a ratio to one ``pin.rnea`` call in the same process: the Pinocchio RK4
 plant and MuJoCo's RK4, Euler and implicitfast (targets: MuJoCo RK4 <= 13, Euler <= 7).
 A step's cost is the difference of a 10 s and a 2 s run over their 8000 steps, so what a
-run costs once (building and checking the scenario) is left out. The plants run in
-turns, five rounds; each row gives the lowest and the highest ratio.
+run costs once (building and checking the scenario) is left out; each run is timed three
+times and the fastest kept, as ``timeit`` does for ``pin.rnea``, so that both sides of
+the ratio are a best case on a shared machine. The plants run in turns, five rounds;
+each row gives the lowest and the highest ratio.
 
 Run: python benchmarks/bench_mujoco.py
 """
@@ -28,29 +30,46 @@ def run_time(robot, reference, plant, duration) -> float:
     return time.perf_counter() - start
 
 
+#: timings of each run, the fastest kept
+REPEAT = 3
+
+
 def step_time(robot, reference, make) -> float:
-    long, short = run_time(robot, reference, make(), 10.0), run_time(robot, reference, make(), 2.0)
+    long, short = (min(run_time(robot, reference, make(), duration) for _ in range(REPEAT)) for duration in (10.0, 2.0))
     return (long - short) / 8000
 
 
-def floor_time(robot, reference, integrator) -> float:
-    """One period of compute + mj_step in a bare loop (the difference of 10 s and 2 s)."""
+def floor_time(robot, reference, integrator, record=False) -> float:
+    """One period of compute + mj_step in a bare loop (the difference of 10 s and 2 s,
+    each the fastest of REPEAT); with ``record``, the state, torque and the observer's
+    estimate stored too, into preallocated rows: the least any loop that records costs."""
     import mujoco
 
     def bare(steps):
         plant, controller = adsmc.MuJoCoPlant(robot, integrator=integrator), adsmc.ADSMC(robot)
         model, data = plant.model, plant.data
         model.opt.timestep = 1e-3
-        times = np.arange(steps) * 1e-3
+        times = np.arange(steps + 1) * 1e-3
         Q_d, V_d, A_d = reference.sample(times)
-        data.qpos[:], data.qvel[:] = Q_d[0], V_d[0]
+        qpos, qvel, force = data.qpos, data.qvel, data.qfrc_applied
+        Q, V, tau, d_hat = (np.empty((steps + 1, robot.nv)) for _ in range(4))
+        gamma_hat = np.empty(steps + 1)
+        qpos[:], qvel[:] = Q_d[0], V_d[0]
+        Q[0], V[0] = qpos, qvel
         start = time.perf_counter()
-        for k in range(steps):
-            data.qfrc_applied[:] = controller.compute(times[k], data.qpos.copy(), data.qvel.copy(), Q_d[k], V_d[k], A_d[k])
-            mujoco.mj_step(model, data)
+        if record:
+            for k in range(steps):
+                tau[k] = force[:] = controller.compute(times[k], Q[k], V[k], Q_d[k], V_d[k], A_d[k])
+                d_hat[k], gamma_hat[k] = controller.d_hat, controller.gamma_hat
+                mujoco.mj_step(model, data)
+                Q[k + 1], V[k + 1] = qpos, qvel
+        else:
+            for k in range(steps):
+                force[:] = controller.compute(times[k], qpos.copy(), qvel.copy(), Q_d[k], V_d[k], A_d[k])
+                mujoco.mj_step(model, data)
         return time.perf_counter() - start
 
-    return (bare(10000) - bare(2000)) / 8000
+    return (min(bare(10000) for _ in range(REPEAT)) - min(bare(2000) for _ in range(REPEAT))) / 8000
 
 
 def main() -> None:
@@ -61,17 +80,19 @@ def main() -> None:
                    for name in ("RK4", "Euler", "implicitfast")})
     for make in plants.values():  # compile and warm every path once
         run_time(robot, reference, make(), 0.5)
-    ratios = {name: [] for name in [*plants, "floor: RK4", "floor: Euler"]}
+    floors = {f"{what}: {integrator}": (integrator, what == "floor + recording")
+              for what in ("floor", "floor + recording") for integrator in ("RK4", "Euler")}
+    ratios = {name: [] for name in [*plants, *floors]}
     for _ in range(5):
         for name, make in plants.items():
             rnea = rnea_time(robot)
             ratios[name].append(step_time(robot, reference, make) / rnea)
-        for integrator in ("RK4", "Euler"):
+        for name, (integrator, record) in floors.items():
             rnea = rnea_time(robot)
-            ratios[f"floor: {integrator}"].append(floor_time(robot, reference, integrator) / rnea)
+            ratios[name].append(floor_time(robot, reference, integrator, record) / rnea)
     print(f"UR5, ADSMC, sampled at 1 kHz with recording; ratio to one pin.rnea ({rnea_time(robot) * 1e6:.2f} µs):")
     for name, values in ratios.items():
-        print(f"  {name:<20} {min(values):5.1f} - {max(values):5.1f}")
+        print(f"  {name:<26} {min(values):5.1f} - {max(values):5.1f}")
     engines = ("pinocchio", "mujoco", "mujoco-euler")
     rates = {engine: [] for engine in engines}
     for _ in range(3):  # in turns, so that each round's ratios share the machine's state

@@ -77,6 +77,20 @@ def test_adsmc_on_mujocos_rk4_follows_the_pinocchio_plant_on_ur5(ur5):
     assert np.abs(on_mujoco.tau - on_pinocchio.tau).max() <= 1e-6
 
 
+@pytest.mark.parametrize("integrator", ["RK4", "Euler"])
+def test_a_plant_run_again_at_another_period_moves_as_a_new_one(ur5, integrator):
+    """A plant holds MuJoCo's arrays from its construction and its step from its last
+    period: a second run, at another period, after a run at 1 ms, is a new plant's."""
+    reference = adsmc.Sinusoid(ur5.home, 0.3, 0.5, robot=ur5)
+    plant = MuJoCoPlant(ur5, integrator=integrator)
+    adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 0.5, plant=plant)
+    again = adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 0.5, plant=plant, dt=2e-3)
+    fresh = adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 0.5, plant=MuJoCoPlant(ur5, integrator=integrator), dt=2e-3)
+    assert again.t.size == fresh.t.size == 251
+    assert np.array_equal(again.q, fresh.q) and np.array_equal(again.tau, fresh.tau)
+    assert plant.model.opt.timestep == 2e-3
+
+
 @pytest.mark.parametrize("integrator", ["Euler", "implicitfast"])
 def test_first_order_integrators_track_too(ur5, integrator):
     reference = adsmc.Sinusoid(ur5.home, 0.3, 0.5, robot=ur5)

@@ -31,6 +31,8 @@ two runs: E(h) = 2 |q_h - q_(h/2)| + O(h^2). Measured on UR5 (ADSMC, 10 s, h = d
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from ..checks import NONNEGATIVE, POSITIVE, choice, flag, instance, number, per_joint
@@ -109,7 +111,10 @@ class MuJoCoPlant(Plant):
         self._armature = extras["armature"]
         # nothing beyond the model: MuJoCo's dynamics are the model's (M and bias forces agree to 1e-9)
         self._as_model = not self.limits and not self.extras
-        self.data, self._probe = mujoco.MjData(model), mujoco.MjData(model)
+        self.data, probe = mujoco.MjData(model), mujoco.MjData(model)
+        # the arrays a step reads and writes, looked up once: each read of an MjData
+        # attribute builds a new numpy view, a sizeable part of a step's cost
+        self._views, self._probe = _views(self.data), (probe, _views(probe))
         self._h = None
 
     def _check_same_dynamics(self) -> None:
@@ -141,12 +146,12 @@ class MuJoCoPlant(Plant):
         d2 = self.d2(t, q, v)
         return force if d2 is None else force + self.dynamics.mass_matrix(q) @ d2 + self._armature * d2
 
-    def _set_force(self, data, t, q, v, tau) -> None:
+    def _set_force(self, views, t, q, v, tau) -> None:
         force = tau if self._plain else self._force(t, q, v, tau)
         if self.layout.same_order:
-            data.qfrc_applied[:] = force
+            views.qfrc_applied[:] = force
         else:
-            data.qfrc_applied[self.layout.v_address] = force
+            views.qfrc_applied[self.layout.v_address] = force
 
     # -- Plant --------------------------------------------------------------------------
     def start(self, q0, v0, disturbance, friction) -> None:
@@ -154,14 +159,14 @@ class MuJoCoPlant(Plant):
         self._plain = friction is None and disturbance.d2 is None
         self._reset(self.model, self.data)  # nothing of an earlier run (time, warm starts, forces) carries over
         self.data.time = self._time = CLOCK_START  # a reset sets it to 0, in the first period too
-        self.layout.put(self.data, self.q, self.v)
+        self.layout.put(self._views, self.q, self.v)
 
     def acceleration_at(self, t, q, v, tau) -> np.ndarray:
-        probe = self._probe
-        self.layout.put(probe, q, v)
-        self._set_force(probe, t, q, v, tau)
+        probe, views = self._probe
+        self.layout.put(views, q, v)
+        self._set_force(views, t, q, v, tau)
         self._forward(self.model, probe)
-        return self.layout.tangent(probe.qacc)
+        return self.layout.tangent(views.qacc)
 
     def describe(self) -> dict:
         import mujoco
@@ -175,30 +180,37 @@ class MuJoCoPlant(Plant):
 
     def step(self, t, tau, dt) -> np.ndarray:
         if dt != self._h:
-            self._substeps = self._check_timestep(dt)
-            self.model.opt.timestep, self._h = dt / self._substeps, dt
-        model, data, q, v, layout = self.model, self.data, self.q, self.v, self.layout
-        self._set_force(data, t, q, v, tau)
-        if self._substeps == 1 and self.integrator != "RK4":  # mj_step leaves qacc at the start's: one call
+            self._configure(dt)
+        model, data, views, layout, q, v = self.model, self.data, self._views, self.layout, self.q, self.v
+        self._set_force(views, t, q, v, tau)
+        if self._one_call:  # mj_step leaves qacc at the start's
             self._step(model, data)
-            first = layout.tangent(data.qacc)
+            first = layout.tangent(views.qacc)
         else:
             self._forward(model, data)
-            first = layout.tangent(data.qacc)
+            first = layout.tangent(views.qacc)
             self._advance(model, data)
             if self._substeps > 1:
                 self._step(model, data, self._substeps - 1)
-        if abs(data.time - self._time - dt) > 0.5 * self.model.opt.timestep:
+        time = data.time
+        if abs(time - self._time - dt) > self._tolerance:
             self._diverged(t)
         if held_warnings:
             raise_held_warnings()
-        self._time = data.time
-        self.q, self.v = layout.get(data)
+        self._time = time
+        self.q, self.v = layout.get(views)
         if self.disturbance.d1 is not None:  # q' = v + d1: the configuration moved on by the trapezoidal rule
             shift = 0.5 * dt * (self.d1(t, q, v) + self.d1(t + dt, self.q, self.v))
             self.q = self.dynamics.integrate(self.q, shift)
-            self.layout.put(data, self.q, self.v)
+            layout.put(views, self.q, self.v)
         return first
+
+    def _configure(self, dt: float) -> None:
+        """MuJoCo's timestep for control period ``dt``, and how a period is stepped."""
+        self._substeps = self._check_timestep(dt)
+        self.model.opt.timestep, self._h = dt / self._substeps, dt
+        self._one_call = self._substeps == 1 and self.integrator != "RK4"
+        self._tolerance = 0.5 * dt / self._substeps  # of MuJoCo's clock against the period's end
 
     def _diverged(self, t: float):
         """MuJoCo met a non-finite or huge acceleration (or position, velocity) and reset
@@ -217,3 +229,8 @@ class MuJoCoPlant(Plant):
         if substeps > MAX_SUBSTEPS:
             raise InputError(f"MuJoCoPlant timestep must be at least dt/{MAX_SUBSTEPS} = {dt / MAX_SUBSTEPS:g} s, got {h:g} s")
         return substeps
+
+
+def _views(data) -> SimpleNamespace:
+    """The arrays of MuJoCo's ``data`` that a step uses, as views held once."""
+    return SimpleNamespace(qpos=data.qpos, qvel=data.qvel, qacc=data.qacc, qfrc_applied=data.qfrc_applied)
