@@ -47,6 +47,7 @@ __all__ = [
     "integer",
     "number",
     "numbers",
+    "one_line",
     "path",
     "per_joint",
     "real",
@@ -88,6 +89,13 @@ def expected_number(bound: Bound = FINITE, unit: str = "") -> str:
     """What :func:`number` asks for, in words: ``"a number > 0 [s]"``, ``"a finite number"``."""
     words = f"a number {bound}" if str(bound) else "a finite number"
     return words + (f" [{unit}]" if unit else "")
+
+
+def one_line(text: str) -> str:
+    """``text`` fit for one line of a terminal: line breaks, tabs, escape sequences and
+    every other character that is not printable written as Python escapes (``\\n``,
+    ``\\x1b``)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def shown(value) -> str:

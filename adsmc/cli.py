@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from . import __version__, checks
+from .checks import one_line
 from .controllers import CONTROLLERS
 from .errors import AdsmcError, InputError, MissingDependencyError, StudyError, UnknownRobotError
 from .interrupts import sigterm_as_exit
@@ -34,16 +35,9 @@ from .studies.robot_scenario import robot_scenario, scenario_table
 __all__ = ["main"]
 
 
-def _one_line(text: str) -> str:
-    """``text`` fit for one line of a terminal: line breaks, tabs, escape sequences and
-    every other character that is not printable written as Python escapes (``\\n``,
-    ``\\x1b``)."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
-
-
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit status 2, no usage dump
-        self.exit(2, f"adsmc: error: {_one_line(message)}\n")
+        self.exit(2, f"adsmc: error: {one_line(message)}\n")
 
 
 def _paper_fixture_table(robot) -> tuple[str, list]:
@@ -87,14 +81,14 @@ def _robots(args) -> int:
     for robot in robots:
         info = describe(robot)
         infos.append(info)
-        print(description_text(info, _one_line))
+        print(description_text(info, one_line))
         if robot.name == "paper_2dof":  # however it was named: bundled name, URDF or robot file
             table, info["eq28"] = _paper_fixture_table(robot)
             print(table)
         print()
     if args.json:
         write_atomic(args.json, json.dumps(json_ready({"robots": infos}), indent=2, allow_nan=False) + "\n")
-        print(_one_line(f"wrote {args.json}"))
+        print(one_line(f"wrote {args.json}"))
     return 0
 
 
@@ -180,7 +174,7 @@ def _paper(args) -> int:
     run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html,
                     plant=args.plant, gains=_gains(args.gain))
     if args.json:
-        print(_one_line(f"wrote {args.json}"))
+        print(one_line(f"wrote {args.json}"))
     return 0
 
 
@@ -213,7 +207,7 @@ def _run(args) -> int:
     for name, values in getattr(robot, "gains", {}).items():  # the paper's gains are the default: say where others came from
         kept = {k: v for k, v in values.items() if k not in given.get(name, {})}  # --gain wins
         if name in names and kept:
-            print(_one_line(f"{name}'s gains from {robot.robot_file}: " + ", ".join(f"{k} = {v}" for k, v in kept.items())))
+            print(one_line(f"{name}'s gains from {robot.robot_file}: " + ", ".join(f"{k} = {v}" for k, v in kept.items())))
     if folder:
         from .plots import save_figure
 
@@ -224,12 +218,12 @@ def _run(args) -> int:
             from .plots import plot_comparison
 
             save_figure(plot_comparison(dict(rows), f"{robot.name}: {plant}"), comparison["the comparison figure"])
-        print(_one_line(f"Figures: {args.out}/"))
+        print(one_line(f"Figures: {args.out}/"))
     if pages:
         from .viz import export_html
 
         for name, result in rows:
-            print(_one_line(f"wrote {export_html(drawn, result, pages[name])}"))
+            print(one_line(f"wrote {export_html(drawn, result, pages[name])}"))
     if args.json:
         document = json_ready(
             {"robot": robot.name, "duration": rows[0][1].t[-1], "plant": plant, "engine": engine,
@@ -238,7 +232,7 @@ def _run(args) -> int:
              "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics()} for name, result in rows]}
         )
         write_atomic(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
-        print(_one_line(f"wrote {args.json}"))
+        print(one_line(f"wrote {args.json}"))
     if args.view:
         from .viz import show
 
@@ -287,11 +281,11 @@ def _sweep(args) -> int:
             result = sweep(study, args.samples, args.seed, out=args.out, executor=executor)
     else:
         result = sweep(study, args.samples, args.seed, out=args.out, workers=args.workers)
-    print(_one_line(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, "
+    print(one_line(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, "
                     f"seed {args.seed}, plant stepped by {study.plant}"))
     print(summary_table(result))
     written = [str(path) for label, path in outputs.items() if label != "its lock"]
-    print(_one_line(f"wrote {', '.join(written[:-1])} and {written[-1]}"))
+    print(one_line(f"wrote {', '.join(written[:-1])} and {written[-1]}"))
     return 0
 
 
@@ -363,7 +357,7 @@ def main(argv=None) -> int:
         with sigterm_as_exit():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop
             return args.run(args)
     except (AdsmcError, OSError, Warning) as error:  # a Warning: one that a filter (python -W error) made an error
-        print(f"adsmc: error: {_one_line(str(error))}", file=sys.stderr)
+        print(f"adsmc: error: {one_line(str(error))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("adsmc: interrupted", file=sys.stderr)

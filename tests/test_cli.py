@@ -260,3 +260,12 @@ def test_what_the_command_wrote_is_said_on_one_line_escaped(tmp_path):
     result = run_cli("robots", "paper_2dof", "--json", odd)
     assert result.returncode == 0 and odd.exists()
     assert result.stdout.splitlines()[-1] == f"wrote {tmp_path}/e\\x1b[31mx\\nnew.json" and "\x1b" not in result.stdout
+
+
+def test_the_papers_output_folder_is_said_on_one_line_escaped(tmp_path):
+    odd = tmp_path / "p\x1b[31m\nout"
+    result = run_cli("paper", "--duration", 0.2, "--no-figures", "--out", odd)
+    assert result.returncode == 0 and (odd / "PaperTwoDof_adsmc.html").exists()
+    assert result.stdout.splitlines()[-1] == f"HTML playback: {tmp_path}/p\\x1b[31m\\nout/" and "\x1b" not in result.stdout
+    both = run_cli("paper", "--duration", 0.2, "--out", tmp_path / "both")
+    assert both.stdout.splitlines()[-1] == f"Figures and HTML playback: {tmp_path}/both/"

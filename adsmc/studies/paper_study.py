@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import POSITIVE, choice, flag, number
+from ..checks import POSITIVE, choice, flag, number, one_line
 from ..checks import path as check_path
 from ..io import check_outputs, json_ready, write_atomic
 from ..robots import source_files
@@ -156,7 +156,8 @@ def run_paper_study(out_dir: str | Path = "adsmc-paper", json_path=None, figures
         echo(f"  - {item}")
     written = [kind for kind, wanted in (("figures", figures), ("HTML playback", html)) if wanted]
     if written:
-        echo(f"{' and '.join(written).capitalize()}: {out_dir}/")
+        said = " and ".join(written)
+        echo(one_line(f"{said[0].upper()}{said[1:]}: {out_dir}/"))  # str.capitalize would write "Html"
     document = json_ready({"runs": rows, "paper": TABLE2, "choices": list(chosen), "duration": duration, "plant": engine})
     if json_path is not None:
         write_atomic(json_path, json.dumps(document, indent=2, allow_nan=False) + "\n")
