@@ -20,7 +20,7 @@ from pathlib import Path
 from . import __version__, checks
 from .checks import one_line
 from .controllers import CONTROLLERS
-from .errors import AdsmcError, InputError, MissingDependencyError, StudyError, UnknownRobotError
+from .errors import AdsmcError, InputError, MissingDependencyError, SimulationError, StudyError, UnknownRobotError
 from .interrupts import sigterm_as_exit
 from .io import check_file_name, check_outputs, json_ready, write_atomic
 from .paper import MODELS as PAPER_MODELS
@@ -199,7 +199,14 @@ def _run(args) -> int:
     scenario = (paper_scenario(robot, args.duration or DURATION) if drawn is not robot else robot_scenario(robot, args.duration))
     given = _gains(args.gain)
     scenario = scenario.stepped_by(args.plant).with_gains(given)
-    rows = [(name, scenario.run(scenario.controller(name))) for name in names]
+    rows, failed = [], []
+    for name in names:
+        try:
+            rows.append((name, scenario.run(scenario.controller(name))))
+        except SimulationError as error:  # a run that fails does not hide the others'
+            failed.append(f"{name}'s run failed: {error}")
+    if not rows:
+        raise SimulationError("; ".join(failed))
     plant, engine = scenario.description, rows[0][1].info["plant"]
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {plant_in_words(engine)}; the plant has what the controllers' model does not: "
           f"{plant}")
@@ -212,9 +219,9 @@ def _run(args) -> int:
         from .plots import save_figure
 
         _figures_to_files()
-        for (name, result), path in zip(rows, figures.values()):
-            save_figure(result.plot(), path)
-        if comparison:
+        for name, result in rows:
+            save_figure(result.plot(), figures[f"the figure of {name}"])
+        if len(rows) > 1:
             from .plots import plot_comparison
 
             save_figure(plot_comparison(dict(rows), f"{robot.name}: {plant}"), comparison["the comparison figure"])
@@ -229,7 +236,8 @@ def _run(args) -> int:
             {"robot": robot.name, "duration": rows[0][1].t[-1], "plant": plant, "engine": engine,
              "joints": list(robot.joint_names), "units": [{"position": p, "effort": f} for p, f in
                                                          zip(rows[0][1].units("position"), rows[0][1].units("effort"))],
-             "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics()} for name, result in rows]}
+             "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics()} for name, result in rows],
+             "failed": failed}
         )
         write_atomic(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
         print(one_line(f"wrote {args.json}"))
@@ -239,6 +247,8 @@ def _run(args) -> int:
         name, result = rows[0]
         print(f"playing the {name} run live")
         show(drawn, result, loop=True, open_browser=args.open)
+    if failed:
+        raise SimulationError("; ".join(failed) + " (the other runs' results are above)")
     return 0
 
 

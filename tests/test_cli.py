@@ -269,3 +269,29 @@ def test_the_papers_output_folder_is_said_on_one_line_escaped(tmp_path):
     assert result.stdout.splitlines()[-1] == f"HTML playback: {tmp_path}/p\\x1b[31m\\nout/" and "\x1b" not in result.stdout
     both = run_cli("paper", "--duration", 0.2, "--out", tmp_path / "both")
     assert both.stdout.splitlines()[-1] == f"Figures and HTML playback: {tmp_path}/both/"
+
+
+def test_a_run_that_fails_does_not_hide_the_others(tmp_path):
+    """CTC with kp = 1e9 diverges within milliseconds at 1 kHz; ADSMC's and SMC's rows,
+    figures and JSON are still written, and the command ends in one line, exit 2."""
+    out = tmp_path / "run.json"
+    result = run_cli("run", "paper_2dof", "--duration", 0.5, "--gain", "ctc.kp=1e9", "--json", out, "--out", tmp_path / "figs")
+    assert result.returncode == 2
+    assert [line.split()[0] for line in result.stdout.splitlines()[2:6]] == ["adsmc", "adsmc", "smc", "smc"]
+    assert "ctc " not in result.stdout
+    [line] = result.stderr.splitlines()
+    assert line.startswith("adsmc: error: ctc's run failed: the closed loop diverged at t = ")
+    assert line.endswith(" (the other runs' results are above)")
+    document = json.loads(out.read_text())
+    assert [run["controller"] for run in document["runs"]] == ["adsmc", "smc"]
+    assert len(document["failed"]) == 1 and document["failed"][0] in line
+    assert sorted(path.name for path in (tmp_path / "figs").iterdir()) == [
+        "paper_2dof_adsmc.png", "paper_2dof_comparison.png", "paper_2dof_smc.png"]
+
+
+def test_a_run_whose_every_controller_fails_writes_nothing(tmp_path):
+    out = tmp_path / "run.json"
+    result = run_cli("run", "paper_2dof", "--duration", 0.5, "--controller", "ctc", "--gain", "ctc.kp=1e9", "--json", out)
+    assert result.returncode == 2 and result.stdout == "" and not out.exists()
+    [line] = result.stderr.splitlines()
+    assert line.startswith("adsmc: error: ctc's run failed: the closed loop diverged at t = ") and "above" not in line
