@@ -344,7 +344,8 @@ def test_a_payload_frame_that_names_two_frames_is_refused(tmp_path):
 def test_a_run_that_makes_mujoco_reset_its_state_is_a_diverged_run(tmp_path, integrator, kick):
     """MuJoCo resets its state, time included, on a non-finite or huge acceleration (with
     a warning); the run was going on from the reset state as if nothing had happened, in
-    the first period too. (MuJoCo's RK4 does not reset: the loop's bound on |v| stops it.)"""
+    the first period too. (MuJoCo's RK4 does not reset: the loop's bound on |v| stops it.)
+    The error says what the warning meant: no warning is issued besides it."""
     robot = adsmc.load_robot(arm(tmp_path))
 
     class Kick(adsmc.ComputedTorque):
@@ -352,11 +353,12 @@ def test_a_run_that_makes_mujoco_reset_its_state_is_a_diverged_run(tmp_path, int
             return super().compute(t, q, v, q_d, v_d, a_d) + (1e13 if abs(t - kick) < 1e-9 else 0.0)
 
     says = "diverged at t = 0.101 s" if integrator == "RK4" else f"diverged between t = {kick:g} s and the next sample: MuJoCo"
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    with warnings.catch_warnings(record=True) as issued:
+        warnings.simplefilter("always")
         with pytest.raises(adsmc.SimulationError, match=says):
             adsmc.simulate(robot, Kick(robot), adsmc.Sinusoid(robot.home, 0.2, 0.5), 0.3,
                            plant=adsmc.MuJoCoPlant(robot, integrator=integrator))
+    assert [str(warning.message) for warning in issued] == []
     from adsmc.robots.mujoco_bridge import held_warnings
 
     assert held_warnings == []  # nothing of that run is raised by a later call

@@ -2,7 +2,9 @@
 Pinocchio's for every robot it loads, and the closed loop on MuJoCo's RK4 follows the
 Pinocchio RK4 plant's trajectory."""
 
+import copy
 import json
+import pickle
 import sys
 from pathlib import Path
 
@@ -89,6 +91,21 @@ def test_a_plant_run_again_at_another_period_moves_as_a_new_one(ur5, integrator)
     assert again.t.size == fresh.t.size == 251
     assert np.array_equal(again.q, fresh.q) and np.array_equal(again.tau, fresh.tau)
     assert plant.model.opt.timestep == 2e-3
+
+
+@pytest.mark.parametrize("copy_of", [copy.copy, copy.deepcopy, lambda plant: pickle.loads(pickle.dumps(plant))],
+                         ids=["copy", "deepcopy", "pickle"])
+@pytest.mark.parametrize("integrator", ["RK4", "Euler"])
+def test_a_copied_plant_steps_its_own_state(ur5, copy_of, integrator):
+    """A copy (a process pool's, Dask's) has its own MjData, and a step writes the force
+    into that one: its run, and the original's after it, are a new plant's."""
+    reference = adsmc.Sinusoid(ur5.home, 0.3, 0.5, robot=ur5)
+    original = MuJoCoPlant(ur5, integrator=integrator)
+    copied = copy_of(original)
+    fresh = adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 0.3, plant=MuJoCoPlant(ur5, integrator=integrator))
+    for plant in (copied, original):
+        result = adsmc.simulate(ur5, adsmc.ADSMC(ur5), reference, 0.3, plant=plant)
+        assert np.array_equal(result.q, fresh.q) and np.abs(result.q[-1] - result.q[0]).max() > 0.01
 
 
 @pytest.mark.parametrize("integrator", ["Euler", "implicitfast"])

@@ -40,24 +40,21 @@ def import_mujoco(needed_by: str):
     return mujoco
 
 
-#: MuJoCo's warnings that a filter turned into errors, to raise once MuJoCo has returned
+#: MuJoCo's warnings, held until MuJoCo has returned (:func:`raise_held_warnings`)
 held_warnings: list = []
 
 
 def _warn(message: str) -> None:
-    """MuJoCo's warning as a RuntimeWarning. This runs inside MuJoCo's C code, where an
-    exception would abort the process: a warning that a filter turns into an error is
-    held and raised by :func:`raise_held_warnings` once MuJoCo has returned (a plant's
-    step reports what its warnings mean, a diverged run, itself)."""
-    try:
-        warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
-    except Exception:  # an error filter: never raise into C
-        held_warnings.append(message)
+    """MuJoCo's warning, held: this runs inside MuJoCo's C code, where an exception (a
+    filter that turns warnings into errors) would abort the process. Every call into
+    MuJoCo here is followed by :func:`raise_held_warnings`; a plant's step that finds
+    its run diverged drops them instead, since its error says what they meant."""
+    held_warnings.append(message)
 
 
 def raise_held_warnings() -> None:
-    """Issue again, now in Python, the warnings MuJoCo gave while a filter made them
-    errors: the filter's exception is raised here."""
+    """Issue, now in Python, the warnings MuJoCo gave as ``RuntimeWarning``s (a filter's
+    exception is raised here)."""
     while held_warnings:
         warnings.warn(f"MuJoCo: {held_warnings.pop(0)}", RuntimeWarning, stacklevel=2)
 
@@ -177,7 +174,8 @@ class Layout:
                            and np.array_equal(v_address, np.arange(robot.nv)))
 
     def put(self, data, q, v) -> None:
-        """Set MuJoCo's ``data`` to Pinocchio's state (q, v)."""
+        """Set MuJoCo's ``data`` (an MjData, or anything holding its ``qpos`` and
+        ``qvel``) to Pinocchio's state (q, v)."""
         if self.same_order:
             data.qpos[:], data.qvel[:] = q, v
             return
@@ -187,7 +185,7 @@ class Layout:
         data.qvel[self.v_address] = v
 
     def get(self, data) -> tuple[np.ndarray, np.ndarray]:
-        """Pinocchio's state (q, v) of MuJoCo's ``data``, as new arrays."""
+        """Pinocchio's state (q, v) of MuJoCo's ``data`` (as for :meth:`put`), as new arrays."""
         if self.same_order:
             return data.qpos.copy(), data.qvel.copy()
         q = np.empty(self.nq)
@@ -215,6 +213,7 @@ def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int
         q, v = robot.random_configuration(rng), rng.uniform(-1.0, 1.0, robot.nv)
         layout.put(data, q, v)
         mujoco.mj_forward(model, data)
+        raise_held_warnings()
         mujoco.mj_fullM(model, data, full)
         M, bias = full[np.ix_(layout.v_address, layout.v_address)], data.qfrc_bias[layout.v_address]
         M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
@@ -261,3 +260,4 @@ def copy_inertias(robot, model) -> None:
         welded = (model.body_weldid == body) & (np.arange(model.nbody) != body)
         model.body_mass[welded], model.body_inertia[welded] = 0.0, 0.0
     mujoco.mj_setConst(model, mujoco.MjData(model))
+    raise_held_warnings()

@@ -31,6 +31,7 @@ two runs: E(h) = 2 |q_h - q_(h/2)| + O(h^2). Measured on UR5 (ADSMC, 10 s, h = d
 
 from __future__ import annotations
 
+from functools import partial
 from types import SimpleNamespace
 
 import numpy as np
@@ -93,7 +94,7 @@ class MuJoCoPlant(Plant):
         model.opt.integrator = {"Euler": mujoco.mjtIntegrator.mjINT_EULER, "RK4": mujoco.mjtIntegrator.mjINT_RK4,
                                 "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}[integrator]
         self._advance = {"Euler": mujoco.mj_Euler, "implicitfast": mujoco.mj_implicit,
-                         "RK4": lambda m, d: mujoco.mj_RungeKutta(m, d, 4)}[integrator]
+                         "RK4": partial(mujoco.mj_RungeKutta, N=4)}[integrator]
         self._forward, self._step, self._reset = mujoco.mj_forward, mujoco.mj_step, mujoco.mj_resetData
         self.layout = layout = Layout(robot, model)
         self._check_same_dynamics()
@@ -116,6 +117,17 @@ class MuJoCoPlant(Plant):
         # attribute builds a new numpy view, a sizeable part of a step's cost
         self._views, self._probe = _views(self.data), (probe, _views(probe))
         self._h = None
+
+    def __getstate__(self) -> dict:
+        """The plant without its views: they belong to this plant's MjData, and a copy
+        (pickle, deepcopy, a process pool) has its own."""
+        state = self.__dict__.copy()
+        state["_views"], state["_probe"] = None, self._probe[0]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._views, self._probe = _views(self.data), (self._probe, _views(self._probe))
 
     def _check_same_dynamics(self) -> None:
         """MuJoCo's M and bias forces must be the robot's: a robot whose inertias were
@@ -166,6 +178,7 @@ class MuJoCoPlant(Plant):
         self.layout.put(views, q, v)
         self._set_force(views, t, q, v, tau)
         self._forward(self.model, probe)
+        raise_held_warnings()
         return self.layout.tangent(views.qacc)
 
     def describe(self) -> dict:
