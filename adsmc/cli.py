@@ -15,6 +15,7 @@ import argparse
 import json
 import os
 import sys
+import warnings
 from pathlib import Path
 
 from . import __version__, checks
@@ -22,7 +23,7 @@ from .checks import one_line
 from .controllers import CONTROLLERS
 from .errors import AdsmcError, InputError, MissingDependencyError, SimulationError, StudyError, UnknownRobotError
 from .interrupts import sigterm_as_exit
-from .io import check_file_name, check_outputs, json_ready, write_atomic
+from .io import check_file_name, check_outputs, json_ready, remove_outputs, write_atomic
 from .paper import MODELS as PAPER_MODELS
 from .paper import paper_model, paper_scenario
 from .paper.scenario import DURATION
@@ -199,14 +200,19 @@ def _run(args) -> int:
     scenario = (paper_scenario(robot, args.duration or DURATION) if drawn is not robot else robot_scenario(robot, args.duration))
     given = _gains(args.gain)
     scenario = scenario.stepped_by(args.plant).with_gains(given)
-    rows, failed = [], []
-    for name in names:
+    controllers = {name: scenario.controller(name) for name in names}  # bad gains fail before any run
+    rows, failed = [], {}
+    for name, built in controllers.items():
         try:
-            rows.append((name, scenario.run(scenario.controller(name))))
+            rows.append((name, scenario.run(built)))
         except SimulationError as error:  # a run that fails does not hide the others'
-            failed.append(f"{name}'s run failed: {error}")
+            failed[name] = str(error)
+    said = "; ".join(f"{name}'s run failed: {why}" for name, why in failed.items())
     if not rows:
-        raise SimulationError("; ".join(failed))
+        raise SimulationError(said)
+    # no file of an earlier run stays where this one wrote none, as if it were this run's
+    stale = [figures.get(f"the figure of {name}") for name in failed] + [pages.get(name) for name in failed]
+    remove_outputs([*stale, *(comparison.values() if len(rows) < 2 else ())])
     plant, engine = scenario.description, rows[0][1].info["plant"]
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {plant_in_words(engine)}; the plant has what the controllers' model does not: "
           f"{plant}")
@@ -237,7 +243,7 @@ def _run(args) -> int:
              "joints": list(robot.joint_names), "units": [{"position": p, "effort": f} for p, f in
                                                          zip(rows[0][1].units("position"), rows[0][1].units("effort"))],
              "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics()} for name, result in rows],
-             "failed": failed}
+             "failed": [{"controller": name, "error": why} for name, why in failed.items()]}
         )
         write_atomic(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
         print(one_line(f"wrote {args.json}"))
@@ -248,7 +254,7 @@ def _run(args) -> int:
         print(f"playing the {name} run live")
         show(drawn, result, loop=True, open_browser=args.open)
     if failed:
-        raise SimulationError("; ".join(failed) + " (the other runs' results are above)")
+        raise SimulationError(f"{said} (the results of {', '.join(name for name, _ in rows)} are above)")
     return 0
 
 
@@ -361,10 +367,16 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning on one line of stderr, as an error is."""
+    print(f"adsmc: warning: {one_line(str(message))}", file=sys.stderr)
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        with sigterm_as_exit():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop
+        with sigterm_as_exit(), warnings.catch_warnings():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop
+            warnings.showwarning = _warning_line
             return args.run(args)
     except (AdsmcError, OSError, Warning) as error:  # a Warning: one that a filter (python -W error) made an error
         print(f"adsmc: error: {one_line(str(error))}", file=sys.stderr)

@@ -35,7 +35,7 @@ from .checks import path as check_path
 from .errors import OutputError
 
 __all__ = ["check_file_name", "check_outputs", "check_writable", "exclusive", "json_ready", "lock_path", "output_folder",
-           "read_input", "read_toml", "write_atomic"]
+           "read_input", "read_toml", "remove_outputs", "write_atomic"]
 
 _KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
           (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
@@ -323,6 +323,15 @@ def write_atomic(path: str | Path, content: str | bytes) -> Path:
         Path(temporary).unlink(missing_ok=True)
         raise
     return path
+
+
+def remove_outputs(paths) -> None:
+    """Remove the files at output paths (checked by :func:`check_outputs`; None: none)
+    that this run writes nothing to, so that no earlier run's file passes for this one's.
+    A symlink's file is removed, as :func:`write_atomic` would have replaced it."""
+    for path in paths:
+        if path is not None and os.path.isfile(path):
+            os.remove(os.path.realpath(path))
 
 
 def lock_path(path: str | Path) -> Path:

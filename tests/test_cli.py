@@ -267,26 +267,43 @@ def test_the_papers_output_folder_is_said_on_one_line_escaped(tmp_path):
     result = run_cli("paper", "--duration", 0.2, "--no-figures", "--out", odd)
     assert result.returncode == 0 and (odd / "PaperTwoDof_adsmc.html").exists()
     assert result.stdout.splitlines()[-1] == f"HTML playback: {tmp_path}/p\\x1b[31m\\nout/" and "\x1b" not in result.stdout
-    both = run_cli("paper", "--duration", 0.2, "--out", tmp_path / "both")
-    assert both.stdout.splitlines()[-1] == f"Figures and HTML playback: {tmp_path}/both/"
 
 
+@pytest.mark.slow  # three runs of the command, with figures and pages
 def test_a_run_that_fails_does_not_hide_the_others(tmp_path):
     """CTC with kp = 1e9 diverges within milliseconds at 1 kHz; ADSMC's and SMC's rows,
-    figures and JSON are still written, and the command ends in one line, exit 2."""
-    out = tmp_path / "run.json"
-    result = run_cli("run", "paper_2dof", "--duration", 0.5, "--gain", "ctc.kp=1e9", "--json", out, "--out", tmp_path / "figs")
+    figures, pages and JSON are still written, what an earlier command wrote for CTC is
+    removed, and the command ends in one line, exit 2."""
+    out, figures = tmp_path / "run.json", tmp_path / "figs"
+    command = ("run", "paper_2dof", "--duration", 0.3, "--json", out, "--out", figures, "--html", tmp_path / "page.html")
+    assert run_cli(*command).returncode == 0
+    result = run_cli(*command, "--gain", "ctc.kp=1e9")
     assert result.returncode == 2
     assert [line.split()[0] for line in result.stdout.splitlines()[2:6]] == ["adsmc", "adsmc", "smc", "smc"]
     assert "ctc " not in result.stdout
     [line] = result.stderr.splitlines()
     assert line.startswith("adsmc: error: ctc's run failed: the closed loop diverged at t = ")
-    assert line.endswith(" (the other runs' results are above)")
+    assert line.endswith(" (the results of adsmc, smc are above)")
     document = json.loads(out.read_text())
     assert [run["controller"] for run in document["runs"]] == ["adsmc", "smc"]
-    assert len(document["failed"]) == 1 and document["failed"][0] in line
-    assert sorted(path.name for path in (tmp_path / "figs").iterdir()) == [
+    [failed] = document["failed"]
+    assert failed["controller"] == "ctc" and failed["error"].startswith("the closed loop diverged at t = ")
+    assert sorted(path.name for path in figures.iterdir()) == [
         "paper_2dof_adsmc.png", "paper_2dof_comparison.png", "paper_2dof_smc.png"]
+    assert sorted(path.name for path in tmp_path.glob("page_*.html")) == ["page_adsmc.html", "page_smc.html"]
+    alone = run_cli(*command, "--gain", "ctc.kp=1e9", "--gain", "smc.c=1e9")  # one run left: no comparison either
+    assert alone.returncode == 2 and alone.stderr.rstrip().endswith("(the results of adsmc are above)")
+    assert sorted(path.name for path in figures.iterdir()) == ["paper_2dof_adsmc.png"]
+
+
+def test_gains_are_checked_before_any_run(monkeypatch, capsys):
+    from adsmc import cli
+    from adsmc.sim.scenario import Scenario
+
+    runs = []
+    monkeypatch.setattr(Scenario, "run", lambda self, controller: runs.append(controller))
+    assert cli.main(["run", "paper_2dof", "--duration", "0.2", "--gain", "ctc.kp=-1"]) == 2
+    assert runs == [] and capsys.readouterr().err.startswith("adsmc: error: ")
 
 
 def test_a_run_whose_every_controller_fails_writes_nothing(tmp_path):

@@ -403,3 +403,12 @@ def test_an_actuators_gear_scales_its_force_range(tmp_path):
     data.ctrl[:] = [1e3, 1.0]
     mujoco.mj_forward(model, data)
     assert data.qfrc_actuator[1] == pytest.approx(30.0 - 2.0)  # the gears' signs aside, the same magnitudes
+
+
+def test_the_command_line_gives_a_warning_one_line_of_its_own(tmp_path):
+    path = write(tmp_path, ARM.format(extra="", after="").replace('armature="0.05"', 'armature="nan"'))
+    done = run_cli("robots", path)
+    assert done.returncode == 2 and done.stderr.splitlines() == [
+        "adsmc: warning: MuJoCo: XML contains a 'NaN'. Please check it carefully.",
+        f"adsmc: error: {path}: adsmc cannot represent numbers that are not finite (dof_armature) in a fixed-base "
+        "rigid-body model; remove them from the MJCF"]
