@@ -1,11 +1,12 @@
 """Cost of one sampled closed-loop step on UR5 (ADSMC at 1 kHz, recording included) with
 each plant, as a ratio to one ``pin.rnea`` call in the same process: the Pinocchio RK4
-plant and MuJoCo's RK4, Euler and implicitfast (targets: MuJoCo RK4 <= 13, Euler <= 7).
-A step's cost is the difference of a 10 s and a 2 s run over their 8000 steps, so what a
-run costs once (building and checking the scenario) is left out; each run is timed three
-times and the fastest kept, as ``timeit`` does for ``pin.rnea``, so that both sides of
-the ratio are a best case on a shared machine. The plants run in turns, five rounds;
-each row gives the lowest and the highest ratio.
+plant and MuJoCo's RK4, Euler and implicitfast (targets: MuJoCo RK4 <= 13, Euler <= 7);
+then a sweep's runs per second on each plant, and one plant step alone.
+A step's cost is a 10 s run's time, less that of a 10 ms run (what a run costs once:
+building and checking the scenario, the metrics), over the 9990 steps between them; each
+run is timed three times and the fastest kept, as ``timeit`` does for ``pin.rnea``, so
+that both sides of the ratio are a best case on a shared machine. The plants run in
+turns, five rounds; each row gives the lowest and the highest ratio.
 
 Run: python benchmarks/bench_mujoco.py
 """
@@ -35,14 +36,15 @@ REPEAT = 3
 
 
 def step_time(robot, reference, make) -> float:
-    long, short = (min(run_time(robot, reference, make(), duration) for _ in range(REPEAT)) for duration in (10.0, 2.0))
-    return (long - short) / 8000
+    long, short = (min(run_time(robot, reference, make(), duration) for _ in range(REPEAT)) for duration in (10.0, 0.01))
+    return (long - short) / 9990
 
 
 def floor_time(robot, reference, integrator, record=False) -> float:
-    """One period of compute + mj_step in a bare loop (the difference of 10 s and 2 s,
-    each the fastest of REPEAT); with ``record``, the state, torque and the observer's
-    estimate stored too, into preallocated rows: the least any loop that records costs."""
+    """One period of compute + mj_step in a bare loop (10 s timed after the setup, the
+    fastest of REPEAT); with ``record``, the state, torque and the observer's estimate
+    (read through the controller's public ``d_hat``, ``gamma_hat``) stored too, into
+    preallocated rows: the least a loop that records through the public API costs."""
     import mujoco
 
     def bare(steps):
@@ -69,7 +71,7 @@ def floor_time(robot, reference, integrator, record=False) -> float:
                 mujoco.mj_step(model, data)
         return time.perf_counter() - start
 
-    return (min(bare(10000) for _ in range(REPEAT)) - min(bare(2000) for _ in range(REPEAT))) / 8000
+    return min(bare(10000) for _ in range(REPEAT)) / 10000
 
 
 def main() -> None:
@@ -82,17 +84,19 @@ def main() -> None:
         run_time(robot, reference, make(), 0.5)
     floors = {f"{what}: {integrator}": (integrator, what == "floor + recording")
               for what in ("floor", "floor + recording") for integrator in ("RK4", "Euler")}
-    ratios = {name: [] for name in [*plants, *floors]}
+    costs, rneas = {name: [] for name in [*plants, *floors]}, []
     for _ in range(5):
         for name, make in plants.items():
-            rnea = rnea_time(robot)
-            ratios[name].append(step_time(robot, reference, make) / rnea)
+            rneas.append(rnea_time(robot))
+            costs[name].append(step_time(robot, reference, make))
         for name, (integrator, record) in floors.items():
-            rnea = rnea_time(robot)
-            ratios[name].append(floor_time(robot, reference, integrator, record) / rnea)
-    print(f"UR5, ADSMC, sampled at 1 kHz with recording; ratio to one pin.rnea ({rnea_time(robot) * 1e6:.2f} µs):")
-    for name, values in ratios.items():
-        print(f"  {name:<26} {min(values):5.1f} - {max(values):5.1f}")
+            rneas.append(rnea_time(robot))
+            costs[name].append(floor_time(robot, reference, integrator, record))
+    rnea = min(rneas)  # each step's cost over the best rnea of the whole benchmark: best case over best case
+    print(f"UR5, ADSMC, sampled at 1 kHz with recording; ratio to one pin.rnea ({rnea * 1e6:.2f} µs, the fastest "
+          f"of {len(rneas)} timings; the slowest {max(rneas) * 1e6:.2f} µs); lowest - highest of 5 rounds:")
+    for name, values in costs.items():
+        print(f"  {name:<26} {min(values) / rnea:5.1f} - {max(values) / rnea:5.1f}")
     engines = ("pinocchio", "mujoco", "mujoco-euler")
     rates = {engine: [] for engine in engines}
     for _ in range(3):  # in turns, so that each round's ratios share the machine's state
@@ -104,6 +108,31 @@ def main() -> None:
         speedups = [rate / base for rate, base in zip(rates[engine], rates["pinocchio"])]
         print(f"  {engine:<14} {min(rates[engine]):5.2f} - {max(rates[engine]):5.2f} runs/s, "
               f"{min(speedups):4.2f} - {max(speedups):4.2f}x")
+    plant_steps(robot)
+
+
+def plant_steps(robot) -> None:
+    """One plant step alone, without and with the sweep study's friction (viscous 1 N m
+    s/rad, Coulomb 0.5 N m), lowest of 3 rounds over the fastest rnea: what each plant
+    costs on its own."""
+    from adsmc.sim.disturbances import Disturbance, Friction
+    from adsmc.sim.plants import RigidBodyPlant
+
+    q, v, tau = robot.home, np.full(robot.nv, 0.1), np.zeros(robot.nv)
+    makes = {"Pinocchio RK4": lambda: RigidBodyPlant(robot), "MuJoCo RK4": lambda: adsmc.MuJoCoPlant(robot, integrator="RK4"),
+             "MuJoCo Euler": lambda: adsmc.MuJoCoPlant(robot, integrator="Euler")}
+    costs, rneas = {}, []
+    for _ in range(3):
+        for name, make in makes.items():
+            for friction in (None, Friction.of(robot, 1.0, 0.5)):
+                plant = make()
+                plant.start(q, v, Disturbance(), friction)
+                rneas.append(rnea_time(robot))
+                cost = min(timeit.repeat(lambda: plant.step(0.0, tau, 1e-3), number=1000, repeat=20)) / 1000
+                costs.setdefault((name, friction is not None), []).append(cost)
+    print("One plant step alone on UR5, ratio to one pin.rnea (the fastest of each; lowest of 3 rounds):")
+    for (name, friction), values in costs.items():
+        print(f"  {name:<14} {'with friction' if friction else 'no friction':<14} {min(values) / min(rneas):5.1f}")
 
 
 def sweep_rate(plant: str, samples: int = 8) -> float:
