@@ -4,6 +4,7 @@ URDF saved as MJCF by MuJoCo loads back with the URDF's dynamics."""
 
 import contextlib
 import os
+import pickle
 import subprocess
 import sys
 import textwrap
@@ -412,3 +413,55 @@ def test_the_command_line_gives_a_warning_one_line_of_its_own(tmp_path):
         "adsmc: warning: MuJoCo: XML contains a 'NaN'. Please check it carefully.",
         f"adsmc: error: {path}: adsmc cannot represent numbers that are not finite (dof_armature) in a fixed-base "
         "rigid-body model; remove them from the MJCF"]
+
+
+def test_a_warning_of_a_failed_load_is_not_held_for_a_later_call(tmp_path):
+    """A filter that makes warnings errors holds MuJoCo's (it cannot raise inside C); a
+    load that then fails drops them with its error, and no later call issues them."""
+    from adsmc.robots.mujoco_bridge import held_warnings
+
+    broken = ARM.format(extra='<geom type="nosuchtype" size="0.1"/>', after="").replace('armature="0.05"', 'armature="nan"')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(adsmc.ModelError, match="MuJoCo cannot load it"):
+            adsmc.load_robot(write(tmp_path, broken))
+        assert held_warnings == []
+        adsmc.load_robot("mjcf_arm")  # issues nothing of the failed load
+
+
+def test_mujocos_warnings_in_the_users_own_calls_are_issued_there(fixture_robot):
+    """The plant holds MuJoCo's warnings only during its own step: a user's mj_step on
+    their own data, after a plant was made, warns at that call."""
+    import mujoco
+
+    plant = adsmc.MuJoCoPlant(fixture_robot, integrator="Euler")
+    data = mujoco.MjData(plant.model)
+    data.qvel[:] = np.nan
+    with warnings.catch_warnings(record=True) as issued:
+        warnings.simplefilter("always")
+        mujoco.mj_step(plant.model, data)
+    assert [str(warning.message)[:30] for warning in issued] == ["MuJoCo: Nan, Inf or huge value"]
+    from adsmc.robots.mujoco_bridge import held_warnings
+
+    assert held_warnings == []
+
+
+def test_a_plant_unpickled_in_a_new_process_keeps_mujocos_output_to_python(tmp_path, fixture_robot):
+    """MuJoCo's own handler prints to stdout and writes MUJOCO_LOG.TXT into the working
+    folder; a plant unpickled in another process (a spawned pool's, Dask's) installs the
+    project's, so a diverged run there is only its error."""
+    saved = tmp_path / "plant.pickle"
+    saved.write_bytes(pickle.dumps(adsmc.MuJoCoPlant(fixture_robot, integrator="Euler")))
+    script = textwrap.dedent(f"""
+        import pickle, numpy as np, adsmc
+        from adsmc.sim.disturbances import Disturbance
+        plant = pickle.loads(open({str(saved)!r}, "rb").read())
+        plant.start(plant.dynamics.neutral(), np.zeros(plant.dynamics.nv), Disturbance(), None)
+        try:
+            plant.step(0.0, np.full(plant.dynamics.nv, 1e300), 1e-3)
+        except adsmc.SimulationError as error:
+            print("raised:", str(error)[:32])
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert done.stdout == "raised: the closed loop diverged between\n" and done.stderr == ""
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -97,8 +97,9 @@ def test_a_plant_run_again_at_another_period_moves_as_a_new_one(ur5, integrator)
                          ids=["copy", "deepcopy", "pickle"])
 @pytest.mark.parametrize("integrator", ["RK4", "Euler"])
 def test_a_copied_plant_steps_its_own_state(ur5, copy_of, integrator):
-    """A copy (a process pool's, Dask's) has its own MjData, and a step writes the force
-    into that one: its run, and the original's after it, are a new plant's."""
+    """A deep copy (pickle's, a process pool's, Dask's) has its own MjData and a step
+    writes the force into that one; a shallow copy shares the original's. Either way its
+    run, and the original's after it, are a new plant's."""
     reference = adsmc.Sinusoid(ur5.home, 0.3, 0.5, robot=ur5)
     original = MuJoCoPlant(ur5, integrator=integrator)
     copied = copy_of(original)

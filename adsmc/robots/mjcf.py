@@ -35,7 +35,7 @@ import pinocchio as pin
 from ..errors import ModelError, RobotNotFoundError
 from ..io import read_input
 from ..native import build_model
-from .mujoco_bridge import SAME_DYNAMICS, Layout, dynamics_difference, import_mujoco, raise_held_warnings
+from .mujoco_bridge import SAME_DYNAMICS, Layout, cannot_load, dynamics_difference, import_mujoco, raise_held_warnings
 
 __all__ = ["CHECKED_STATES", "check_parsed", "compile_mjcf", "mjcf_files", "parse_mjcf"]
 
@@ -68,7 +68,7 @@ def compile_mjcf(path: Path):
     try:
         model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as error:
-        raise ModelError(f"{path}: MuJoCo cannot load it: {' '.join(str(error).split())}") from None
+        raise cannot_load(path, error) from None
     raise_held_warnings()
 
     def names(kind, indices):

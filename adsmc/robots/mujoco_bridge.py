@@ -24,8 +24,8 @@ import numpy as np
 from ..errors import InputError, ModelError
 from ..optional import require
 
-__all__ = ["SAME_DYNAMICS", "Layout", "copy_inertias", "dynamics_difference", "held_warnings", "import_mujoco", "mujoco_model",
-           "raise_held_warnings"]
+__all__ = ["SAME_DYNAMICS", "Layout", "cannot_load", "copy_inertias", "dynamics_difference", "held_warnings", "import_mujoco",
+           "mujoco_model", "raise_held_warnings"]
 
 #: the largest relative difference of M and bias forces at which two models are the same robot
 SAME_DYNAMICS = 1e-9
@@ -40,23 +40,41 @@ def import_mujoco(needed_by: str):
     return mujoco
 
 
-#: MuJoCo's warnings, held until MuJoCo has returned (:func:`raise_held_warnings`)
+#: MuJoCo's warnings waiting for MuJoCo to return (:func:`raise_held_warnings`)
 held_warnings: list = []
+#: True while a plant's step calls MuJoCo: its warnings wait until the step knows whether
+#: its run diverged, whose error says what they meant
+holding = False
 
 
 def _warn(message: str) -> None:
-    """MuJoCo's warning, held: this runs inside MuJoCo's C code, where an exception (a
-    filter that turns warnings into errors) would abort the process. Every call into
-    MuJoCo here is followed by :func:`raise_held_warnings`; a plant's step that finds
-    its run diverged drops them instead, since its error says what they meant."""
+    """MuJoCo's warning as a RuntimeWarning. This runs inside MuJoCo's C code, where an
+    exception would abort the process: a warning that a filter turns into an error, or
+    one given while :data:`holding`, is held, and :func:`raise_held_warnings` issues it
+    once MuJoCo has returned."""
+    if not holding:
+        try:
+            warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
+            return
+        except Exception:  # an error filter: never raise into C
+            pass
     held_warnings.append(message)
 
 
 def raise_held_warnings() -> None:
-    """Issue, now in Python, the warnings MuJoCo gave as ``RuntimeWarning``s (a filter's
-    exception is raised here)."""
-    while held_warnings:
-        warnings.warn(f"MuJoCo: {held_warnings.pop(0)}", RuntimeWarning, stacklevel=2)
+    """Issue, now in Python, the warnings MuJoCo held; under a filter that makes them
+    errors, the first one's exception is raised and the others are dropped."""
+    pending = held_warnings[:]
+    held_warnings.clear()
+    for message in pending:
+        warnings.warn(f"MuJoCo: {message}", RuntimeWarning, stacklevel=2)
+
+
+def cannot_load(path, error: ValueError) -> ModelError:
+    """MuJoCo's error compiling ``path``, on one line. What it warned of before it failed
+    is dropped: the error says what matters."""
+    held_warnings.clear()
+    return ModelError(f"{path}: MuJoCo cannot load it: {' '.join(str(error).split())}")
 
 
 def mujoco_model(robot):
@@ -89,7 +107,7 @@ def mujoco_model(robot):
         else:
             model = mujoco.MjModel.from_xml_string(_urdf_for_dynamics(urdf, locked))
     except ValueError as error:
-        raise ModelError(f"{mjcf or urdf}: MuJoCo cannot load it: {' '.join(str(error).split())}") from None
+        raise cannot_load(mjcf or urdf, error) from None
     raise_held_warnings()
     # no contacts (Pinocchio's rigid-body dynamics have none), no MJCF actuators: the plant's torque is the controllers'
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_ACTUATION
@@ -213,8 +231,8 @@ def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int
         q, v = robot.random_configuration(rng), rng.uniform(-1.0, 1.0, robot.nv)
         layout.put(data, q, v)
         mujoco.mj_forward(model, data)
-        raise_held_warnings()
         mujoco.mj_fullM(model, data, full)
+        raise_held_warnings()
         M, bias = full[np.ix_(layout.v_address, layout.v_address)], data.qfrc_bias[layout.v_address]
         M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
         diagonal = np.diag(M_pin)

@@ -40,6 +40,7 @@ from ..checks import NONNEGATIVE, POSITIVE, choice, flag, instance, number, per_
 from ..dynamics.base import Dynamics
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, SimulationError
+from ..robots import mujoco_bridge
 from ..robots.mujoco_bridge import (SAME_DYNAMICS, Layout, copy_inertias, dynamics_difference, held_warnings, import_mujoco,
                                     mujoco_model, raise_held_warnings)
 from .plants import MAX_SUBSTEPS, Plant
@@ -126,6 +127,7 @@ class MuJoCoPlant(Plant):
         return state
 
     def __setstate__(self, state: dict) -> None:
+        import_mujoco("MuJoCoPlant")  # in a new process too, MuJoCo's warnings become Python's
         self.__dict__.update(state)
         self._views, self._probe = _views(self.data), (self._probe, _views(self._probe))
 
@@ -196,6 +198,7 @@ class MuJoCoPlant(Plant):
             self._configure(dt)
         model, data, views, layout, q, v = self.model, self.data, self._views, self.layout, self.q, self.v
         self._set_force(views, t, q, v, tau)
+        mujoco_bridge.holding = True  # MuJoCo's warnings wait: a reset is a diverged run, which says so itself
         if self._one_call:  # mj_step leaves qacc at the start's
             self._step(model, data)
             first = layout.tangent(views.qacc)
@@ -205,6 +208,7 @@ class MuJoCoPlant(Plant):
             self._advance(model, data)
             if self._substeps > 1:
                 self._step(model, data, self._substeps - 1)
+        mujoco_bridge.holding = False
         time = data.time
         if abs(time - self._time - dt) > self._tolerance:
             self._diverged(t)
