@@ -210,9 +210,6 @@ def _run(args) -> int:
     said = "; ".join(f"{name}'s run failed: {why}" for name, why in failed.items())
     if not rows:
         raise SimulationError(said)
-    # no file of an earlier run stays where this one wrote none, as if it were this run's
-    stale = [figures.get(f"the figure of {name}") for name in failed] + [pages.get(name) for name in failed]
-    remove_outputs([*stale, *(comparison.values() if len(rows) < 2 else ())])
     plant, engine = scenario.description, rows[0][1].info["plant"]
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {plant_in_words(engine)}; the plant has what the controllers' model does not: "
           f"{plant}")
@@ -253,8 +250,11 @@ def _run(args) -> int:
         name, result = rows[0]
         print(f"playing the {name} run live")
         show(drawn, result, loop=True, open_browser=args.open)
-    if failed:
-        raise SimulationError(f"{said} (the results of {', '.join(name for name, _ in rows)} are above)")
+    if failed:  # no file of an earlier run stays where this one wrote none, as if it were this run's
+        stale = [figures.get(f"the figure of {name}") for name in failed] + [pages.get(name) for name in failed]
+        kept = remove_outputs([*stale, *(comparison.values() if len(rows) < 2 else ())])
+        raise SimulationError(f"{said} (the results of {', '.join(name for name, _ in rows)} are above)"
+                              + "".join(f"; {why}" for why in kept))
     return 0
 
 

@@ -325,13 +325,24 @@ def write_atomic(path: str | Path, content: str | bytes) -> Path:
     return path
 
 
-def remove_outputs(paths) -> None:
-    """Remove the files at output paths (checked by :func:`check_outputs`; None: none)
+def remove_outputs(paths) -> list:
+    """Remove what is at output paths (checked by :func:`check_outputs`; None: none)
     that this run writes nothing to, so that no earlier run's file passes for this one's.
-    A symlink's file is removed, as :func:`write_atomic` would have replaced it."""
+    A symlink is removed itself, not the file it points to: nothing elsewhere is lost.
+
+    Returns
+    -------
+    list of str
+        What could not be removed, and why, one message each.
+    """
+    kept = []
     for path in paths:
-        if path is not None and os.path.isfile(path):
-            os.remove(os.path.realpath(path))
+        if path is not None and os.path.lexists(path) and not os.path.isdir(path):
+            try:
+                os.remove(path)
+            except OSError as error:
+                kept.append(f"cannot remove the earlier {path}: {error.strerror}")
+    return kept
 
 
 def lock_path(path: str | Path) -> Path:

@@ -366,3 +366,21 @@ def test_a_folder_that_does_not_exist_is_not_stepped_out_of(tmp_path, through):
     assert (precious.read_bytes(), toml.read_bytes()) == before and not (tmp_path / "b.json").exists()
     with pytest.raises(adsmc.OutputError, match="No such file or directory"):
         write_atomic(f"{tmp_path}/{through}precious.csv", "x")
+
+
+def test_removing_an_earlier_output_removes_a_symlink_not_its_file_and_says_what_it_cannot(tmp_path):
+    from adsmc.io import remove_outputs
+
+    elsewhere = tmp_path / "thesis" / "figure.png"
+    elsewhere.parent.mkdir()
+    elsewhere.write_bytes(b"the thesis's figure")
+    (tmp_path / "linked.png").symlink_to(elsewhere)
+    (tmp_path / "dangling.png").symlink_to(tmp_path / "gone.png")
+    (tmp_path / "old.png").write_bytes(b"an earlier run's")
+    (tmp_path / "folder").mkdir()
+    paths = [tmp_path / name for name in ("linked.png", "dangling.png", "old.png", "folder", "missing.png")]
+    # /proc's files cannot be removed, by root either
+    assert remove_outputs([*paths, None, "/proc/version"]) == [
+        "cannot remove the earlier /proc/version: Operation not permitted"]
+    assert elsewhere.read_bytes() == b"the thesis's figure"
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["folder", "thesis"]
