@@ -121,6 +121,8 @@ def plant_steps(robot) -> None:
     q, v, tau = robot.home, np.full(robot.nv, 0.1), np.zeros(robot.nv)
     makes = {"Pinocchio RK4": lambda: RigidBodyPlant(robot), "MuJoCo RK4": lambda: adsmc.MuJoCoPlant(robot, integrator="RK4"),
              "MuJoCo Euler": lambda: adsmc.MuJoCoPlant(robot, integrator="Euler")}
+    import mujoco
+
     costs, rneas = {}, []
     for _ in range(3):
         for name, make in makes.items():
@@ -129,10 +131,14 @@ def plant_steps(robot) -> None:
                 plant.start(q, v, Disturbance(), friction)
                 rneas.append(rnea_time(robot))
                 cost = min(timeit.repeat(lambda: plant.step(0.0, tau, 1e-3), number=1000, repeat=20)) / 1000
-                costs.setdefault((name, friction is not None), []).append(cost)
+                costs.setdefault((name, "with friction" if friction else "no friction"), []).append(cost)
+            if name.startswith("MuJoCo"):  # the engine's own step, for the plant's overhead beyond it
+                model, data = plant.model, plant.data
+                cost = min(timeit.repeat(lambda: mujoco.mj_step(model, data), number=1000, repeat=20)) / 1000
+                costs.setdefault((name, "bare mj_step"), []).append(cost)
     print("One plant step alone on UR5, ratio to one pin.rnea (the fastest of each; lowest of 3 rounds):")
-    for (name, friction), values in costs.items():
-        print(f"  {name:<14} {'with friction' if friction else 'no friction':<14} {min(values) / min(rneas):5.1f}")
+    for (name, what), values in costs.items():
+        print(f"  {name:<14} {what:<14} {min(values) / min(rneas):5.1f}")
 
 
 def sweep_rate(plant: str, samples: int = 8) -> float:

@@ -297,3 +297,19 @@ def test_a_file_that_is_not_a_saved_result_is_refused(tmp_path, content, says):
     assert str(caught.value).startswith(f"{path} ") and says in str(caught.value) and "\n" not in str(caught.value)
     with pytest.raises(adsmc.InputError, match="result file not found"):
         adsmc.load_result(tmp_path / "nope.npz")
+
+
+def test_a_disturbance_sees_the_sampled_clock_as_numpy_numbers(fixture_robot):
+    """The sampled loop gives signals its time as numpy's float64, as it always has: 1/t
+    at t = 0 is inf (with numpy's warning), not a ZeroDivisionError, so a signal that
+    caps it runs."""
+    seen = []
+
+    def d2(t, q, v):
+        seen.append(type(t))
+        with np.errstate(divide="ignore"):
+            return np.full(2, 0.01 * min(1.0 / t, 5.0))
+
+    result = adsmc.simulate(fixture_robot, adsmc.ADSMC(fixture_robot), adsmc.Sinusoid([0.0, 0.0], 0.1, 0.5), 0.01,
+                            disturbance=adsmc.Disturbance(d2=d2))
+    assert result.t.size == 11 and set(seen) == {np.float64}

@@ -44,13 +44,9 @@ class _Record:
 
 def _check(kernel, t, q, v) -> None:
     if not kernel.bounded(q, v, DIVERGED):
-        raise _diverged(t, q, v)
-
-
-def _diverged(t, q, v) -> SimulationError:
-    return SimulationError(
-        f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
-    )
+        raise SimulationError(
+            f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
+        )
 
 
 def sampled(scenario, controller, plant) -> dict:
@@ -77,9 +73,6 @@ def sampled(scenario, controller, plant) -> dict:
     rng = np.random.default_rng(sensor.seed)
     delayed = []  # measurements waiting out the sensor's delay
     change = scenario.plant_change
-    # the columns written each period, and the divergence check, one lookup away
-    Q, V, tau_record, d_hat, gamma_hat, d_true = record.q, record.v, record.tau, record.d_hat, record.gamma_hat, record.d_true
-    bounded = kernel.bounded
     for k in range(steps + 1):
         c = k % CHUNK
         if c == 0:  # the reference, sampled a chunk at a time so long runs stay small
@@ -89,8 +82,7 @@ def sampled(scenario, controller, plant) -> dict:
             count = len(times[:-1][kept])
             record.t[first: first + count], record.q_d[first: first + count] = times[:-1][kept], Q_d[kept]
             record.v_d[first: first + count] = V_d[kept]
-            clock = times.tolist()  # the same times as floats, cheaper to index and to compute with
-        t = clock[c]
+        t = times[c]
         if change is not None and t >= change[0]:
             plant = scenario.changed_plant(plant)
             step, change = plant.step, None
@@ -101,16 +93,15 @@ def sampled(scenario, controller, plant) -> dict:
         a = plant.acceleration(t, tau) if last else step(t, tau, dt)
         if k % every == 0:
             i = k // every
-            Q[i], V[i], tau_record[i] = q, v, tau
+            record.q[i], record.v[i], record.tau[i] = q, v, tau
             if observer:
-                d_hat[i], gamma_hat[i] = controller.d_hat, controller.gamma_hat
+                record.d_hat[i], record.gamma_hat[i] = controller.d_hat, controller.gamma_hat
                 if not estimate_zero:
                     measured = None if q_m is q and v_m is v else (q_m, v_m)
-                    d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, measured)
+                    record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, measured)
         if last:
             break
-        if not bounded(plant.q, plant.v, DIVERGED):
-            raise _diverged(clock[c + 1], plant.q, plant.v)
+        _check(kernel, times[c + 1], plant.q, plant.v)
     record.e[:] = differences(plant.dynamics, record.q_d, record.q)
     return record.columns()
 
