@@ -465,3 +465,22 @@ def test_a_plant_unpickled_in_a_new_process_keeps_mujocos_output_to_python(tmp_p
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert done.stdout == "raised: the closed loop diverged between\n" and done.stderr == ""
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_an_interrupted_step_leaves_no_warning_held(fixture_robot):
+    """Ctrl-C during MuJoCo's step (here raised by the step itself) must not leave the
+    plant's hold on: the user's own MuJoCo calls would then keep their warnings."""
+    from adsmc.robots import mujoco_bridge
+    from adsmc.sim.disturbances import Disturbance
+
+    plant = adsmc.MuJoCoPlant(fixture_robot, integrator="Euler")
+    plant.start(fixture_robot.neutral(), np.zeros(fixture_robot.nv), Disturbance(), None)
+
+    def interrupted(model, data):
+        assert mujoco_bridge.holding
+        raise KeyboardInterrupt
+
+    plant._step = interrupted
+    with pytest.raises(KeyboardInterrupt):
+        plant.step(0.0, np.zeros(fixture_robot.nv), 1e-3)
+    assert mujoco_bridge.holding is False

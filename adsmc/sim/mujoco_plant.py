@@ -199,16 +199,18 @@ class MuJoCoPlant(Plant):
         model, data, views, layout, q, v = self.model, self.data, self._views, self.layout, self.q, self.v
         self._set_force(views, t, q, v, tau)
         mujoco_bridge.holding = True  # MuJoCo's warnings wait: a reset is a diverged run, which says so itself
-        if self._one_call:  # mj_step leaves qacc at the start's
-            self._step(model, data)
-            first = layout.tangent(views.qacc)
-        else:
-            self._forward(model, data)
-            first = layout.tangent(views.qacc)
-            self._advance(model, data)
-            if self._substeps > 1:
-                self._step(model, data, self._substeps - 1)
-        mujoco_bridge.holding = False
+        try:
+            if self._one_call:  # mj_step leaves qacc at the start's
+                self._step(model, data)
+                first = layout.tangent(views.qacc)
+            else:
+                self._forward(model, data)
+                first = layout.tangent(views.qacc)
+                self._advance(model, data)
+                if self._substeps > 1:
+                    self._step(model, data, self._substeps - 1)
+        finally:  # a Ctrl-C here must not leave the user's own MuJoCo calls holding their warnings
+            mujoco_bridge.holding = False
         time = data.time
         if abs(time - self._time - dt) > self._tolerance:
             self._diverged(t)
