@@ -115,14 +115,14 @@ def plant_steps(robot) -> None:
     """One plant step alone, without and with the sweep study's friction (viscous 1 N m
     s/rad, Coulomb 0.5 N m), lowest of 3 rounds over the fastest rnea: what each plant
     costs on its own."""
+    import mujoco
+
     from adsmc.sim.disturbances import Disturbance, Friction
     from adsmc.sim.plants import RigidBodyPlant
 
     q, v, tau = robot.home, np.full(robot.nv, 0.1), np.zeros(robot.nv)
     makes = {"Pinocchio RK4": lambda: RigidBodyPlant(robot), "MuJoCo RK4": lambda: adsmc.MuJoCoPlant(robot, integrator="RK4"),
              "MuJoCo Euler": lambda: adsmc.MuJoCoPlant(robot, integrator="Euler")}
-    import mujoco
-
     costs, rneas = {}, []
     for _ in range(3):
         for name, make in makes.items():

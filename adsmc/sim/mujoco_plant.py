@@ -113,23 +113,26 @@ class MuJoCoPlant(Plant):
         self._armature = extras["armature"]
         # nothing beyond the model: MuJoCo's dynamics are the model's (M and bias forces agree to 1e-9)
         self._as_model = not self.limits and not self.extras
-        self.data, probe = mujoco.MjData(model), mujoco.MjData(model)
-        # the arrays a step reads and writes, looked up once: each read of an MjData
-        # attribute builds a new numpy view, a sizeable part of a step's cost
-        self._views, self._probe = _views(self.data), (probe, _views(probe))
+        self.data, self._probe = mujoco.MjData(model), mujoco.MjData(model)
+        self._hold_views()
         self._h = None
+
+    def _hold_views(self) -> None:
+        """The arrays a step reads and writes, looked up once: each read of an MjData
+        attribute builds a new numpy view, a sizeable part of a step's cost."""
+        self._views, self._probe_views = _views(self.data), _views(self._probe)
 
     def __getstate__(self) -> dict:
         """The plant without its views: they belong to this plant's MjData, and a copy
         (pickle, deepcopy, a process pool) has its own."""
         state = self.__dict__.copy()
-        state["_views"], state["_probe"] = None, self._probe[0]
+        del state["_views"], state["_probe_views"]
         return state
 
     def __setstate__(self, state: dict) -> None:
         import_mujoco("MuJoCoPlant")  # in a new process too, MuJoCo's warnings become Python's
         self.__dict__.update(state)
-        self._views, self._probe = _views(self.data), (self._probe, _views(self._probe))
+        self._hold_views()
 
     def _check_same_dynamics(self) -> None:
         """MuJoCo's M and bias forces must be the robot's: a robot whose inertias were
@@ -176,10 +179,10 @@ class MuJoCoPlant(Plant):
         self.layout.put(self._views, self.q, self.v)
 
     def acceleration_at(self, t, q, v, tau) -> np.ndarray:
-        probe, views = self._probe
+        views = self._probe_views
         self.layout.put(views, q, v)
         self._set_force(views, t, q, v, tau)
-        self._forward(self.model, probe)
+        self._forward(self.model, self._probe)
         raise_held_warnings()
         return self.layout.tangent(views.qacc)
 
