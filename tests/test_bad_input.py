@@ -81,7 +81,7 @@ def bad_urdf_cases(tmp_path):
                   + joint.format(n="j1", t="revolute", p="a", c="b") + joint.format(n="j2", t="revolute", p="b", c="c"))),
             adsmc.ModelError,
             "{path}: the mass matrix is singular at the neutral configuration: joint(s) j2 move no mass "
-            "or inertia (give every link a positive mass and inertia)",
+            "or inertia (give every link a positive mass and inertia, or lock them: locked_joints=['j2'])",
         ),
         "non-numeric inertia": (
             write(tmp_path, "text.urdf", robot.format('<link name="b">' + INERTIAL.replace('ixx="0.1"', 'ixx="abc"')
@@ -117,7 +117,7 @@ def test_unknown_robot_name_is_refused():
     with pytest.raises(adsmc.UnknownRobotError) as caught:
         adsmc.load_robot("ur55")
     assert str(caught.value) == (
-        "unknown robot 'ur55': expected a bundled name (mjcf_arm, paper_2dof, ur5), a path to a .urdf, "
+        "unknown robot 'ur55': expected a bundled name (mjcf_arm, panda, paper_2dof, ur5), a path to a .urdf, "
         "an MJCF (.xml, .mjcf) or a robot file (.toml)"
     )
     assert isinstance(caught.value, LookupError)
@@ -415,14 +415,14 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["robots", "ur55"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, paper_2dof, ur5), "
+        (["robots", "ur55"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, panda, paper_2dof, ur5), "
          "a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         (["frobnicate"], "adsmc: error: argument command: invalid choice: 'frobnicate'"),
         (["robots", "--jsn"], "adsmc: error: unrecognized arguments: --jsn"),
         (["robots", "ur5", "--json", "/nonexistent-dir/out.json"],
          "adsmc: error: cannot write /nonexistent-dir/out.json: No such file or directory (/nonexistent-dir)"),
         ([], "adsmc: error: the following arguments are required: command"),
-        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, paper_2dof, ur5), "
+        (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, panda, paper_2dof, ur5), "
          "a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: invalid choice: 'pid'"),
         (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0 [s], got '-1'"),
@@ -468,7 +468,7 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
          "adsmc: error: study parameter ctc.kp is for ctc, which the study does not run"),
         (["paper", "--plant", "MuJoCo"], "adsmc: error: argument --plant: invalid choice: 'MuJoCo'"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof "
-         "(eq. (28) in closed form), a bundled name (mjcf_arm, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
+         "(eq. (28) in closed form), a bundled name (mjcf_arm, panda, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
         # empty strings were taken for a flag not given
         (["robots", "ur5", "--json", ""], "adsmc: error: argument --json: expected a file path, got ''"),
         (["run", ""], "adsmc: error: argument ROBOT: expected a robot, got ''"),

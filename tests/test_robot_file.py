@@ -22,7 +22,7 @@ def write(tmp_path, text):
 
 def test_every_bundled_robot_file_is_valid_and_named_after_itself():
     files = sorted(bundled_dir("robots").glob("*.toml"))
-    assert [f.stem for f in files] == ["mjcf_arm", "paper_2dof", "ur5"]
+    assert [f.stem for f in files] == ["mjcf_arm", "panda", "paper_2dof", "ur5"]
     for path in files:
         spec = read_robot_file(path)
         assert spec.name == path.stem

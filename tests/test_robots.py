@@ -23,7 +23,7 @@ def write(tmp_path, name, text):
 
 
 def test_bundled_robots_are_listed_and_load():
-    assert adsmc.bundled_robots() == ("mjcf_arm", "paper_2dof", "ur5")
+    assert adsmc.bundled_robots() == ("mjcf_arm", "panda", "paper_2dof", "ur5")
     for name in adsmc.bundled_robots():
         robot = adsmc.load_robot(name)
         assert robot.name == name

@@ -106,13 +106,13 @@ def test_a_number_urdfdom_would_drop_is_refused_by_name(tmp_path):
         (urdf(limit='<limit lower="-1" upper="1" effort="-5" velocity="1"/>'), "joint 'j': <limit effort='-5'> must be >= 0"),
         (urdf(limit='<limit lower="-1" upper="1" effort="1" velocity="-1"/>'), "joint 'j': <limit velocity='-1'> must be >= 0"),
         (urdf(second='<link name="c">' + INERTIAL.format(mass=1, ixx=0.2, xyz="0 0 0") + '</link><joint name="k" type="revolute">'
-              '<parent link="b"/><child link="c"/><axis xyz="0 0 1"/>' + LIMIT + '<mimic joint="j" multiplier="2"/></joint>'),
-         "joint 'k' mimics joint 'j'; adsmc does not model mimic joints"),
+              '<parent link="b"/><child link="c"/><axis xyz="0 0 1"/>' + LIMIT + '<mimic joint="m" multiplier="2"/></joint>'),
+         "joint 'k' mimics joint 'm', which the URDF does not have"),
         (urdf().replace('joint name="j"', 'joint name="universe"'),  # Pinocchio's frames would name it twice
          "joint 'universe' has the name Pinocchio gives the world; rename it"),
     ],
     ids=["negative mass", "massless with inertia", "negative moment", "indefinite product of inertia", "triangle inequality",
-         "lower above upper", "negative effort", "negative velocity", "mimic", "joint named universe"],
+         "lower above upper", "negative effort", "negative velocity", "mimic of no joint", "joint named universe"],
 )
 def test_a_model_that_is_not_physical_or_would_change_is_refused(tmp_path, text, fragment):
     path = tmp_path / "r.urdf"

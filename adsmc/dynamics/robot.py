@@ -3,6 +3,11 @@
 Pinocchio supplies M(q) by CRBA, n(q, v) = C v + G by RNEA, forward dynamics by ABA and
 the Lie-group operations ``difference`` / ``integrate``, so continuous joints (nq = 2,
 nv = 1) and prismatic joints work unchanged.
+
+Mimic joints (:mod:`adsmc.robots.mimic`) are Pinocchio's: a follower has no coordinate of
+its own, and its body moves with its leader. Pinocchio's ABA does not take them, so the
+forward dynamics of a robot with mimic joints are M(q)^-1 (tau - n(q, v)) by CRBA, RNEA
+and a Cholesky solve (LAPACK's ``dposv``).
 """
 
 from __future__ import annotations
@@ -11,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from ..checks import POSITIVE, number, per_joint, text
-from ..errors import InputError
+from ..errors import InputError, NotPositiveDefiniteError
 from .base import Dynamics
 
 __all__ = ["RobotDynamics"]
@@ -32,6 +38,10 @@ class RobotDynamics(Dynamics):
     a MuJoCo plant adds (the ``[mujoco]`` table) and ``gains`` the gains that suit it, per
     controller (the ``[gains.<controller>]`` tables); ``locked_joints`` {name: position
     [rad, m]} the joints of the file held still, which the model does not have.
+
+    ``joint_ids`` are the Pinocchio indices of the joints that have coordinates (in
+    order; ``joint_names`` names them), ``mimics`` {follower: (leader, multiplier,
+    offset [rad, m])} the mimic joints that follow them (:mod:`adsmc.robots.mimic`).
     """
 
     def __init__(
@@ -60,8 +70,12 @@ class RobotDynamics(Dynamics):
         self.package_dirs = tuple(package_dirs)
         self.nq = model.nq
         self.nv = model.nv
-        self.joint_names = tuple(model.names[1:])
-        self._joint_units = tuple("m" if _prismatic(joint) else "rad" for joint in model.joints[1:])
+        self.joint_ids = tuple(i for i in range(1, model.njoints) if model.joints[i].nv > 0)
+        self.joint_names = tuple(model.names[i] for i in self.joint_ids)
+        self.mimics = {model.names[follower]: (model.names[leader], model.joints[follower].extract().scaling,
+                                               model.joints[follower].extract().offset)
+                       for leader, follower in zip(model.mimicked_joints, model.mimicking_joints)}
+        self._joint_units = tuple("m" if _prismatic(model.joints[i]) else "rad" for i in self.joint_ids)
         self.lower_position_limit = np.array(model.lowerPositionLimit, dtype=float)
         self.upper_position_limit = np.array(model.upperPositionLimit, dtype=float)
         self.velocity_limit = np.array(model.velocityLimit, dtype=float)
@@ -101,7 +115,17 @@ class RobotDynamics(Dynamics):
         return pin.rnea(self.model, self.data, q, v, a)
 
     def forward_dynamics_unchecked(self, q, v, tau) -> np.ndarray:
+        if self.mimics:  # ABA takes no mimic joints
+            return self._forward_by_cholesky(q, v, tau)
         return pin.aba(self.model, self.data, q, v, tau)
+
+    def _forward_by_cholesky(self, q, v, tau) -> np.ndarray:
+        """M(q)^-1 (tau - n(q, v)) by CRBA (its upper triangle), RNEA and Cholesky."""
+        M = pin.crba(self.model, self.data, q)
+        _, a, info = lapack.dposv(M, tau - pin.nonLinearEffects(self.model, self.data, q, v))
+        if info:
+            raise NotPositiveDefiniteError(f"the mass matrix is not positive definite at q = {np.asarray(q).tolist()}")
+        return a
 
     def difference_unchecked(self, q0, q1) -> np.ndarray:
         return pin.difference(self.model, q0, q1)
@@ -111,7 +135,7 @@ class RobotDynamics(Dynamics):
 
     def tangent_layout(self) -> np.ndarray | None:
         rows = []
-        for joint in self.model.joints[1:]:
+        for joint in (self.model.joints[i] for i in self.joint_ids):
             if joint.shortname().startswith("JointModelRUB"):  # continuous: (cos, sin) -> angle
                 rows.append((joint.idx_q, 1))
             elif joint.nq == joint.nv == 1:  # revolute or prismatic
@@ -119,6 +143,12 @@ class RobotDynamics(Dynamics):
             else:
                 return None
         return np.array(rows, dtype=int).reshape(self.nv, 2)
+
+    @property
+    def body_names(self) -> tuple[str, ...]:
+        """The name of the joint that moves each body, in Pinocchio's order: every joint of
+        the model, mimic joints included (one body each)."""
+        return tuple(self.model.names[1:])
 
     @property
     def last_frame(self) -> str:
@@ -155,11 +185,12 @@ class RobotDynamics(Dynamics):
         return self._copy(model, f"{self.name} + {mass:g} kg at {name}")
 
     def with_inertials(self, mass_factors, inertia_factors) -> "RobotDynamics":
-        """A copy of this robot whose body i (the body moved by joint i, in joint order)
-        has its mass scaled by ``mass_factors[i]`` and its rotational inertia about its
-        centre of mass by ``inertia_factors[i]`` (each > 0; the centre of mass stays).
-        Scaling by positive numbers keeps every body physically consistent: mass > 0, the
-        inertia positive definite and within the triangle inequalities.
+        """A copy of this robot whose body i (the body moved by joint i, in Pinocchio's
+        joint order, mimic joints included: :attr:`body_names`) has its mass scaled by
+        ``mass_factors[i]`` and its rotational inertia about its centre of mass by
+        ``inertia_factors[i]`` (each > 0; the centre of mass stays). Scaling by positive
+        numbers keeps every body physically consistent: mass > 0, the inertia positive
+        definite and within the triangle inequalities.
 
         Returns
         -------
@@ -170,10 +201,10 @@ class RobotDynamics(Dynamics):
         InputError
             A factor is not > 0, or the robot has a joint of more than one degree of freedom.
         """
-        factors = [per_joint(name, value, self.nv) for name, value in
-                   (("mass_factors", mass_factors), ("inertia_factors", inertia_factors))]
-        if len(self.model.joints) - 1 != self.nv:
+        if any(joint.nv > 1 for joint in self.model.joints[1:]):
             raise InputError(f"with_inertials needs one degree of freedom per joint; {self.name!r} has others")
+        factors = [per_joint(name, value, len(self.body_names)) for name, value in
+                   (("mass_factors", mass_factors), ("inertia_factors", inertia_factors))]
         model = pin.Model(self.model)
         for i, (mass, inertia) in enumerate(zip(*factors), start=1):
             body = model.inertias[i]
@@ -211,7 +242,7 @@ class RobotDynamics(Dynamics):
             Shape (nq,).
         """
         q = self.neutral()
-        for joint in self.model.joints[1:]:
+        for joint in (self.model.joints[i] for i in self.joint_ids):
             if joint.nq == joint.nv:  # revolute or prismatic: limits apply
                 span = slice(joint.idx_q, joint.idx_q + joint.nq)
                 low, high = self.lower_position_limit[span], self.upper_position_limit[span]
@@ -231,7 +262,7 @@ class RobotDynamics(Dynamics):
         """
         rng = np.random.default_rng(rng)
         low, high = np.full(self.nv, -np.pi), np.full(self.nv, np.pi)
-        for joint in self.model.joints[1:]:
+        for joint in (self.model.joints[i] for i in self.joint_ids):
             if joint.nq == joint.nv:  # revolute or prismatic: limits apply; neutral is 0
                 span = slice(joint.idx_v, joint.idx_v + joint.nv)
                 limits = slice(joint.idx_q, joint.idx_q + joint.nq)

@@ -17,7 +17,7 @@ def joint_info(robot, index: int) -> dict:
     velocity and effort limits, the file's damping and friction, in those units. A
     model in closed form (eq. (28)) has one coordinate per joint and no joint types."""
     if isinstance(robot, RobotDynamics):
-        joint = robot.model.joints[index]
+        joint = robot.model.joints[robot.joint_ids[index - 1]]
         kind, q, v, bounded = joint.shortname().removeprefix("JointModel"), joint.idx_q, joint.idx_v, joint.nq == joint.nv
     else:
         kind, q, v, bounded = "eq. (28)", index - 1, index - 1, True
@@ -41,7 +41,8 @@ def joint_info(robot, index: int) -> dict:
 def describe(robot) -> dict:
     """``robot`` (any Dynamics) as plain data, what ``adsmc robots`` prints and writes as
     JSON: its names and files, nq and nv, home (neutral for a model without one), the
-    joints of its file it holds locked ({name: position}), joints (:func:`joint_info`), moving mass [kg] (None for a model in closed form), the
+    joints of its file it holds locked ({name: position}), its mimic joints ({follower:
+    {leader, multiplier, offset}}), joints (:func:`joint_info`), moving mass [kg] (None for a model in closed form), the
     eigenvalues of M and the gravity torques at home."""
     q = getattr(robot, "home", robot.neutral())
     model = getattr(robot, "model", None)
@@ -54,6 +55,8 @@ def describe(robot) -> dict:
         "nv": robot.nv,
         "home": q.tolist(),
         "locked_joints": dict(getattr(robot, "locked_joints", {})),
+        "mimics": {name: {"leader": leader, "multiplier": multiplier, "offset": offset}
+                   for name, (leader, multiplier, offset) in getattr(robot, "mimics", {}).items()},
         "joints": [joint_info(robot, j) for j in range(1, robot.nv + 1)],
         "total_mass": None if model is None else float(sum(inertia.mass for inertia in model.inertias[1:])),
         "mass_matrix_eigenvalues_at_home": np.linalg.eigvalsh(robot.mass_matrix(q)).tolist(),
@@ -73,6 +76,8 @@ def description_text(info: dict, shown=str) -> str:
         limits = " ".join(f"{x:>8.3f}" if x is not None else f"{'-':>8}" for x in (joint["lower"], joint["upper"]))
         lines.append(f"  {shown(joint['name']):<22} {joint['type']:<10} {limits} {joint['velocity_limit']:>7.3g} "
                      f"{joint['effort_limit']:>7.3g}  {unit}")
+    for name, mimic in info["mimics"].items():
+        lines.append(f"  mimic: {shown(name)} = {mimic['multiplier']:.4g} × {shown(mimic['leader'])} + {mimic['offset']:.4g}")
     if info["locked_joints"]:
         lines.append("  locked: " + ", ".join(f"{shown(name)} at {x:.4g}" for name, x in info["locked_joints"].items()))
     home = ", ".join(f"{x:.3g}" for x in info["home"])

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import re
+import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import pinocchio as pin
@@ -21,11 +22,12 @@ from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
 from ..native import build_model
-from .locking import free_joints_of, locked_positions, reduced_model
+from .locking import free_joints_of, locked_positions, overridden, reduced_model
+from .mimic import fold_followers, with_leaders, written_as
 from .mjcf import check_parsed, compile_mjcf, mjcf_files, parse_mjcf
 from .resources import bundled_dir
 from .robot_file import RobotFile, read_robot_file
-from .urdf import check_mass_matrix, check_urdf
+from .urdf import check_mass_matrix, check_urdf, mimics_of
 
 __all__ = ["MODEL_SUFFIXES", "bundled_robots", "load_robot", "source_files"]
 
@@ -201,9 +203,9 @@ def _from_model_file(
     if mjcf:
         check_parsed(path, robot, compiled)
     if locked or locked_in_file:
-        positions = {**locked_positions(robot, locked_in_file or [], f"{source}: key 'model.locked_joints'", RobotFileError),
-                     **locked_positions(robot, locked or [])}
-        if len(positions) == robot.nv:
+        positions = overridden(robot, locked_positions(robot, locked_in_file or [], f"{source}: key 'model.locked_joints'",
+                                                       RobotFileError), locked_positions(robot, locked or []))
+        if all(name in positions for name in robot.joint_names):
             raise InputError(f"locked_joints and the robot file's must leave at least one joint of {robot.name} free, "
                              "got all of them")
         model, home = reduced_model(robot, positions)
@@ -227,11 +229,20 @@ def _package_homes(urdf: Path) -> list:
 
 
 def _parse_urdf(urdf: Path):
-    """Pinocchio's model of the URDF ``urdf``, checked first (:func:`check_urdf`)."""
-    check_urdf(urdf)
+    """Pinocchio's model of the URDF ``urdf``, checked first (:func:`check_urdf`), its mimic
+    joints Pinocchio's (:mod:`adsmc.robots.mimic`)."""
+    root = check_urdf(urdf)
     model, urdfdom = build_model(pin.buildModelFromUrdf, urdf, "urdfdom")
+    mimics = mimics_of(urdf, root, {name: i for i, name in enumerate(model.names)})
+    if mimics and written_as(root, mimics):
+        model, urdfdom = build_model(lambda path: pin.buildModelFromUrdf(path, mimic=True), urdf, "urdfdom")
+    elif mimics:  # a follower of a follower, or before its leader: Pinocchio reads one level, each after its leader
+        with_leaders(root, mimics)
+        text = ElementTree.tostring(root, encoding="unicode")
+        model, urdfdom = build_model(lambda _: pin.buildModelFromXML(text, mimic=True), urdf, "urdfdom")
     if any(line.startswith("Error") for line in urdfdom.lines):  # urdfdom drops what it cannot read, and goes on
         raise ModelError(f"{urdf}: urdfdom built the model without what it could not read ({urdfdom.condensed()}); "
                          "adsmc refuses a model read in part")
     urdfdom.show()
+    fold_followers(model, mimics)
     return model

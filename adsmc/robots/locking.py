@@ -6,7 +6,8 @@ remains has only the other joints (``pin.buildReducedModel``). ``locked_joints``
 list of joint names, locked at the robot's home, or a dict {name: position} [rad for a
 revolute or continuous joint (an angle), m for a prismatic one], each position within
 the joint's limits. A robot file's per-joint lists may give every joint of the file
-(the locked ones' values are dropped) or only those that remain.
+(the locked ones' values are dropped) or only those that remain. A mimic joint locks
+with its leader (:func:`locked_positions`).
 """
 
 from __future__ import annotations
@@ -16,62 +17,111 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..checks import FINITE, number
+from ..checks import FINITE, number, shown
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError
 
-__all__ = ["free_joints_of", "locked_positions", "reduced_model"]
+__all__ = ["free_joints_of", "locked_positions", "overridden", "reduced_model"]
 
 
 def locked_positions(robot: RobotDynamics, locked, source: str = "locked_joints", error=InputError) -> dict:
     """``locked`` (names, or {name: position}) checked against ``robot``: {name: position}
     [rad or m], a name without a position taking its value in ``robot.home``.
 
+    A mimic joint and its leader lock together (:mod:`adsmc.robots.mimic`): naming either
+    locks both and every other follower of that leader, each at the position the
+    relation gives from the one named (a follower named alone sets its leader's). The
+    result holds every joint locked, followers included.
+
     Raises
     ------
     InputError (or ``error``)
         Not a list of names or a dict of numbers, an unknown or repeated name, a
-        position outside the joint's limits, or every joint locked.
+        position outside the joint's limits, two positions a mimic relation cannot
+        join, or every joint locked.
     """
     if isinstance(locked, dict):
         given = dict(locked)
     elif isinstance(locked, (list, tuple)):
         given = dict.fromkeys(locked)
         if len(given) != len(locked):
-            raise error(f"{source} must name each joint once, got {list(locked)!r}")
+            raise error(f"{source} must name each joint once, got {shown(list(locked))}")
     else:
-        raise error(f"{source} must be a list of joint names or a dict of joint name to position, got {locked!r}")
-    positions = {}
+        raise error(f"{source} must be a list of joint names or a dict of joint name to position, got {shown(locked)}")
+    known = robot.joint_names + tuple(robot.mimics)
+    leaders = {}  # leader: (position, the name it was given by)
     for name, value in given.items():
-        if not isinstance(name, str) or name not in robot.joint_names:
-            raise error(f"{source} must name joints of {robot.name} ({', '.join(robot.joint_names)}), got {name!r}")
-        joint = robot.model.joints[robot.model.getJointId(name)]
-        span = slice(joint.idx_q, joint.idx_q + joint.nq)
+        if not isinstance(name, str) or name not in known:
+            raise error(f"{source} must name joints of {robot.name} ({', '.join(known)}), got {shown(name)}")
+        if value is not None:
+            value = number(f"{source}[{shown(name)}]", value, FINITE, "rad or m", error)
+        leader, multiplier, offset = robot.mimics.get(name, (name, 1.0, 0.0))
         if value is None:
-            home = robot.home[span]
-            value = float(home[0]) if joint.nq == 1 else math.atan2(home[1], home[0])
-        value = number(f"{source}[{name!r}]", value, FINITE, "rad or m", error)
+            value = None if name in robot.mimics and multiplier == 0 else _home_position(robot, leader)
+        elif name in robot.mimics:
+            if multiplier == 0:
+                if value != offset:
+                    raise error(f"{source}[{shown(name)}] must be {offset:g}, where its mimic relation holds it, got {value:g}")
+                value = None
+            else:
+                value = (value - offset) / multiplier
+        if value is None:  # a follower held still whatever its leader does: it alone is locked
+            continue
+        if leader in leaders and abs(leaders[leader][0] - value) > 1e-9 * max(1.0, abs(value)):
+            raise error(f"{source} locks {shown(leaders[leader][1])} and {shown(name)}, which move together (mimic "
+                        f"joints), at positions no position of {shown(leader)} gives both")
+        leaders.setdefault(leader, (value, name))
+    positions = {}
+    for leader, (value, name) in leaders.items():
+        joint = robot.model.joints[robot.model.getJointId(leader)]
+        span = slice(joint.idx_q, joint.idx_q + joint.nq)
         low, high = robot.lower_position_limit[span], robot.upper_position_limit[span]
         if joint.nq == 1 and not low[0] <= value <= high[0]:
-            raise error(f"{source}[{name!r}] must be within the joint's limits [{low[0]:g}, {high[0]:g}], got {value:g}")
-        positions[name] = value
-    if len(positions) == len(robot.joint_names):
+            if name == leader:
+                raise error(f"{source}[{shown(name)}] must be within the joint's limits [{low[0]:g}, {high[0]:g}], "
+                            f"got {value:g}")
+            raise error(f"{source}[{shown(name)}] must put its leader {shown(leader)} within the limits [{low[0]:g}, "
+                        f"{high[0]:g}] (the mimic relation gives {value:g}), got {shown(given[name])}")
+        positions[leader] = value
+        for follower, (its_leader, multiplier, offset) in robot.mimics.items():
+            if its_leader == leader:
+                positions[follower] = multiplier * value + offset
+    for name in given:
+        if name in robot.mimics and name not in positions:
+            positions[name] = robot.mimics[name][2]
+    if sum(name in positions for name in robot.joint_names) == len(robot.joint_names):
         raise error(f"{source} must leave at least one joint of {robot.name} free, got all of them")
     return positions
 
 
+def _home_position(robot: RobotDynamics, name: str) -> float:
+    """The position of joint ``name`` in ``robot.home`` [rad, m] (a continuous joint's angle)."""
+    joint = robot.model.joints[robot.model.getJointId(name)]
+    home = robot.home[joint.idx_q: joint.idx_q + joint.nq]
+    return float(home[0]) if joint.nq == 1 else math.atan2(home[1], home[0])
+
+
+def overridden(robot: RobotDynamics, positions: dict, later: dict) -> dict:
+    """``positions`` (of :func:`locked_positions`) with ``later``'s set over them: a joint
+    ``later`` locks takes its position there, and so do the joints that move with it."""
+    moved = {robot.mimics.get(name, (name,))[0] for name in later}
+    return {**{name: x for name, x in positions.items() if robot.mimics.get(name, (name,))[0] not in moved}, **later}
+
+
 def reduced_model(robot: RobotDynamics, positions: dict) -> tuple[pin.Model, np.ndarray]:
     """Pinocchio's model of ``robot`` with the joints of ``positions`` (see
-    :func:`locked_positions`) locked there, and the home of the joints that remain."""
+    :func:`locked_positions`: followers of locked leaders included) locked there, and the
+    home of the joints that remain."""
     q = robot.home.copy()
     for name, value in positions.items():
         joint = robot.model.joints[robot.model.getJointId(name)]
-        q[joint.idx_q:joint.idx_q + joint.nq] = value if joint.nq == 1 else (math.cos(value), math.sin(value))
+        if joint.nq:  # a follower has no coordinate: Pinocchio places it from its leader
+            q[joint.idx_q:joint.idx_q + joint.nq] = value if joint.nq == 1 else (math.cos(value), math.sin(value))
     ids = sorted(robot.model.getJointId(name) for name in positions)
     unique, renamed = _unique_frame_names(robot.model)
     model = _renamed_back(pin.buildReducedModel(unique, ids, q), renamed)
     home = np.concatenate([q[robot.model.joints[robot.model.getJointId(name)].idx_q:][:joint.nq]
-                           for name, joint in zip(model.names[1:], model.joints[1:])])
+                           for name, joint in zip(model.names[1:], model.joints[1:])])  # a follower: nq = 0
     return model, home
 
 

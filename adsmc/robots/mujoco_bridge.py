@@ -156,8 +156,12 @@ def _fix(joint, position: float) -> None:
 
 class Layout:
     """Where each of Pinocchio's coordinates and velocities of ``robot`` is in the qpos
-    and qvel of MuJoCo's ``model`` (joints matched by name), and Pinocchio's (cos, sin)
-    pairs of continuous joints, which MuJoCo holds as one angle.
+    and qvel of MuJoCo's ``model`` (joints matched by name), Pinocchio's (cos, sin) pairs
+    of continuous joints, which MuJoCo holds as one angle, and the mimic joints MuJoCo
+    holds as joints of their own, tied to their leaders by its equality constraints
+    (:attr:`followers`: qpos and dof address, the leader's q and v index, multiplier,
+    offset; :attr:`expand`: the (MuJoCo nv, Pinocchio nv) matrix G with MuJoCo's
+    velocity = G Pinocchio's, None without followers).
 
     Raises
     ------
@@ -170,30 +174,48 @@ class Layout:
         mujoco = import_mujoco("Layout")
         self.nq, self.nv = robot.nq, robot.nv
         q_address, v_address, circle = np.empty(robot.nq, dtype=int), np.empty(robot.nv, dtype=int), []
-        for index in range(1, robot.model.njoints):
+        for index in robot.joint_ids:
             joint, name = robot.model.joints[index], robot.model.names[index]
-            found = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            if found < 0:
-                raise ModelError(f"MuJoCo's model of {robot.name!r} has no joint {name!r}")
-            if joint.nv != 1 or int(model.jnt_type[found]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
-                raise ModelError(f"joint {name!r} of {robot.name!r} must have one degree of freedom in both engines")
+            found = self._joint(mujoco, robot, model, name)
             v_address[joint.idx_v] = model.jnt_dofadr[found]
             if joint.nq == 2:  # continuous: Pinocchio's (cos, sin), MuJoCo's angle
                 circle.append((joint.idx_q, model.jnt_qposadr[found]))
                 q_address[joint.idx_q: joint.idx_q + 2] = -1
             else:
                 q_address[joint.idx_q] = model.jnt_qposadr[found]
-        if model.nv != robot.nv:
-            raise ModelError(f"MuJoCo's model of {robot.name!r} has {model.nv} degrees of freedom, Pinocchio's {robot.nv}")
+        self.followers = []
+        for name, (leader, multiplier, offset) in getattr(robot, "mimics", {}).items():
+            found, joint = self._joint(mujoco, robot, model, name), robot.model.joints[robot.model.getJointId(leader)]
+            self.followers.append((model.jnt_qposadr[found], model.jnt_dofadr[found], joint.idx_q, joint.idx_v, multiplier,
+                                   offset))
+        if model.nv != robot.nv + len(self.followers):
+            raise ModelError(f"MuJoCo's model of {robot.name!r} has {model.nv} degrees of freedom, Pinocchio's {robot.nv}"
+                             + (f" and {len(self.followers)} mimic joints" if self.followers else ""))
         self.q_address, self.v_address, self.circle = q_address, v_address, circle
         self._plain = q_address >= 0
+        self.expand = None
+        if self.followers:
+            self.expand = np.zeros((model.nv, robot.nv))
+            self.expand[v_address, np.arange(robot.nv)] = 1.0
+            for _, dof, _, leader, multiplier, _ in self.followers:
+                self.expand[dof, leader] = multiplier
         #: MuJoCo's order is Pinocchio's (most robots): states are then copied whole
-        self.same_order = (not circle and np.array_equal(q_address, np.arange(robot.nq))
+        self.same_order = (not circle and not self.followers and np.array_equal(q_address, np.arange(robot.nq))
                            and np.array_equal(v_address, np.arange(robot.nv)))
+
+    @staticmethod
+    def _joint(mujoco, robot, model, name: str) -> int:
+        """MuJoCo's index of ``robot``'s joint ``name``, a hinge or slide."""
+        found = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if found < 0:
+            raise ModelError(f"MuJoCo's model of {robot.name!r} has no joint {name!r}")
+        if int(model.jnt_type[found]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
+            raise ModelError(f"joint {name!r} of {robot.name!r} must have one degree of freedom in both engines")
+        return found
 
     def put(self, data, q, v) -> None:
         """Set MuJoCo's ``data`` (an MjData, or anything holding its ``qpos`` and
-        ``qvel``) to Pinocchio's state (q, v)."""
+        ``qvel``) to Pinocchio's state (q, v), each follower where its leader puts it."""
         if self.same_order:
             data.qpos[:], data.qvel[:] = q, v
             return
@@ -201,6 +223,9 @@ class Layout:
         for i, address in self.circle:
             data.qpos[address] = np.arctan2(q[i + 1], q[i])
         data.qvel[self.v_address] = v
+        for q_address, dof, leader_q, leader_v, multiplier, offset in self.followers:
+            data.qpos[q_address] = multiplier * q[leader_q] + offset
+            data.qvel[dof] = multiplier * v[leader_v]
 
     def get(self, data) -> tuple[np.ndarray, np.ndarray]:
         """Pinocchio's state (q, v) of MuJoCo's ``data`` (as for :meth:`put`), as new arrays."""
@@ -213,8 +238,17 @@ class Layout:
         return q, data.qvel[self.v_address].copy()
 
     def tangent(self, values) -> np.ndarray:
-        """MuJoCo's per-dof ``values`` (qacc, qfrc_*) in Pinocchio's velocity order."""
+        """MuJoCo's per-dof ``values`` (qacc, qfrc_*) in Pinocchio's velocity order (a
+        leader's own; a follower's are left out)."""
         return values.copy() if self.same_order else values[self.v_address].copy()
+
+    def reduced(self, M: np.ndarray, forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """MuJoCo's mass matrix and per-dof ``forces`` in Pinocchio's coordinates: G^T M G
+        and G^T forces with G = :attr:`expand` (the rows and columns of Pinocchio's joints
+        where there are no followers)."""
+        if self.expand is None:
+            return M[np.ix_(self.v_address, self.v_address)], forces[self.v_address]
+        return self.expand.T @ M @ self.expand, self.expand.T @ forces
 
 
 def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int = 0) -> float:
@@ -233,7 +267,7 @@ def dynamics_difference(robot, model, layout: Layout, states: int = 3, seed: int
         mujoco.mj_forward(model, data)
         mujoco.mj_fullM(model, data, full)
         raise_held_warnings()
-        M, bias = full[np.ix_(layout.v_address, layout.v_address)], data.qfrc_bias[layout.v_address]
+        M, bias = layout.reduced(full, data.qfrc_bias)
         M_pin, bias_pin = robot.mass_matrix(q), robot.nonlinear_effects(q, v)
         diagonal = np.diag(M_pin)
         if not (diagonal > 0).all():  # a joint that moves no inertia: no scale to compare on

@@ -4,12 +4,13 @@ worse, silently wrong dynamics.
 
 Numbers are read by urdfdom's own grammar (:func:`urdfdom_numbers`): where urdfdom cannot
 read a number it only logs an error and drops the element (a link then loads without
-its mass), so any number it would not read exactly is refused here. Bodies must be
-physical: mass >= 0, the rotational inertia positive semi-definite with principal
+its mass), so any number it would not read exactly is refused here. Bodies that move
+(a movable joint between them and the root; a link welded to the world takes no part in
+the dynamics) must be physical: mass >= 0, the rotational inertia positive semi-definite with principal
 moments satisfying the triangle inequality (each at most the sum of the other two),
 both within :data:`INERTIA_TOLERANCE` of the trace; a body without mass has none; joint
-limits with lower <= upper and effort, velocity >= 0. ``<mimic>`` joints are refused:
-Pinocchio would make them independent joints.
+limits with lower <= upper and effort, velocity >= 0. ``<mimic>`` joints are read as
+mimic relations (:mod:`adsmc.robots.mimic`), refused where adsmc cannot model them.
 """
 
 from __future__ import annotations
@@ -24,8 +25,9 @@ import numpy as np
 from ..dynamics.robot import RobotDynamics
 from ..errors import ModelError, RobotNotFoundError
 from ..io import read_input
+from .mimic import read_mimics
 
-__all__ = ["INERTIA_TOLERANCE", "check_mass_matrix", "check_urdf", "urdfdom_numbers"]
+__all__ = ["INERTIA_TOLERANCE", "check_mass_matrix", "check_urdf", "mimics_of", "urdfdom_numbers"]
 
 #: relative tolerance of the inertia checks, of the tensor's trace (plus 1e-12 kg·m^2)
 INERTIA_TOLERANCE = 1e-6
@@ -50,12 +52,19 @@ _NUMERIC = {
         "axis": {"xyz": 3},
         "limit": {"lower": 1, "upper": 1, "effort": 1, "velocity": 1},
         "dynamics": {"damping": 1, "friction": 1},
+        "mimic": {"multiplier": 1, "offset": 1},
     },
 }
 
 
-def check_urdf(urdf: Path) -> None:
-    """Raise a clear error for a URDF adsmc cannot use, before Pinocchio parses it."""
+def check_urdf(urdf: Path):
+    """Raise a clear error for a URDF adsmc cannot use, before Pinocchio parses it.
+
+    Returns
+    -------
+    xml.etree.ElementTree.Element
+        The URDF's tree, checked (:func:`mimics_of` reads its mimic relations).
+    """
     data = read_input(urdf, "URDF file", ModelError, RobotNotFoundError)
     try:
         text = data.decode("utf-8")
@@ -80,9 +89,9 @@ def check_urdf(urdf: Path) -> None:
                     for attribute, count in attributes.items():
                         _check_numbers(urdf, tag, owner, element, attribute, count)
     joints = root.findall("joint")
-    _check_bodies(urdf, root)
     _check_joints(urdf, joints)
     _check_tree(urdf, root, joints)
+    _check_bodies(urdf, root, _moving_links(root, joints))
     for joint in joints:
         kind = joint.get("type")
         if kind in _FLOATING:
@@ -96,6 +105,13 @@ def check_urdf(urdf: Path) -> None:
             f"{urdf}: no movable joint (expected at least one of type {', '.join(_MOVABLE)}; "
             f"found: {found})"
         )
+    return root
+
+
+def mimics_of(urdf: Path, root, order=None) -> dict:
+    """The mimic relations of the checked URDF tree ``root`` (:func:`adsmc.robots.mimic.read_mimics`;
+    ``order``: each joint's index in Pinocchio's model)."""
+    return read_mimics(urdf, root.findall("joint"), _number, order)
 
 
 _TAG, _QUOTED = re.compile(r"<[^>]*>"), re.compile(r"\"[^\"]*\"|'[^']*'")
@@ -146,11 +162,31 @@ def _number(element, attribute, default=0.0) -> float:
     return default if text is None else urdfdom_numbers(text, 1)[0]
 
 
-def _check_bodies(urdf, root) -> None:
-    """Every link's mass and inertia physical (module doc)."""
+def _moving_links(root, joints) -> set:
+    """The links of the (checked) tree that move: those with a movable joint between them
+    and the root link."""
+    joints = [joint for joint in joints if joint.find("parent") is not None and joint.find("child") is not None]
+    children = {}
+    for joint in joints:
+        children.setdefault(joint.find("parent").get("link"), []).append(joint)
+    child_links = {joint.find("child").get("link") for joint in joints}
+    frontier = [(link.get("name"), False) for link in root.findall("link") if link.get("name") not in child_links]
+    moving = set()
+    while frontier:
+        link, moves = frontier.pop()
+        if moves:
+            moving.add(link)
+        for joint in children.get(link, []):
+            frontier.append((joint.find("child").get("link"), moves or joint.get("type") in _MOVABLE))
+    return moving
+
+
+def _check_bodies(urdf, root, moving: set) -> None:
+    """Every moving link's mass and inertia physical (module doc); a link welded to the
+    world takes no part in the dynamics."""
     for link in root.findall("link"):
         inertial, name = link.find("inertial"), link.get("name")
-        if inertial is None or inertial.find("mass") is None or inertial.find("inertia") is None:
+        if name not in moving or inertial is None or inertial.find("mass") is None or inertial.find("inertia") is None:
             continue
         mass, inertia = _number(inertial.find("mass"), "value"), inertial.find("inertia")
         ixx, ixy, ixz, iyy, iyz, izz = (_number(inertia, key) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
@@ -210,16 +246,11 @@ def _check_tree(urdf, root, joints) -> None:
 
 
 def _check_joints(urdf, joints) -> None:
-    """Joint limits that mean something, no mimic joint, no joint named as the world."""
+    """Joint limits that mean something, no joint named as the world."""
     for joint in joints:
-        name, limit, mimic = joint.get("name"), joint.find("limit"), joint.find("mimic")
+        name, limit = joint.get("name"), joint.find("limit")
         if name == "universe":
             raise ModelError(f"{urdf}: joint 'universe' has the name Pinocchio gives the world; rename it")
-        if mimic is not None:
-            raise ModelError(
-                f"{urdf}: joint {name!r} mimics joint {mimic.get('joint')!r}; adsmc does not model mimic joints (Pinocchio "
-                f"would make it an independent joint): remove its <mimic> element to control it as one, or fix it"
-            )
         if limit is None:
             continue
         for attribute in ("effort", "velocity"):
@@ -239,13 +270,13 @@ def check_mass_matrix(robot: RobotDynamics) -> None:
     scale = max(float(np.max(np.abs(np.diag(M)))), 1e-300)
     if np.min(np.linalg.eigvalsh(M)) > 1e-12 * scale:
         return
-    model = robot.model
-    dofs = [i for i in range(model.nv) if M[i, i] <= 1e-12 * scale]
-    names = [model.names[j] for j in range(1, model.njoints) if model.idx_vs[j] in dofs]
+    dofs = [i for i in range(robot.nv) if M[i, i] <= 1e-12 * scale]
+    names = [name for name, j in zip(robot.joint_names, robot.joint_ids) if robot.model.idx_vs[j] in dofs]
     detail = f"joint(s) {', '.join(names)} move no mass or inertia" if names else (
         "its joints' inertias are linearly dependent"
     )
+    remedy = f", or lock them: locked_joints={names!r}" if names and len(names) < robot.nv else ""
     raise ModelError(
         f"{robot.urdf_path or robot.mjcf_path}: the mass matrix is singular at the neutral configuration: {detail} "
-        f"(give every link a positive mass and inertia)"
+        f"(give every link a positive mass and inertia{remedy})"
     )

@@ -27,6 +27,14 @@ So the deviation from an exact plant is estimated, to O(h^2), by Richardson's ru
 two runs: E(h) = 2 |q_h - q_(h/2)| + O(h^2). Measured on UR5 (ADSMC, 10 s, h = dt =
 1 ms): 1.04e-5 rad from the RK4 plants, halving with each halving of h, and
 2 |q_h - q_(h/2)| equal to it within 0.1 %.
+
+Mimic joints. MuJoCo's URDF importer makes each follower a joint of its own, tied to its
+leader by a joint equality constraint, which MuJoCo enforces softly. The plant makes it
+as stiff as MuJoCo allows (:data:`MIMIC_SOLIMP`, a time constant of two steps); the
+torque acts on the leaders, whose motion is the run's. Measured on the Panda with both
+fingers free (ADSMC, 2 s, RK4, 1 ms): the joints follow the Pinocchio plant's reduced
+dynamics to 4e-12 rad and the finger to 4e-10 m; with MuJoCo's default softness, to
+7e-7 rad and 6e-6 m.
 """
 
 from __future__ import annotations
@@ -52,6 +60,9 @@ INTEGRATORS = ("Euler", "implicitfast", "RK4")
 #: MuJoCo's clock at the start of a run [s]: it resets its state, time to 0, on a non-finite
 #: or huge acceleration, and a clock that never reads 0 in a run tells when it did
 CLOCK_START = 1.0
+#: the impedance of the equality constraints that tie mimic joints to their leaders:
+#: MuJoCo's stiffest (its solimp: d0, d_width, width, midpoint, power)
+MIMIC_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 #: what the plant adds to the model, and its unit; robot files set them in ``[mujoco]``
 EXTRAS = {"armature": "kg m^2", "damping": "N m s/rad", "frictionloss": "N m"}
 
@@ -104,6 +115,7 @@ class MuJoCoPlant(Plant):
         extras = {name: per_joint(name, defaults.get(name, 0.0) if value is None else value, robot.nv, NONNEGATIVE,
                                   EXTRAS[name]) for name, value in given.items()}
         model.dof_armature[layout.v_address] += extras["armature"]
+        model.dof_damping[:], model.dof_frictionloss[:] = 0.0, 0.0  # the file's: the scenario's friction, for both plants
         model.dof_damping[layout.v_address] = extras["damping"]
         model.dof_frictionloss[layout.v_address] = extras["frictionloss"]
         self.limits = flag("limits", defaults.get("limits", False) if limits is None else limits)
@@ -231,6 +243,8 @@ class MuJoCoPlant(Plant):
         """MuJoCo's timestep for control period ``dt``, and how a period is stepped."""
         self._substeps = self._check_timestep(dt)
         self.model.opt.timestep, self._h = dt / self._substeps, dt
+        self.model.eq_solref[:] = (2.0 * self.model.opt.timestep, 1.0)  # mimic joints: the stiffest MuJoCo keeps stable
+        self.model.eq_solimp[:] = MIMIC_SOLIMP
         self._one_call = self._substeps == 1 and self.integrator != "RK4"
         self._tolerance = 0.5 * dt / self._substeps  # of MuJoCo's clock against the period's end
 

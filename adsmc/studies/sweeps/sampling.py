@@ -48,10 +48,6 @@ def columns(study: Study) -> Columns:
     return Columns(study, base_scenario(study).robot)
 
 
-def _body_names(robot) -> list:
-    return list(robot.model.names[1:])
-
-
 def draw(study: Study, rng: np.random.Generator, base: Scenario) -> dict:
     """The sampled parameters of one sample, by column name."""
     values = {}
@@ -59,7 +55,7 @@ def draw(study: Study, rng: np.random.Generator, base: Scenario) -> dict:
         if name == "table1":
             values.update(_draw_table1(spec, rng, base.reference, study.duration))
         elif name in ("mass", "inertia"):
-            for body in _body_names(base.robot):
+            for body in base.robot.body_names:
                 values[f"{name}_{body}"] = float(rng.uniform(1 - spec, 1 + spec))
         else:
             values[name] = float(rng.uniform(*spec))
@@ -84,7 +80,7 @@ def _plant(study: Study, base: Scenario, values: dict):
         return PaperTwoDof([values[f"a{i}"] for i in range(1, 9)])
     plant = base.robot if base.plant is None else base.plant
     if "mass" in study.parameters or "inertia" in study.parameters:
-        bodies = _body_names(base.robot)
+        bodies = base.robot.body_names
         plant = plant.with_inertials([values.get(f"mass_{b}", 1.0) for b in bodies],
                                      [values.get(f"inertia_{b}", 1.0) for b in bodies])
     return plant

@@ -46,7 +46,7 @@ class Columns:
             if name == "table1":
                 self.parameters += [f"a{i}" for i in range(1, 9)]
             elif name in ("mass", "inertia"):
-                self.parameters += [f"{name}_{body}" for body in robot.model.names[1:]]
+                self.parameters += [f"{name}_{body}" for body in robot.body_names]
             else:
                 self.parameters.append(name)
         self.names = ["sample", "controller", "error"] + self.parameters + [
