@@ -4,15 +4,18 @@ MJCF parser and checked against MuJoCo's own reading of the same file.
 Pinocchio's parser has had bugs (degrees of freedom, floating-base parents, armature,
 root pose), so nothing it reads is taken on trust:
 
-- The file and every file it names (``<include>``, meshes, textures) must be UTF-8 or
-  regular files; MuJoCo compiles them first, and what the project's rigid-body model
+- Its parts are read first (:mod:`adsmc.robots.mjcf_parts`): adsmc sees at least every
+  file MuJoCo will open, or refuses the MJCF before MuJoCo opens anything.
+- MuJoCo compiles the MJCF first, and what the project's rigid-body model
   cannot represent faithfully is refused by name: free and ball joints, bodies on several
   joints (which Pinocchio makes one composite joint), tendons, equality constraints,
   flexes, joint springs, gravity compensation, fluid forces, unnamed joints, a joint
   named ``universe`` (Pinocchio's name for the world), non-finite numbers and limits
   whose lower end is above the upper.
 - The limits (position; effort from ``actuatorfrcrange`` or the joint's actuators, the
-  smaller side of an asymmetric range) and gravity are MuJoCo's: Pinocchio 4.1 reads neither gravity nor, under
+  smaller side of an asymmetric range), the joints' ``damping`` and ``frictionloss``
+  (which act on the plant: :class:`adsmc.Scenario`'s ``file_friction``) and gravity are
+  MuJoCo's: Pinocchio 4.1 reads neither gravity nor, under
   ``<compiler angle="degree"/>``, a slide joint's range as MuJoCo does.
 - Pinocchio's M(q) and bias forces must equal MuJoCo's (``mj_fullM``, ``qfrc_bias``,
   armature included) at random states, each entry on its own joints' scale, to
@@ -25,7 +28,6 @@ MJCF actuators are not used: the controllers' torques act on the joints directly
 
 from __future__ import annotations
 
-import os
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -35,6 +37,7 @@ import pinocchio as pin
 from ..errors import ModelError, RobotNotFoundError
 from ..io import read_input
 from ..native import build_model
+from .mjcf_parts import check_utf8, mjcf_files
 from .mujoco_bridge import SAME_DYNAMICS, Layout, cannot_load, dynamics_difference, import_mujoco, raise_held_warnings
 
 __all__ = ["CHECKED_STATES", "check_parsed", "compile_mjcf", "mjcf_files", "parse_mjcf"]
@@ -50,7 +53,9 @@ def compile_mjcf(path: Path):
     Raises
     ------
     ModelError
-        MuJoCo cannot compile it, or it holds an unsupported construct (named).
+        A file MuJoCo may open for it is not a regular file, or not UTF-8 XML, or cannot be
+        read as MuJoCo reads it (:func:`mjcf_files`; all before MuJoCo opens any); MuJoCo
+        cannot compile it; or it holds an unsupported construct (named).
     """
     mujoco = import_mujoco("loading an MJCF")
     data = read_input(path, "MJCF", ModelError, RobotNotFoundError)
@@ -59,12 +64,11 @@ def compile_mjcf(path: Path):
         hint = "" if root != "robot" else (" (a URDF: name it in [model] urdf" if path.suffix.lower() == ".urdf"
                                              else " (a URDF must end in .urdf") + ")"
         raise ModelError(f"{path}: not an MJCF: its root element is <{root}>, not <mujoco>{hint}")
-    _check_utf8(path, data)
+    check_utf8(path, data)
     for _, named in mjcf_files(path):  # MuJoCo would block on a FIFO, or read a device
-        if os.path.exists(named):  # a missing one MuJoCo names itself
-            content = read_input(named, f"{path.name} names a file,", ModelError)
-            if named.suffix.lower() == ".xml":
-                _check_utf8(named, content)
+        content = read_input(named, f"{path.name} names a file,", ModelError)
+        if named.suffix.lower() == ".xml":
+            check_utf8(named, content)
     try:
         model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as error:
@@ -109,56 +113,6 @@ def compile_mjcf(path: Path):
     return model
 
 
-def _check_utf8(path: Path, data: bytes) -> None:
-    try:
-        data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise ModelError(f"{path}: not UTF-8 (byte {error.start}); adsmc reads MJCF files in UTF-8") from None
-
-
-#: attributes of MJCF asset elements that name files, by element
-_ASSET_FILES = {"mesh": ("file",), "skin": ("file",), "hfield": ("file",),
-                "texture": ("file", "fileback", "filedown", "filefront", "fileleft", "fileright", "fileup")}
-
-
-def mjcf_files(path: Path) -> list:
-    """The files the MJCF ``path`` names, as (label, path) pairs: its ``<include>``s
-    (recursively) and the asset files of its meshes, skins, height fields and textures,
-    resolved as MuJoCo resolves them (relative to the main file's folder, through
-    ``<compiler meshdir texturedir assetdir>``). Inputs that no output may overwrite; a
-    file that cannot be parsed names nothing (MuJoCo then says why)."""
-    here, found, queue, seen = path.parent, [], [path], set()
-    elements = []
-    while queue:
-        current = queue.pop()
-        if current in seen or not os.path.isfile(current):
-            continue
-        seen.add(current)
-        try:
-            root = ElementTree.parse(current).getroot()
-        except (ElementTree.ParseError, OSError, RecursionError):
-            continue
-        for include in root.iter("include"):
-            if include.get("file"):
-                named = Path(os.path.realpath(here / include.get("file")))
-                found.append((f"a file {path.name} includes", named))
-                queue.append(named)
-        elements.extend(root.iter())
-    compiler = {}
-    for element in elements:
-        if element.tag == "compiler":
-            compiler.update(element.attrib)
-    folders = {"texture": compiler.get("texturedir", compiler.get("assetdir", "")),
-               "mesh": compiler.get("meshdir", compiler.get("assetdir", ""))}
-    for element in elements:
-        for attribute in _ASSET_FILES.get(element.tag, ()):
-            if element.get(attribute):
-                folder = folders["texture" if element.tag == "texture" else "mesh"]
-                named = Path(os.path.realpath(here / folder / element.get(attribute)))
-                found.append((f"an asset of {path.name}", named))
-    return found
-
-
 def _root_tag(data: bytes) -> str | None:
     """The name of the root element of the XML ``data``; None if it does not begin as
     well-formed XML (MuJoCo then says where)."""
@@ -195,6 +149,8 @@ def parse_mjcf(path: Path, model) -> pin.Model:
         if joint.nq == 1:
             robot.lowerPositionLimit[joint.idx_q], robot.upperPositionLimit[joint.idx_q] = lower, upper
         robot.effortLimit[joint.idx_v] = effort[model.jnt_dofadr[found]]
+        robot.damping[joint.idx_v] = model.dof_damping[model.jnt_dofadr[found]]  # the file's, which the plant feels
+        robot.friction[joint.idx_v] = model.dof_frictionloss[model.jnt_dofadr[found]]
     return robot
 
 
