@@ -17,13 +17,29 @@ import numpy as np
 from ..controllers.limits import saturate
 from ..errors import AdsmcError, InputError, SimulationError
 
-__all__ = ["DIVERGED", "continuous", "differences", "sampled"]
+__all__ = ["DIVERGED", "bytes_per_sample", "continuous", "differences", "sampled"]
 
 #: a velocity beyond this [rad/s] is taken as divergence
 DIVERGED = 1e6
 #: reference samples computed at once in sampled mode
 CHUNK = 4096
 COLUMNS = ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat")
+
+
+def bytes_per_sample(plant, mode: str) -> float:
+    """The memory a recorded sample of a run of ``plant`` takes at its peak [B]: the
+    record's :data:`COLUMNS` and the Result's ``q_d_offset``, with the tracking error's
+    temporary (and, with continuous joints, its rows built one by one); in continuous
+    mode, also what ``solve_ivp`` holds (its per-step lists, then its output and a copy of
+    it), for a controller state of up to nv + 1 values (ADSMC's). Measured with
+    tracemalloc on the paper's 2-DOF arm and a 4-joint tree with continuous joints: within
+    these figures."""
+    nq, nv = plant.nq, plant.nv
+    record = 8.0 * (2 + 2 * nq + 7 * nv) + (8.0 * nv + 150 if nq != nv else 0.0)
+    if mode != "continuous":
+        return record
+    state = 8.0 * (2 * nv + nv + 1)
+    return max(264 + 2 * state, 16 + 2 * state + record)
 
 
 class _Record:
