@@ -16,6 +16,7 @@ flag           exactly True or False                                       ``mus
 choice         one of a few values                                         ``must be one of 'a', 'b', ...``
 text           a string                                                    ``must be a string, got ...``
 path           a string or ``os.PathLike`` without NUL bytes, ``~`` expanded  ``must be a path, got ...``
+folder         such a path naming an existing folder                       ``must be a folder, got ...``
 =============  ==========================================================  ===============================
 
 Each check returns the value in its canonical type (float, float64 array, int, Path) and
@@ -38,11 +39,15 @@ __all__ = [
     "FINITE",
     "NONNEGATIVE",
     "POSITIVE",
+    "SHOWN_LENGTH",
     "Bound",
     "as_vector",
     "choice",
     "expected_number",
     "flag",
+    "float_text",
+    "folder",
+    "gain_value",
     "instance",
     "integer",
     "number",
@@ -98,16 +103,69 @@ def one_line(text: str) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
+#: the longest echo of a value in a message, in characters (then cut, its length said)
+SHOWN_LENGTH = 200
+
+
 def shown(value) -> str:
     """``value`` as a message shows it: numpy scalars and arrays as plain numbers and
-    lists, long sequences cut after 12 entries."""
+    lists, long sequences cut after 12 entries, and the whole at most
+    :data:`SHOWN_LENGTH` characters, spelled as given (a longer one is cut, and says how
+    long it was)."""
     if isinstance(value, np.generic):
         value = value.item()
     elif isinstance(value, np.ndarray):
         value = value.tolist()
     if isinstance(value, (list, tuple)) and len(value) > 12:
-        return repr(list(value[:12]))[:-1] + f", ... ({len(value)} values)]"
-    return repr(value)
+        text = "[" + ", ".join(shown(x) for x in value[:12]) + f", ... ({len(value)} values)]"
+    elif isinstance(value, (str, bytes)):
+        text = repr(value[: SHOWN_LENGTH + 1])
+    else:
+        text = repr(value)
+    if len(text) > SHOWN_LENGTH:
+        size = f"{len(value)} characters" if isinstance(value, (str, bytes)) else f"{len(text)} characters written out"
+        text = f"{text[:SHOWN_LENGTH]}... ({size})"
+    return text
+
+
+def float_text(text: str) -> float:
+    """The number ``text`` spells, as Python's float reads it, refused where the double
+    is not the number written: a value too small for a double (``1e-400`` would be 0.0)
+    or too large (``1e400`` would be inf; ``inf`` itself is read as inf).
+
+    Raises
+    ------
+    ValueError
+        Not a number, or one beyond what a double holds (the message says which).
+    """
+    value = float(text)
+    digits = text.strip().lstrip("+-").lower()
+    written_zero = not any(c in "123456789" for c in digits.split("e")[0])
+    if value == 0.0 and not written_zero:
+        raise ValueError(f"{text} is below the smallest number a double holds (it would be read as 0.0)")
+    if math.isinf(value) and digits not in ("inf", "infinity"):
+        raise ValueError(f"{text} is beyond the largest number a double holds (it would be read as inf)")
+    return value
+
+
+def gain_value(name: str, value, error=InputError):
+    """``value`` if it has the form of a gain: a finite number, a non-empty list of them
+    (one per joint) or the word ``"urdf"`` (a torque limit from the robot's file); the
+    controller checks the rest.
+
+    Raises
+    ------
+    InputError (or ``error``)
+        Anything else: a bool, another word, a table, a list of anything but numbers.
+    """
+    def finite(x):
+        x = real(x)
+        return x is not None and math.isfinite(x)
+
+    listed = isinstance(value, (list, tuple)) and len(value) > 0 and all(finite(x) for x in value)
+    if not (finite(value) or listed or value == "urdf"):
+        raise error(f"{name} must be a finite number or a list of them (one per joint), got {shown(value)}")
+    return value
 
 
 def real(value) -> float | None:
@@ -233,6 +291,16 @@ def path(name: str, value, error=InputError) -> Path:
         return Path(value).expanduser()
     except RuntimeError:  # ~user of a user this machine does not know
         raise error(f"{name} must be a path whose ~user is a known user, got {shown(value)}") from None
+
+
+def folder(name: str, value, error=InputError, base: Path | None = None) -> Path:
+    """``value`` (a path, relative to ``base`` where given) as the absolute path of an
+    existing folder, symlinks resolved."""
+    given = path(name, value, error)
+    found = Path(os.path.realpath(given if base is None else base / given))
+    if not found.is_dir():
+        raise error(f"{name} must be a folder, got {shown(str(value))} ({'a file' if found.exists() else 'not found'})")
+    return found
 
 
 def instance(name: str, value, kind: type, what: str, error=InputError):

@@ -12,6 +12,7 @@ __all__ = [
     "AdsmcError",
     "GainError",
     "InputError",
+    "LimitError",
     "MissingDependencyError",
     "ModelError",
     "NotPositiveDefiniteError",
@@ -72,6 +73,16 @@ class RobotNotFoundError(AdsmcError, FileNotFoundError):
 
 class SimulationError(AdsmcError, RuntimeError):
     """The closed loop diverged (non-finite or runaway state) or could not be integrated."""
+
+
+class LimitError(SimulationError):
+    """A run left its joint limits or saturated its actuators (its flags, see
+    :mod:`adsmc.sim.verdicts`), and strict mode makes a flag a failure. ``result`` is the
+    run, ``flags`` what was flagged."""
+
+    def __init__(self, message: str, result=None, flags=()):
+        super().__init__(message)
+        self.result, self.flags = result, tuple(flags)
 
 
 class StudyError(AdsmcError, ValueError):

@@ -31,6 +31,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
+from .checks import float_text
 from .checks import path as check_path
 from .errors import OutputError
 
@@ -121,16 +122,19 @@ def read_toml(path: Path, data: bytes, error) -> dict:
     Raises
     ------
     error
-        It is not UTF-8, not TOML, or nested too deeply for the reader (the message
-        names the file, and the line where the reader says).
+        It is not UTF-8, not TOML, nested too deeply for the reader, or it writes a
+        number no double holds (the message names the file, and the line where the
+        reader says).
     """
-    try:
-        return tomllib.loads(data.decode("utf-8"))
+    try:  # a float as the double that is the number written (float_text: 1e-400 is no 0.0)
+        return tomllib.loads(data.decode("utf-8"), parse_float=lambda text: float_text(text.replace("_", "")))
     except UnicodeDecodeError as failure:
         line = 1 + data[: failure.start].count(b"\n")
         raise error(f"{path}: not valid TOML: line {line} is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as failure:
         raise error(f"{path}: not valid TOML: {failure}") from None
+    except ValueError as failure:  # float_text's
+        raise error(f"{path}: {failure}") from None
     except RecursionError:
         raise error(f"{path}: not valid TOML here: arrays or tables nested too deeply to read") from None
 

@@ -441,11 +441,11 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "/nonexistent-dir/study.toml"],
          "adsmc: error: study file not found: /nonexistent-dir/study.toml"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--duration", "1"],
-         "adsmc: error: --study sets the duration, the controllers, the plant and the gains; drop --duration, --controllers, "
-         "--plant and --gain"),
+         "adsmc: error: --study sets the duration, the controllers, the plant, the gains and the locked joints; drop "
+         "--duration"),
         (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--plant", "mujoco"],
-         "adsmc: error: --study sets the duration, the controllers, the plant and the gains; drop --duration, --controllers, "
-         "--plant and --gain"),
+         "adsmc: error: --study sets the duration, the controllers, the plant, the gains and the locked joints; drop "
+         "--plant"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--plant", "mujoco"],
          "adsmc: error: study plant 'mujoco' needs a robot with a body; PaperTwoDof is eq. (28) in closed form: use its URDF "
          "fixture paper_2dof"),
@@ -455,17 +455,25 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["run", "paper_2dof", "--gain", "adsmc.delta"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE with "
          "CONTROLLER one of adsmc, smc, ctc, got 'adsmc.delta'"),
         (["run", "paper_2dof", "--gain", "adsmc.delta=1e999"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE "
-         "with a finite number as VALUE, got 'adsmc.delta=1e999'"),
+         "with VALUE a finite number, one per joint separated by commas, or urdf, got 'adsmc.delta=1e999' (1e999 is beyond "
+         "the largest number a double holds (it would be read as inf))"),
+        (["run", "paper_2dof", "--gain", "adsmc.delta=1e-400"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE "
+         "with VALUE a finite number, one per joint separated by commas, or urdf, got 'adsmc.delta=1e-400' (1e-400 is below "
+         "the smallest number a double holds (it would be read as 0.0))"),
         (["run", "paper_2dof", "--gain", "adsmc.delta=1_0"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE "
-         "with a finite number as VALUE, got 'adsmc.delta=1_0'"),
+         "with VALUE a finite number, one per joint separated by commas, or urdf, got 'adsmc.delta=1_0'"),
+        (["run", "paper_2dof", "--gain", "adsmc.K=1,1,5"],
+         "adsmc: error: K must be a number > 0 [rad/s^2] or 2 of them (one per joint), got [1.0, 1.0, 5.0]"),
+        (["run", "paper_2dof", "--duration", "1e308"],
+         "adsmc: error: duration / dt must be at most 9007199254740992 control periods, got 1e+308 s / 0.001 s = inf"),
         (["run", "paper_2dof", "--gain", "adsmc.foo=1"],
-         "adsmc: error: adsmc has no gain 'foo' (gains: delta, epsilon, h, K, c, boundary, beta0, gamma0, leakage)"),
+         "adsmc: error: adsmc has no gain 'foo' (gains: delta, epsilon, h, K, c, boundary, beta0, gamma0, gamma_max, leakage, torque_limit)"),
         (["paper", "--no-figures", "--gain", "smc.c=-4"],
          "adsmc: error: c must be a number > 0 [1/s] or 2 of them (one per joint), got -4.0"),
         (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--gain", "smc.kq=3"],
-         "adsmc: error: study parameter smc.kq: smc has no numeric gain 'kq' (gains: c, kappa, phi, f_mid, f_half, boundary)"),
+         "adsmc: error: study gains.smc: smc has no gain 'kq' (gains: c, kappa, phi, f_mid, f_half, boundary, torque_limit)"),
         (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--gain", "ctc.kp=3"],
-         "adsmc: error: study parameter ctc.kp is for ctc, which the study does not run"),
+         "adsmc: error: study gains.ctc is for a controller the study does not run (adsmc, smc)"),
         (["paper", "--plant", "MuJoCo"], "adsmc: error: argument --plant: invalid choice: 'MuJoCo'"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof "
          "(eq. (28) in closed form), a bundled name (mjcf_arm, panda, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),

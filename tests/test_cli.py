@@ -148,7 +148,7 @@ def test_gains_are_set_from_the_command_line_and_recorded(tmp_path):
     assert result.returncode == 0, result.stderr
     runs = {run["controller"]: run for run in json.loads(out.read_text())["runs"]}
     assert runs["adsmc"]["gains"]["delta"] == [25.0, 25.0] and runs["adsmc"]["gains"]["epsilon"] == 10.0  # the rest: the paper's
-    assert runs["smc"]["gains"]["c"] == [8.0, 8.0] and runs["ctc"]["gains"] == {"kp": [100.0, 100.0], "kd": [20.0, 20.0]}
+    assert runs["smc"]["gains"]["c"] == [8.0, 8.0] and runs["ctc"]["gains"] == {"kp": [100.0, 100.0], "kd": [20.0, 20.0], "torque_limit": None}
     default = tmp_path / "default.json"
     assert run_cli("run", "paper_2dof", "--duration", 0.2, "--json", default).returncode == 0
     before = {run["controller"]: run for run in json.loads(default.read_text())["runs"]}
@@ -186,7 +186,7 @@ def test_a_sweep_takes_gains_as_constants_of_its_study(tmp_path):
                      "--workers", 1)
     assert result.returncode == 0, result.stderr
     metadata = json.loads(Path(f"{out}.json").read_text())  # the table's metadata, beside it
-    assert metadata["study"]["parameters"]["adsmc.delta"] == [20.0, 20.0]
+    assert metadata["study"]["gains"]["adsmc"]["delta"] == 20.0
     assert metadata["gains"]["adsmc"]["delta"] == [20.0, 20.0]  # the gain the runs had
     study = tmp_path / "study.toml"
     study.write_text('robot = "paper_2dof"\nduration = 0.1\n[parameters]\n"adsmc.delta" = 20\n')

@@ -158,14 +158,15 @@ def panda():
 
 @pytest.mark.parametrize("name", ["adsmc", "smc", "ctc"])
 def test_every_controller_tracks_the_free_fingered_panda_on_both_plants(panda, name):
-    """The mimic finger moves: its reference is a sinusoid too. MuJoCo ties the follower
-    by its stiffened equality constraint: the two plants agree to 1e-8 (rad, m) over 1 s
-    (measured: 4e-10; with MuJoCo's default softness 6e-6)."""
+    """The mimic finger moves: its reference is a sinusoid too, and the file's damping
+    (0.3 N·s/m on each finger, on the leader as 0.6) acts on both plants. MuJoCo ties the
+    follower by its stiffened equality constraint: the two plants agree to 1e-8 (rad, m)
+    over 1 s (measured: 4e-10 without the damping; with MuJoCo's default softness 6e-6)."""
     reference = adsmc.Sinusoid(panda.home, [0.2] * 7 + [0.01], 0.25, robot=panda)
     controller = {"adsmc": adsmc.ADSMC, "smc": adsmc.ClassicSMC, "ctc": adsmc.ComputedTorque}[name]
     on_pinocchio = adsmc.simulate(panda, controller(panda), reference, 1.0)
     on_mujoco = adsmc.simulate(panda, controller(panda), reference, 1.0, plant=adsmc.MuJoCoPlant(panda))
-    assert on_pinocchio.metrics()["rmse"].max() < 1e-3
+    assert on_pinocchio.metrics()["rmse"].max() < 5e-3  # CTC's, the weakest: 1.6e-3 on the finger
     assert np.abs(on_mujoco.q - on_pinocchio.q).max() < 1e-8
 
 

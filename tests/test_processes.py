@@ -161,8 +161,9 @@ def test_a_run_whose_recording_exceeds_memory_is_refused_up_front(fixture_robot)
     with pytest.raises(adsmc.ResourceError) as caught:
         adsmc.simulate(paper, adsmc.ComputedTorque(paper), adsmc.Sinusoid([0, 0], 0.1, 0.5), 1e9)
     message = str(caught.value)
-    # 1e12 samples of t, q, q_d, v, v_d, e, tau, d_hat, d_true and gamma_hat: 18 floats each
-    assert message.startswith("recording 1e+12 samples of the run would need 144 TB of memory, more than the ")
+    # 1e12 samples of t, q, q_d, v, v_d, e, tau, d_hat, d_true and gamma_hat, the Result's q_d_offset and the
+    # tracking error's temporary: 20 floats each
+    assert message.startswith("recording 1e+12 samples of the run would need 160 TB of memory, more than the ")
     assert message.endswith("this machine has available; shorten the duration or raise dt or record_every")
     assert isinstance(caught.value, MemoryError)
     # the same run, recording one sample in a million, fits
@@ -170,11 +171,15 @@ def test_a_run_whose_recording_exceeds_memory_is_refused_up_front(fixture_robot)
     assert scenario.steps == 10**12
 
 
-@pytest.mark.parametrize("duration", ["1e9", "1e300"])
-def test_the_command_line_refuses_a_run_too_large_for_memory(duration):
+@pytest.mark.parametrize("duration, message", [
+    ("1e9", "adsmc: error: recording 1e+12 samples of the run would need "),
+    ("1e300", "adsmc: error: duration / dt must be at most 9007199254740992 control periods, got 1e+300 s / 0.001 s"),
+    ("1e308", "adsmc: error: duration / dt must be at most 9007199254740992 control periods, got 1e+308 s / 0.001 s = inf"),
+])
+def test_the_command_line_refuses_a_run_too_large_for_memory(duration, message):
     result = run_cli("run", "paper_2dof", "--duration", duration)
     assert result.returncode == 2 and result.stdout == "" and result.stderr.count("\n") == 1
-    assert result.stderr.startswith("adsmc: error: recording ") and "more than the" in result.stderr
+    assert result.stderr.startswith(message), result.stderr
 
 
 def test_a_sweep_too_large_for_memory_is_refused_up_front(tmp_path):

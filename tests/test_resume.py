@@ -74,8 +74,8 @@ def drop_column(rows, column):
 
 CORRUPTIONS = {
     # name: (edit of the line list, the bad line, what the message says)
-    "truncated last row": (lambda r: r.__setitem__(6, r[6][: len(r[6]) // 2]), 7, "expected 25 fields"),
-    "garbage row": (lambda r: r.insert(7, "this is not a row"), 8, "expected 25 fields, got 1"),
+    "truncated last row": (lambda r: r.__setitem__(6, r[6][: len(r[6]) // 2]), 7, "expected 32 fields"),
+    "garbage row": (lambda r: r.insert(7, "this is not a row"), 8, "expected 32 fields, got 1"),
     "dropped column": (lambda r: drop_column(r, "mse_base_yaw"), 1, "expected the columns"),
     "unknown controller": (lambda r: replace_field(r, 4, "controller", "pid"), 4,
                            "the controller must be one of adsmc, smc, got 'pid'"),
@@ -133,7 +133,7 @@ def test_a_corrupted_table_is_refused_naming_its_first_bad_line(tmp_path, whole,
 
 
 @pytest.mark.parametrize("data, line, fragment", [
-    (b"", 1, "expected the columns sample, controller, error, a1"),
+    (b"", 1, "expected the columns sample, controller, error, flags, a1"),
     (b"\xff\xfesample", 1, "not UTF-8 text"),
     (None, 4, "not UTF-8 text"),  # a bad byte in line 4 of the real table
     (None, 3, "a NUL byte, which no table holds"),
@@ -216,8 +216,8 @@ METADATA = {
     "another numpy": (lambda m: metadata_edit(m, lambda d: put(d, ["versions", "numpy"], "1.0.0")),
                       'versions.numpy is "1.0.0" there and "'),
     "another format": (lambda m: metadata_edit(m, lambda d: put(d, ["format"], "adsmc sweep table 1")),
-                       'format is "adsmc sweep table 1" there and "adsmc sweep table 2" in this sweep'),
-    "other columns": (lambda m: metadata_edit(m, lambda d: d["columns"].reverse()), 'columns[0] is "observer_error_rms_elbow"'),
+                       'format is "adsmc sweep table 1" there and "adsmc sweep table 3" in this sweep'),
+    "other columns": (lambda m: metadata_edit(m, lambda d: d["columns"].reverse()), 'columns[0] is "saturation_elbow"'),
     "other units": (lambda m: metadata_edit(m, lambda d: put(d, ["units", "elbow"], "m")), 'units.elbow is "m" there and "rad" in'),
     "a fingerprint that is none": (lambda m: metadata_edit(m, lambda d: put(d, ["csv", "sha256"], "x" * 64)),
                                    "csv must be {sha256, bytes, rows} of a CSV, got {"),

@@ -31,6 +31,7 @@ def test_every_bundled_robot_file_is_valid_and_named_after_itself():
 
 def test_paths_are_resolved_relative_to_the_robot_file(tmp_path, monkeypatch):
     (tmp_path / "sub").mkdir()
+    (tmp_path / "meshes").mkdir()
     path = tmp_path / "sub" / "r.toml"
     path.write_text(VALID + 'package_dirs = ["../meshes"]\n')
     monkeypatch.chdir(Path("/"))
@@ -65,7 +66,7 @@ def test_a_robot_files_gains_replace_the_papers_and_the_command_line_overrides_t
 
 
 @pytest.mark.parametrize("gains, message", [
-    ("[gains.smc]\ncee = 10\n", "smc has no gain 'cee' (gains: c, kappa, phi, f_mid, f_half, boundary)"),
+    ("[gains.smc]\ncee = 10\n", "smc has no gain 'cee' (gains: c, kappa, phi, f_mid, f_half, boundary, torque_limit)"),
     ("[gains.pid]\nkp = 10\n", "there is no controller 'pid' (controllers: adsmc, smc, ctc)"),
     ("[gains.smc]\nc = -1\n", "c must be a number > 0 [1/s] or 2 of them (one per joint), got -1"),
     ("[gains.ctc]\nkp = [1, 2, 3]\n", "kp must be a number > 0 [1/s^2] or 2 of them (one per joint), got [1, 2, 3]"),

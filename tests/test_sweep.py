@@ -119,7 +119,7 @@ def test_the_parquet_table_holds_the_csv_rows_and_the_metadata(with_failures):
     result, out = with_failures
     table = pq.read_table(out.with_suffix(".parquet"))
     assert table.column_names == result.columns
-    assert [str(t) for t in table.schema.types[:4]] == ["int64", "string", "string", "double"]
+    assert [str(t) for t in table.schema.types[:5]] == ["int64", "string", "string", "string", "double"]
     metadata = json.loads(table.schema.metadata[b"adsmc"])
     beside = json.loads(Path(f"{out}.json").read_text())
     assert metadata == result.metadata == {k: v for k, v in beside.items() if k not in ("csv", "csv_before")}
@@ -128,8 +128,9 @@ def test_the_parquet_table_holds_the_csv_rows_and_the_metadata(with_failures):
     for stored, row in zip(table.to_pylist(), result.rows, strict=True):
         assert stored.keys() == row.keys()
         assert stored["error"] == (row["error"] or None)  # null where the run succeeded
+        assert stored["flags"] == (row["flags"] or None)  # null where nothing was flagged
         for name, value in row.items():
-            if name == "error":
+            if name in ("error", "flags"):
                 continue
             if isinstance(value, float) and np.isnan(value):
                 assert np.isnan(stored[name]), name
@@ -224,7 +225,7 @@ def test_urdf_draws_keep_every_body_physically_consistent(robot):
         ("PaperTwoDof", {"table1": True}, "table1 must be a number in [0, 1], got True"),
         ("PaperTwoDof", {"velocity_noise": [-1, 1]}, "velocity_noise must be >= 0, got [-1, 1]"),
         ("PaperTwoDof", {"ctc.kp": [1, 2]}, "ctc.kp is for ctc, which the study does not run"),
-        ("PaperTwoDof", {"adsmc.gain": [1, 2]}, "adsmc.gain: adsmc has no numeric gain 'gain' (gains: delta, epsilon, h, K, c"),
+        ("PaperTwoDof", {"adsmc.gain": [1, 2]}, "adsmc.gain: adsmc has no gain 'gain' (gains: delta, epsilon, h, K, c"),
         ("PaperTwoDof", {"disturbance_frequency": [0.5, 1e9]}, "disturbance_frequency must be below the Nyquist frequency "
          "pi/dt = 3141.59 rad/s of the control period, got [0.5, 1000000000.0]"),
     ],

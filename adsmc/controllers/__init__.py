@@ -17,20 +17,26 @@ CONTROLLERS = {"adsmc": ADSMC, "smc": ClassicSMC, "ctc": ComputedTorque}
 
 
 def default_gains(controller: type) -> dict:
-    """The numeric keyword arguments of a controller class's constructor -- its gains --
-    with their defaults (the paper's values)."""
-    parameters = inspect.signature(controller).parameters.values()
-    return {p.name: p.default for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool)}
+    """A controller class's gains (:func:`gain_names`) with their defaults (the paper's
+    values; None for an option that is off, such as ADSMC's ``gamma_max``)."""
+    parameters = inspect.signature(controller).parameters
+    return {name: parameters[name].default for name in gain_names(controller)}
 
 
 def gain_names(controller: type) -> tuple:
-    """The names of :func:`default_gains`."""
-    return tuple(default_gains(controller))
+    """The names of a controller class's gains: its constructor's keyword arguments that
+    are gains or bounds (a number, or one per joint), as the class declares them in
+    ``gain_names``; for a class that declares none, those whose default is a number."""
+    declared = getattr(controller, "gain_names", None)
+    if declared is not None:
+        return tuple(declared)
+    parameters = inspect.signature(controller).parameters.values()
+    return tuple(p.name for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool))
 
 
 def gains_of(controller: Controller) -> dict:
-    """The gains a controller runs with, as plain data (a number, or one per joint as a
-    list): its class's :func:`gain_names` read off the instance; a gain it does not keep
-    under its name is left out."""
+    """The gains a controller runs with, as plain data (a number, one per joint as a list,
+    or None for an option that is off): its class's :func:`gain_names` read off the
+    instance; a gain it does not keep under its name is left out."""
     kept = {name: getattr(controller, name) for name in gain_names(type(controller)) if hasattr(controller, name)}
     return {name: value.tolist() if hasattr(value, "tolist") else value for name, value in kept.items()}

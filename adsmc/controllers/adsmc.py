@@ -47,7 +47,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..checks import FINITE, NONNEGATIVE, POSITIVE, choice, number, per_joint
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, choice, number, per_joint, shown
 from ..errors import GainError, InputError, SimulationError
 from .adsmc_hold import advance
 from .adsmc_state import State
@@ -115,6 +115,9 @@ class ADSMC(Controller):
         ``dynamics`` is not a Dynamics, or the backend is unknown or cannot run the model.
     """
 
+    #: the constructor's gains and bounds, settable wherever gains are (:func:`adsmc.controllers.gain_names`)
+    gain_names = ("delta", "epsilon", "h", "K", "c", "boundary", "beta0", "gamma0", "gamma_max", "leakage", "torque_limit")
+
     has_observer = True
 
     def __init__(
@@ -159,7 +162,7 @@ class ADSMC(Controller):
         choice("backend", backend, BACKENDS)
         if backend == "numba" and layout is None:
             raise InputError(
-                f"backend='numba' needs a model whose joints are revolute, prismatic or continuous; {self.dynamics.name!r} has others"
+                f"backend='numba' needs a model whose joints are revolute, prismatic or continuous; {shown(self.dynamics.name)} has others"
             )
         if backend == "numpy" or layout is None:
             return "numpy"

@@ -34,6 +34,9 @@ class ComputedTorque(Controller):
         A gain is not > 0, not finite, or of the wrong length.
     """
 
+    #: the constructor's gains and bounds, settable wherever gains are (:func:`adsmc.controllers.gain_names`)
+    gain_names = ("kp", "kd", "torque_limit")
+
     def __init__(self, dynamics, kp=100.0, kd=20.0, torque_limit=None):
         super().__init__(dynamics)
         self.kp = per_joint("kp", kp, dynamics.nv, unit="1/s^2", error=GainError)

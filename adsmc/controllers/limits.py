@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checks import per_joint
+from ..checks import per_joint, shown
 from ..errors import GainError
 
 __all__ = ["saturate", "torque_limits"]
@@ -21,7 +21,7 @@ def torque_limits(dynamics, torque_limit) -> np.ndarray | None:
         return None
     if isinstance(torque_limit, str):
         if torque_limit != "urdf":
-            raise GainError(f"torque_limit must be None, 'urdf' or {dynamics.nv} numbers > 0 [N m], got {torque_limit!r}")
+            raise GainError(f"torque_limit must be None, 'urdf' or {dynamics.nv} numbers > 0 [N m], got {shown(torque_limit)}")
         limits = np.asarray(dynamics.effort_limit, dtype=float)
         missing = [name for name, x in zip(dynamics.joint_names, limits) if not (0 < x < np.inf)]
         if missing:

@@ -52,6 +52,9 @@ class ClassicSMC(Controller):
         A gain is out of its range, not finite, or of the wrong length.
     """
 
+    #: the constructor's gains and bounds, settable wherever gains are (:func:`adsmc.controllers.gain_names`)
+    gain_names = ("c", "kappa", "phi", "f_mid", "f_half", "boundary", "torque_limit")
+
     def __init__(
         self,
         dynamics,

@@ -15,7 +15,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ..checks import as_vector
+from ..checks import as_vector, shown
 
 __all__ = ["UNITS", "Dynamics"]
 
@@ -220,4 +220,4 @@ class Dynamics(ABC):
         """
 
     def __repr__(self) -> str:
-        return f"<{type(self).__name__} {self.name!r}: nq={self.nq}, nv={self.nv}>"
+        return f"<{type(self).__name__} {shown(self.name)}: nq={self.nq}, nv={self.nv}>"

@@ -18,8 +18,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
-from ..checks import POSITIVE, number, per_joint, text
+from ..checks import POSITIVE, number, per_joint, shown, text
 from ..errors import InputError, NotPositiveDefiniteError
+from ..resources import check_model_fits
 from .base import Dynamics
 
 __all__ = ["RobotDynamics"]
@@ -61,7 +62,8 @@ class RobotDynamics(Dynamics):
         locked_joints: dict | None = None,
     ):
         self.model = model
-        self.data = model.createData()
+        check_model_fits(model, f"the dynamics of {name} ({model.njoints - 1} joints)")
+        self.data = pin.Data(model)  # in place: createData() would hold a copy too
         self.name = name
         self.description = description
         self.urdf_path = urdf_path
@@ -173,11 +175,11 @@ class RobotDynamics(Dynamics):
         name = self.last_frame if frame is None else text("payload frame", frame)
         if not model.existFrame(name):
             known = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
-            raise InputError(f"payload frame {name!r} is not in {self.name!r} (body frames: {known})")
+            raise InputError(f"payload frame {shown(name)} is not in {shown(self.name)} (body frames: {known})")
         matching = [f for f in model.frames if f.name == name]
         if len(matching) > 1:  # e.g. an MJCF joint and site of one name
             kinds = ", ".join(str(f.type).rpartition(".")[2].lower() for f in matching)
-            raise InputError(f"payload frame {name!r} names {len(matching)} frames of {self.name!r} ({kinds}); "
+            raise InputError(f"payload frame {shown(name)} names {len(matching)} frames of {shown(self.name)} ({kinds}); "
                              "rename one in the model file")
         placed = matching[0]
         sphere = pin.Inertia.FromSphere(mass, radius)
@@ -202,7 +204,7 @@ class RobotDynamics(Dynamics):
             A factor is not > 0, or the robot has a joint of more than one degree of freedom.
         """
         if any(joint.nv > 1 for joint in self.model.joints[1:]):
-            raise InputError(f"with_inertials needs one degree of freedom per joint; {self.name!r} has others")
+            raise InputError(f"with_inertials needs one degree of freedom per joint; {shown(self.name)} has others")
         factors = [per_joint(name, value, len(self.body_names)) for name, value in
                    (("mass_factors", mass_factors), ("inertia_factors", inertia_factors))]
         model = pin.Model(self.model)

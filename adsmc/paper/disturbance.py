@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..checks import NONNEGATIVE, instance, number
+from ..checks import NONNEGATIVE, instance, number, shown
 from ..dynamics.base import Dynamics
 from ..errors import InputError
 from ..sim.disturbances import Disturbance
@@ -48,7 +48,7 @@ def paper_disturbance(plant, d1_scale: float = 1.0, d2_scale: float = 1.0, frequ
     d2_scale = number("paper_disturbance d2_scale", d2_scale, NONNEGATIVE)
     w = number("paper_disturbance frequency", frequency, NONNEGATIVE, "rad/s")
     if plant.nv != 2:
-        raise InputError(f"the paper's disturbances are for a 2-DOF robot; {plant.name!r} has nv = {plant.nv}")
+        raise InputError(f"the paper's disturbances are for a 2-DOF robot; {shown(plant.name)} has nv = {plant.nv}")
     a1, a2 = np.array(D1_AMPLITUDE) * d1_scale, D2_AMPLITUDE * d2_scale
 
     def d1(t, q, v):

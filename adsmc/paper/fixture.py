@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..checks import shown
 from ..errors import ModelError
 from ..robots.resources import bundled_dir
 from .tables import table1
@@ -108,7 +109,7 @@ def eq28_parameters(model: pin.Model, tol: float = 1e-12) -> np.ndarray:
 
     def require(ok: bool, what: str) -> None:
         if not ok:
-            raise ModelError(f"model {model.name!r} does not have the structure of eq. (28): {what}")
+            raise ModelError(f"model {shown(model.name)} does not have the structure of eq. (28): {what}")
 
     require(model.njoints == 3, f"needs 2 joints, has {model.njoints - 1}")
     kinds = [model.joints[j].shortname() for j in (1, 2)]
@@ -236,8 +237,8 @@ def urdf_text(arm: ArmInertials) -> str:
 
   <link name="base_link">
     <visual>
-      <origin xyz="0 0 {BASE_HEIGHT / 2!r}" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="{BASE_HEIGHT!r}"/></geometry>
+      <origin xyz="0 0 {shown(BASE_HEIGHT / 2)}" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="{shown(BASE_HEIGHT)}"/></geometry>
       <material name="grey"/>
     </visual>
   </link>
@@ -245,7 +246,7 @@ def urdf_text(arm: ArmInertials) -> str:
   <joint name="base_yaw" type="revolute">
     <parent link="base_link"/>
     <child link="link1"/>
-    <origin xyz="0 0 {BASE_HEIGHT!r}" rpy="0 0 0"/>
+    <origin xyz="0 0 {shown(BASE_HEIGHT)}" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.75" upper="1.75" effort="1.0" velocity="10.0"/>
     <dynamics damping="0.0" friction="0.0"/>
@@ -263,12 +264,12 @@ def urdf_text(arm: ArmInertials) -> str:
       <material name="dark"/>
     </visual>
     <visual>
-      <origin xyz="{half!r} 0 0" rpy="0 {math.pi / 2!r} 0"/>
-      <geometry><cylinder radius="0.01" length="{LINK_LENGTH!r}"/></geometry>
+      <origin xyz="{shown(half)} 0 0" rpy="0 {shown(math.pi / 2)} 0"/>
+      <geometry><cylinder radius="0.01" length="{shown(LINK_LENGTH)}"/></geometry>
       <material name="blue"/>
     </visual>
     <visual>
-      <origin xyz="{LINK_LENGTH!r} 0 0" rpy="{math.pi / 2!r} 0 0"/>
+      <origin xyz="{shown(LINK_LENGTH)} 0 0" rpy="{shown(math.pi / 2)} 0 0"/>
       <geometry><cylinder radius="0.018" length="0.04"/></geometry>
       <material name="dark"/>
     </visual>

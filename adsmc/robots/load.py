@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pinocchio as pin
 
-from ..checks import NONNEGATIVE, per_joint
+from ..checks import NONNEGATIVE, folder, per_joint, shown
 from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
@@ -87,13 +87,10 @@ def load_robot(name_or_path: str | Path, package_dirs=None, locked_joints=None) 
         The robot file breaks its schema.
     """
     if package_dirs is not None and not isinstance(package_dirs, (list, tuple)):
-        raise InputError(f"package_dirs must be a list of folders, got {type(package_dirs).__name__} {package_dirs!r}")
-    extra_dirs = tuple(Path(os.path.realpath(check_path("package_dirs entry", p))) for p in (package_dirs or ()))
-    for given, folder in zip(package_dirs or (), extra_dirs):
-        if not folder.is_dir():
-            raise InputError(f"package_dirs entry must be a folder, got {str(given)!r} ({'a file' if folder.exists() else 'not found'})")
+        raise InputError(f"package_dirs must be a list of folders, got {type(package_dirs).__name__} {shown(package_dirs)}")
+    extra_dirs = tuple(folder("package_dirs entry", p) for p in (package_dirs or ()))
     if locked_joints is not None and not isinstance(locked_joints, (list, tuple, dict)):
-        raise InputError(f"locked_joints must be a list of joint names or a dict of joint name to position, got {locked_joints!r}")
+        raise InputError(f"locked_joints must be a list of joint names or a dict of joint name to position, got {shown(locked_joints)}")
     path = check_path("robot", name_or_path)
     text = str(name_or_path)
     if path.suffix.lower() in MODEL_SUFFIXES:
@@ -110,7 +107,7 @@ def load_robot(name_or_path: str | Path, package_dirs=None, locked_joints=None) 
             f"cannot load {os.path.realpath(path)}: expected a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"
         )
     raise UnknownRobotError(
-        f"unknown robot {text!r}: expected a bundled name ({', '.join(bundled_robots())}), "
+        f"unknown robot {shown(text)}: expected a bundled name ({', '.join(bundled_robots())}), "
         f"a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"
     )
 
@@ -137,7 +134,7 @@ def _example_robot_data_dir(subpath: str, robot_file: Path) -> Path:
         return Path(getModelPath(subpath)).resolve()
     except OSError:
         raise RobotNotFoundError(
-            f"{robot_file}: example-robot-data has no file {subpath!r}"
+            f"{robot_file}: example-robot-data has no file {shown(subpath)}"
         ) from None
 
 

@@ -164,7 +164,7 @@ def fold_followers(model, mimics: dict) -> None:
             model.lowerPositionLimit[q] = max(model.lowerPositionLimit[q], bounds[0])
             model.upperPositionLimit[q] = min(model.upperPositionLimit[q], bounds[1])
             if model.lowerPositionLimit[q] > model.upperPositionLimit[q]:
-                raise ModelError(f"joint {name!r} mimics joint {relation.leader!r}: no position of the leader keeps both "
+                raise ModelError(f"joint {shown(name)} mimics joint {shown(relation.leader)}: no position of the leader keeps both "
                                  "within their limits")
         if s != 0:
             model.velocityLimit[v] = min(model.velocityLimit[v], relation.velocity / abs(s))

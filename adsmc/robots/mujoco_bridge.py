@@ -21,6 +21,7 @@ import xml.etree.ElementTree as ElementTree
 
 import numpy as np
 
+from ..checks import shown
 from ..errors import InputError, ModelError
 from ..optional import require
 
@@ -95,11 +96,11 @@ def mujoco_model(robot):
     mujoco = import_mujoco("MuJoCo's model of a robot")
     mjcf, urdf = getattr(robot, "mjcf_path", None), getattr(robot, "urdf_path", None)
     if mjcf is None and urdf is None:
-        raise InputError(f"robot {getattr(robot, 'name', robot)!r} has no URDF or MJCF for MuJoCo to load (a model "
+        raise InputError(f"robot {shown(getattr(robot, 'name', robot))} has no URDF or MJCF for MuJoCo to load (a model "
                          "built in code, such as eq. (28), has no body to simulate)")
     locked = getattr(robot, "locked_joints", {})
     if locked and mjcf is not None:
-        raise InputError(f"robot {robot.name!r} has locked joints ({', '.join(locked)}); an MJCF's joints cannot be locked "
+        raise InputError(f"robot {shown(robot.name)} has locked joints ({', '.join(locked)}); an MJCF's joints cannot be locked "
                          "for MuJoCo yet (a URDF's can): use the Pinocchio plant")
     try:
         if mjcf is not None:
@@ -189,7 +190,7 @@ class Layout:
             self.followers.append((model.jnt_qposadr[found], model.jnt_dofadr[found], joint.idx_q, joint.idx_v, multiplier,
                                    offset))
         if model.nv != robot.nv + len(self.followers):
-            raise ModelError(f"MuJoCo's model of {robot.name!r} has {model.nv} degrees of freedom, Pinocchio's {robot.nv}"
+            raise ModelError(f"MuJoCo's model of {shown(robot.name)} has {model.nv} degrees of freedom, Pinocchio's {robot.nv}"
                              + (f" and {len(self.followers)} mimic joints" if self.followers else ""))
         self.q_address, self.v_address, self.circle = q_address, v_address, circle
         self._plain = q_address >= 0
@@ -208,9 +209,9 @@ class Layout:
         """MuJoCo's index of ``robot``'s joint ``name``, a hinge or slide."""
         found = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
         if found < 0:
-            raise ModelError(f"MuJoCo's model of {robot.name!r} has no joint {name!r}")
+            raise ModelError(f"MuJoCo's model of {shown(robot.name)} has no joint {shown(name)}")
         if int(model.jnt_type[found]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
-            raise ModelError(f"joint {name!r} of {robot.name!r} must have one degree of freedom in both engines")
+            raise ModelError(f"joint {shown(name)} of {shown(robot.name)} must have one degree of freedom in both engines")
         return found
 
     def put(self, data, q, v) -> None:
@@ -299,7 +300,7 @@ def copy_inertias(robot, model) -> None:
         joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
         body = model.jnt_bodyid[joint]
         if model.body_jntnum[body] != 1 or np.abs(model.jnt_pos[joint]).max() > 0.0:
-            raise ModelError(f"cannot give MuJoCo the inertias of {robot.name!r} changed in code: joint {name!r} "
+            raise ModelError(f"cannot give MuJoCo the inertias of {shown(robot.name)} changed in code: joint {shown(name)} "
                              "shares its body or sits off its origin")
         inertia = robot.model.inertias[index]
         moments, axes = np.linalg.eigh(np.asarray(inertia.inertia))

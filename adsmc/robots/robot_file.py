@@ -52,7 +52,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..checks import FINITE, NONNEGATIVE, POSITIVE, flag, number, numbers, per_joint, text
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, flag, folder, gain_value, number, numbers, per_joint, shown, text
 from ..checks import path as check_path
 from ..errors import RobotFileError, RobotNotFoundError
 from ..io import read_input, read_toml
@@ -66,7 +66,7 @@ def _text(name, value):
 
 def _texts(name, value):
     if not isinstance(value, list):
-        raise RobotFileError(f"{name} must be a list of strings, got {value!r}")
+        raise RobotFileError(f"{name} must be a list of strings, got {shown(value)}")
     return [_text(f"{name}[{i}]", x) for i, x in enumerate(value)]
 
 
@@ -90,12 +90,14 @@ def _per_joint(bound, unit):
 
 
 def _gains(name, tables):
-    """``[gains.<controller>]``: tables of numbers or lists of numbers, by name."""
+    """``[gains.<controller>]``: tables of gains, each a number, a list of numbers (one
+    per joint) or a word (``torque_limit = "urdf"``), by name; the controller checks them
+    when the scenario is built, as the API does."""
     if not isinstance(tables, dict) or not all(isinstance(table, dict) for table in tables.values()):
-        raise RobotFileError(f"{name} must hold one table per controller, [gains.<controller>], got {tables!r}")
+        raise RobotFileError(f"{name} must hold one table per controller, [gains.<controller>], got {shown(tables)}")
     for controller, table in tables.items():
         for gain, value in table.items():
-            per_joint(f"{name[:-1]}.{controller}.{gain}'", value, None, FINITE, "", RobotFileError)
+            gain_value(f"{name[:-1]}.{controller}.{gain}'", value, RobotFileError)
     return tables
 
 
@@ -110,7 +112,7 @@ def _locked_joints(name, value):
 
 def _torque_limit(name, value):
     if isinstance(value, str) and value != "urdf":
-        raise RobotFileError(f'{name} must be "urdf" or a list of numbers > 0 [N m], got {value!r}')
+        raise RobotFileError(f'{name} must be "urdf" or a list of numbers > 0 [N m], got {shown(value)}')
     return value if value == "urdf" else _numbers(bound=POSITIVE, unit="N m")(name, value)
 
 
@@ -180,7 +182,7 @@ def _check_table(path: Path, table: dict, schema: dict, prefix: str) -> None:
         rule = schema[key]
         if isinstance(rule, dict):
             if not isinstance(value, dict):
-                raise RobotFileError(f"{path}: key '{dotted}' must be a table, got {value!r}")
+                raise RobotFileError(f"{path}: key '{dotted}' must be a table, got {shown(value)}")
             _check_table(path, value, rule, dotted + ".")
         else:
             rule[0](f"{path}: key '{dotted}'", value)
@@ -208,7 +210,7 @@ def read_robot_file(path: str | Path) -> RobotFile:
         )
     if not _NAME.fullmatch(table["name"]) or table["name"] in (".", ".."):
         raise RobotFileError(f"{path}: key 'name' must be a name of letters, digits and _ . + - (it names output "
-                             f"files), got {table['name']!r}")
+                             f"files), got {shown(table['name'])}")
     here = path.parent
 
     def relative(key, value):  # a path in the file, relative to it
@@ -224,7 +226,8 @@ def read_robot_file(path: str | Path) -> RobotFile:
         urdf=relative("model.urdf", model["urdf"]) if "urdf" in model else None,
         mjcf=relative("model.mjcf", model["mjcf"]) if "mjcf" in model else None,
         example_robot_data=model.get("example_robot_data"),
-        package_dirs=tuple(relative("model.package_dirs", p) for p in model.get("package_dirs", [])),
+        package_dirs=tuple(folder(f"{path}: key 'model.package_dirs' entry", p, RobotFileError, here)
+                           for p in model.get("package_dirs", [])),
         locked_joints=model.get("locked_joints"),
         home=tuple(float(x) for x in home) if home is not None else None,
         scenario=dict(table.get("scenario", {})),

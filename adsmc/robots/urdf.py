@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import shown
 from ..dynamics.robot import RobotDynamics
 from ..errors import ModelError, RobotNotFoundError
 from ..io import read_input
@@ -96,7 +97,7 @@ def check_urdf(urdf: Path):
         kind = joint.get("type")
         if kind in _FLOATING:
             raise ModelError(
-                f"{urdf}: joint {joint.get('name')!r} is of type {kind!r}; adsmc needs a "
+                f"{urdf}: joint {shown(joint.get('name'))} is of type {shown(kind)}; adsmc needs a "
                 f"fixed-base robot (joints of type {', '.join(_MOVABLE)} or fixed)"
             )
     if not any(joint.get("type") in _MOVABLE for joint in joints):
@@ -146,12 +147,12 @@ def _check_numbers(urdf, tag, owner, element, attribute, count) -> None:
     if text is None:
         if element.tag in _ALL_ATTRIBUTES_REQUIRED:
             raise ModelError(
-                f"{urdf}: {tag} {owner.get('name')!r}: <{element.tag}> lacks attribute {attribute!r}"
+                f"{urdf}: {tag} {shown(owner.get('name'))}: <{element.tag}> lacks attribute {shown(attribute)}"
             )
         return
     if urdfdom_numbers(text, count) is None:
         raise ModelError(
-            f"{urdf}: {tag} {owner.get('name')!r}: <{element.tag} {attribute}={text!r}> must be {count} finite "
+            f"{urdf}: {tag} {shown(owner.get('name'))}: <{element.tag} {attribute}={shown(text)}> must be {count} finite "
             f"number{'s' if count > 1 else ''} as urdfdom reads them ([+-]digits[.digits][e[+-]digits]"
             f"{', separated by spaces' if count > 1 else ''})"
         )
@@ -194,16 +195,16 @@ def _check_bodies(urdf, root, moving: set) -> None:
         scale = max(float(np.abs(matrix).max()), 1e-300)  # compared at unit scale: entries near 1e308 do not overflow
         moments = np.linalg.eigvalsh(matrix / scale) * scale
         tolerance = INERTIA_TOLERANCE * abs(ixx / 3 + iyy / 3 + izz / 3) * 3 + 1e-12
-        shown = "[" + ", ".join(f"{x:.6g}" for x in moments) + "] kg·m²"
+        principal = "[" + ", ".join(f"{x:.6g}" for x in moments) + "] kg·m²"
         if mass < 0:
-            raise ModelError(f"{urdf}: link {name!r}: mass {mass:g} kg is negative (a body's mass is >= 0)")
+            raise ModelError(f"{urdf}: link {shown(name)}: mass {mass:g} kg is negative (a body's mass is >= 0)")
         if mass == 0 and np.abs(moments).max() > 1e-12:
-            raise ModelError(f"{urdf}: link {name!r}: mass 0 with a rotational inertia {shown} (a body without mass has none)")
+            raise ModelError(f"{urdf}: link {shown(name)}: mass 0 with a rotational inertia {principal} (a body without mass has none)")
         if moments[0] < -tolerance:
-            raise ModelError(f"{urdf}: link {name!r}: the inertia is not positive semi-definite: principal moments {shown} "
+            raise ModelError(f"{urdf}: link {shown(name)}: the inertia is not positive semi-definite: principal moments {principal} "
                              f"(tolerance {tolerance:.2g})")
         if moments[2] / 2 > moments[0] / 2 + moments[1] / 2 + tolerance / 2:
-            raise ModelError(f"{urdf}: link {name!r}: the principal moments {shown} break the triangle inequality "
+            raise ModelError(f"{urdf}: link {shown(name)}: the principal moments {principal} break the triangle inequality "
                              f"({moments[2]:.6g} > {moments[0]:.6g} + {moments[1]:.6g}): no rigid body has this inertia")
 
 
@@ -214,14 +215,14 @@ def _check_tree(urdf, root, joints) -> None:
         for end in ("parent", "child"):
             element = joint.find(end)
             if element is not None and element.get("link") not in links:
-                raise ModelError(f"{urdf}: joint {joint.get('name')!r} names the {end} link {element.get('link')!r}, "
+                raise ModelError(f"{urdf}: joint {shown(joint.get('name'))} names the {end} link {shown(element.get('link'))}, "
                                  "which the URDF does not have")
     parents = {}
     for joint in joints:
         child = joint.find("child")
         name = None if child is None else child.get("link")
         if name in parents:
-            raise ModelError(f"{urdf}: link {name!r} is the child of joints {parents[name]!r} and {joint.get('name')!r} "
+            raise ModelError(f"{urdf}: link {shown(name)} is the child of joints {shown(parents[name])} and {shown(joint.get('name'))} "
                              "(a URDF is a tree: one parent joint per link)")
         parents[name] = joint.get("name")
     roots = [name for name in links if name not in parents]
@@ -242,7 +243,7 @@ def _check_tree(urdf, root, joints) -> None:
     cut_off = [name for name in links if name not in reached]
     if cut_off:
         raise ModelError(f"{urdf}: link(s) {', '.join(map(repr, cut_off))} are not reached from the root link "
-                         f"{roots[0]!r}: their joints form a loop (a URDF is a tree)")
+                         f"{shown(roots[0])}: their joints form a loop (a URDF is a tree)")
 
 
 def _check_joints(urdf, joints) -> None:
@@ -255,10 +256,10 @@ def _check_joints(urdf, joints) -> None:
             continue
         for attribute in ("effort", "velocity"):
             if _number(limit, attribute) < 0:
-                raise ModelError(f"{urdf}: joint {name!r}: <limit {attribute}={limit.get(attribute)!r}> must be >= 0")
+                raise ModelError(f"{urdf}: joint {shown(name)}: <limit {attribute}={shown(limit.get(attribute))}> must be >= 0")
         lower, upper = _number(limit, "lower"), _number(limit, "upper")
         if joint.get("type") in ("revolute", "prismatic") and lower > upper:
-            raise ModelError(f"{urdf}: joint {name!r}: its lower limit {lower:g} is above its upper limit {upper:g}")
+            raise ModelError(f"{urdf}: joint {shown(name)}: its lower limit {lower:g} is above its upper limit {upper:g}")
 
 
 def check_mass_matrix(robot: RobotDynamics) -> None:
@@ -275,7 +276,7 @@ def check_mass_matrix(robot: RobotDynamics) -> None:
     detail = f"joint(s) {', '.join(names)} move no mass or inertia" if names else (
         "its joints' inertias are linearly dependent"
     )
-    remedy = f", or lock them: locked_joints={names!r}" if names and len(names) < robot.nv else ""
+    remedy = f", or lock them: locked_joints={shown(names)}" if names and len(names) < robot.nv else ""
     raise ModelError(
         f"{robot.urdf_path or robot.mjcf_path}: the mass matrix is singular at the neutral configuration: {detail} "
         f"(give every link a positive mass and inertia{remedy})"

@@ -13,10 +13,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..checks import NONNEGATIVE, as_vector, per_joint
+from ..checks import NONNEGATIVE, as_vector, per_joint, shown
 from ..errors import InputError
 
-__all__ = ["Disturbance", "Friction", "evaluate_signal"]
+__all__ = ["Disturbance", "Friction", "evaluate_signal", "plant_friction"]
 
 Signal = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 
@@ -64,11 +64,44 @@ class Friction:
 
     @classmethod
     def from_urdf(cls, robot) -> "Friction":
-        """The URDF's ``<dynamics damping friction>``."""
+        """The robot's file's: a URDF's ``<dynamics damping friction>``, an MJCF's joint
+        ``damping`` and ``frictionloss``."""
         return cls.of(robot, robot.damping, robot.friction)
+
+    def __add__(self, other: "Friction") -> "Friction":
+        """Both frictions acting together."""
+        return Friction(self.viscous + other.viscous, self.coulomb + other.coulomb)
 
     def torque(self, v: np.ndarray) -> np.ndarray:
         return -self.viscous * v - self.coulomb * np.sign(v)
+
+
+def plant_friction(plant, friction, file_friction: bool) -> tuple:
+    """The friction a plant feels, and what of it comes from the robot's file: the file's
+    damping and friction (with ``file_friction``, or ``friction == "urdf"``) and
+    ``friction`` (a Friction, or None) together.
+
+    Returns
+    -------
+    (Friction or None, dict)
+        The friction (None where there is none), and the file's terms that act, by name
+        (``damping``, ``friction``: one value per joint; where the file declares some).
+
+    Raises
+    ------
+    InputError
+        ``friction`` is not None, "urdf" or a Friction of the plant's joints.
+    """
+    urdf = isinstance(friction, str) and friction == "urdf"
+    if friction is not None and not urdf and not isinstance(friction, Friction):
+        raise InputError(f"friction must be None, 'urdf' or an adsmc Friction, got {shown(friction)}")
+    if isinstance(friction, Friction) and friction.viscous.shape != (plant.nv,):
+        raise InputError(f"friction has {friction.viscous.size} joints, the robot nv = {plant.nv}")
+    declared = (file_friction or urdf) and (np.any(plant.damping) or np.any(plant.friction))
+    terms = ([Friction.from_urdf(plant)] if declared else []) + ([friction] if isinstance(friction, Friction) else [])
+    acting = {name: values.tolist() for name, values in (("damping", plant.damping), ("friction", plant.friction))
+              if declared and np.any(values)}
+    return (sum(terms[1:], terms[0]) if terms else None), acting
 
 
 def evaluate_signal(name: str, signal: Signal, t: float, q: np.ndarray, v: np.ndarray, size: int) -> np.ndarray:

@@ -14,6 +14,12 @@ settling_time : the first time after which |e| stays inside the band for good [s
 rms_torque : RMS of the applied torque [N·m].
 chattering : total variation of the torque per second, sum |tau[k+1] - tau[k]| / duration [N·m/s].
 observer_error_rms : RMS of d_true - d_hat [rad/s^2] (NaN without an observer).
+position_excess : how far q went beyond the joint's position limits over the whole run
+    [rad, m] (0 within them or without limits; NaN where the run recorded none).
+velocity_excess : how far |v| went beyond the joint's velocity limit [rad/s, m/s] (likewise).
+saturation : the share of the recorded samples whose torque sat at or beyond the joint's
+    effort limit (0 without one; NaN where the run recorded none). A run beyond a
+    tolerance of any of the three is flagged (:mod:`adsmc.sim.verdicts`).
 
 The paper's "E_MSE (rad)" has the unit of a root mean square (docs/paper-notes.md,
 "E_MSE is an RMS"): compare it with ``rmse``; ``mse`` [rad^2] is given beside it.
@@ -23,10 +29,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checks import FINITE, Bound, number, per_joint
+from ..checks import FINITE, Bound, number, per_joint, shown
 from ..errors import InputError
 
-__all__ = ["metrics", "settling_text", "settling_time"]
+__all__ = ["limit_metrics", "metrics", "settling_text", "settling_time"]
 
 FRACTION = Bound(0.0, 1.0, low_open=True, high_open=True)
 
@@ -49,7 +55,7 @@ def settling_time(t: np.ndarray, error: np.ndarray, band: np.ndarray) -> np.ndar
 def _band(result, band) -> np.ndarray:
     if isinstance(band, dict):
         if set(band) != {"absolute"}:
-            raise InputError(f"band must be a fraction of the reference's motion or {{'absolute': values}}, got {band!r}")
+            raise InputError(f"band must be a fraction of the reference's motion or {{'absolute': values}}, got {shown(band)}")
         values = per_joint("band['absolute']", band["absolute"], result.e.shape[1], unit="rad or m")
     else:
         motion = np.ptp(np.unwrap(result.q_d_offset, axis=0), axis=0) / 2  # a continuous joint's angle unwrapped
@@ -78,7 +84,29 @@ def metrics(result, band=0.04, after: float = 0.0) -> dict:
         out["observer_error_rms"] = np.full(tau.shape[1], np.nan)
     else:
         out["observer_error_rms"] = np.sqrt(np.mean((result.d_true - result.d_hat)[keep] ** 2, axis=0))
+    out.update(limit_metrics(result))
     return out
+
+
+def limit_metrics(result) -> dict:
+    """``position_excess``, ``velocity_excess`` and ``saturation`` of the whole run (module
+    doc), NaN where ``result`` records no limits (a file saved before it did)."""
+    n = result.tau.shape[1]
+    if result.lower_limit is None:
+        return {name: np.full(n, np.nan) for name in ("position_excess", "velocity_excess", "saturation")}
+    position = result.q_d_offset + result.e  # q (-) neutral: the joints' positions, as their limits are given
+    with np.errstate(invalid="ignore"):  # inf - inf where a joint has no limit: no excess
+        excess = np.nan_to_num(np.maximum(position - result.upper_limit, result.lower_limit - position), nan=0.0)
+    velocity = np.abs(result.v) - _limit(result.velocity_limit)
+    effort = _limit(result.effort_limit)
+    return {"position_excess": np.maximum(excess.max(axis=0), 0.0),
+            "velocity_excess": np.maximum(velocity.max(axis=0), 0.0),
+            "saturation": np.mean(np.abs(result.tau) >= effort * (1 - 1e-9), axis=0)}
+
+
+def _limit(values: np.ndarray) -> np.ndarray:
+    """Per-joint limits with 0 (a file's way of giving none) as infinity."""
+    return np.where(values > 0, values, np.inf)
 
 
 def settling_text(value: float, digits: int = 3) -> str:

@@ -7,13 +7,16 @@ know is the plant's, not the controllers', and off unless asked for (arguments, 
 robot file's ``[mujoco]`` table): ``armature`` [kg·m²] added to the model's own, joint
 ``damping`` [N·m·s/rad] and ``frictionloss`` [N·m], and the position limits as
 constraints (``limits``). The file's own damping and friction (which MuJoCo would
-import) are left to the scenario's ``friction``, as for the Pinocchio plant, so they are
-not applied twice. A robot whose inertias were changed in code (a payload) has them
-copied into MuJoCo's bodies; any other difference between the engines is refused.
+import) are the scenario's ``friction`` (:class:`adsmc.Scenario`'s ``file_friction``),
+as for the Pinocchio plant, so they are not applied twice. A robot whose inertias were
+changed in code (a payload) has them copied into MuJoCo's bodies; any other difference
+between the engines is refused.
 
 Torques go in through ``qfrc_applied`` (the scenario clips them to its actuator limits
-first), with the scenario's friction torque and the matched disturbance d2 as M(q) d2,
-both held over the control period like the torque. A mismatched disturbance d1 (q' = v
+first). The scenario's friction acts as on the Pinocchio plant: its viscous part as
+MuJoCo's joint damping, which MuJoCo evaluates at each stage of its integrator as our RK4
+does; its Coulomb part -coulomb sgn(v) as a torque, with the matched disturbance d2 as
+M(q) d2, both held over the control period like the torque. A mismatched disturbance d1 (q' = v
 + d1) has no place in MuJoCo's state, whose configuration moves with its velocity: after
 each control period the configuration is moved on by the trapezoidal rule,
 q <- q (+) dt (d1(t) + d1(t + dt)) / 2. MuJoCo's own steps inside the period do not see
@@ -44,7 +47,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..checks import NONNEGATIVE, POSITIVE, choice, flag, instance, number, per_joint
+from ..checks import NONNEGATIVE, POSITIVE, choice, flag, instance, number, per_joint, shown
 from ..dynamics.base import Dynamics
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, SimulationError
@@ -122,7 +125,7 @@ class MuJoCoPlant(Plant):
         if not self.limits:
             model.jnt_limited[:] = 0
         self.extras = {name: value for name, value in extras.items() if value.any()}
-        self._armature = extras["armature"]
+        self._armature, self._damping = extras["armature"], extras["damping"]
         # nothing beyond the model: MuJoCo's dynamics are the model's (M and bias forces agree to 1e-9)
         self._as_model = not self.limits and not self.extras
         self.data, self._probe = mujoco.MjData(model), mujoco.MjData(model)
@@ -157,21 +160,21 @@ class MuJoCoPlant(Plant):
         if worst <= SAME_DYNAMICS:
             return
         if not robot.inertias_changed:
-            raise InputError(f"MuJoCo reads {robot.name!r}'s file ({source}) as other dynamics than Pinocchio does "
+            raise InputError(f"MuJoCo reads {shown(robot.name)}'s file ({source}) as other dynamics than Pinocchio does "
                              f"(relative difference {worst:.2g}, allowed {SAME_DYNAMICS:g}); MuJoCoPlant steps only a "
                              "robot both engines agree on")
         copy_inertias(robot, model)
         worst = dynamics_difference(robot, model, layout)
         if worst > SAME_DYNAMICS:
-            raise InputError(f"MuJoCoPlant steps {robot.name!r}'s file ({source}), whose dynamics are not this robot's "
+            raise InputError(f"MuJoCoPlant steps {shown(robot.name)}'s file ({source}), whose dynamics are not this robot's "
                              f"even with its inertias copied (relative difference {worst:.2g}); write the change into "
                              "the file")
 
     def _force(self, t, q, v, tau) -> np.ndarray:
-        """The generalised force held over a period: tau, friction, and M_p(q) d2 with the
-        plant's own mass matrix (the model's and the armature MuJoCo adds), so that d2 is
-        the acceleration it is on the Pinocchio plant."""
-        force = tau if self.friction is None else tau + self.friction.torque(v)
+        """The generalised force held over a period: tau, Coulomb friction, and M_p(q) d2
+        with the plant's own mass matrix (the model's and the armature MuJoCo adds), so
+        that d2 is the acceleration it is on the Pinocchio plant."""
+        force = tau if self._coulomb is None else tau - self._coulomb * np.sign(v)
         d2 = self.d2(t, q, v)
         return force if d2 is None else force + self.dynamics.mass_matrix(q) @ d2 + self._armature * d2
 
@@ -185,7 +188,10 @@ class MuJoCoPlant(Plant):
     # -- Plant --------------------------------------------------------------------------
     def start(self, q0, v0, disturbance, friction) -> None:
         super().start(q0, v0, disturbance, friction)
-        self._plain = friction is None and disturbance.d2 is None
+        viscous = 0.0 if friction is None else friction.viscous
+        self.model.dof_damping[self.layout.v_address] = self._damping + viscous  # at each stage, as on our RK4
+        self._coulomb = None if friction is None or not friction.coulomb.any() else friction.coulomb
+        self._plain = self._coulomb is None and disturbance.d2 is None
         self._reset(self.model, self.data)  # nothing of an earlier run (time, warm starts, forces) carries over
         self.data.time = self._time = CLOCK_START  # a reset sets it to 0, in the first period too
         self.layout.put(self._views, self.q, self.v)

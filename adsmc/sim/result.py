@@ -6,23 +6,26 @@ from __future__ import annotations
 
 import io
 import json
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..dynamics.base import UNITS
+from ..checks import shown
 from ..errors import InputError
 from ..io import check_writable, json_ready, read_input, write_atomic
 from ..optional import require
 from .metrics import metrics
+from .verdicts import flags_of
 
 __all__ = ["Result", "load_result"]
 
 #: the arrays of a Result, in its file; the optional ones (no observer) may be absent
 ARRAYS = ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat", "q_d_offset")
 OPTIONAL = ("d_hat", "d_true", "gamma_hat")
+#: the joints' limits a run was judged by, one value per joint (absent in a file saved before)
+LIMITS = ("lower_limit", "upper_limit", "velocity_limit", "effort_limit")
 #: the other fields, stored as JSON
 FIELDS = ("joint_names", "robot", "controller", "mode", "dt", "info", "joint_units")
 #: what marks a file as a saved Result
@@ -37,6 +40,11 @@ class Result:
     q_d (-) neutral [rad] and tau [N·m] (nv columns); d_hat, d_true [rad/s^2] and
     gamma_hat [1/s] where the controller has an observer (else None). On a prismatic
     joint (``joint_units`` "m" rather than "rad") read m, m/s, N and m/s^2.
+
+    ``lower_limit``, ``upper_limit`` [rad, m; a joint's position (-) neutral, ±inf for a
+    continuous joint], ``velocity_limit`` and ``effort_limit`` (the actuators' where the
+    run had them, else the model's; 0 or inf: none), one per joint: the limits the run
+    is judged by (:attr:`flags`); None in a run saved before they were kept.
     """
 
     t: np.ndarray
@@ -57,9 +65,24 @@ class Result:
     dt: float
     info: dict = field(default_factory=dict)
     joint_units: tuple[str, ...] = ()
+    lower_limit: np.ndarray | None = None
+    upper_limit: np.ndarray | None = None
+    velocity_limit: np.ndarray | None = None
+    effort_limit: np.ndarray | None = None
 
     def __post_init__(self):
         self.joint_units = tuple(self.joint_units) or ("rad",) * len(self.joint_names)
+
+    @property
+    def flags(self) -> list:
+        """What this run did beyond its limits (:mod:`adsmc.sim.verdicts`): one
+        :class:`~adsmc.sim.verdicts.Flag` per metric and joint, empty for a run within them."""
+        return flags_of(self)
+
+    @property
+    def flagged(self) -> bool:
+        """True if the run left its limits or saturated (:attr:`flags`)."""
+        return bool(self.flags)
 
     def units(self, quantity: str) -> tuple[str, ...]:
         """The unit of ``quantity`` ("position", "velocity", "acceleration", "effort") on
@@ -73,7 +96,8 @@ class Result:
         -------
         dict of str to numpy.ndarray
             ``rmse``, ``mse``, ``max_error``, ``settling_time``, ``rms_torque``,
-            ``chattering``, ``observer_error_rms``, one value per joint.
+            ``chattering``, ``observer_error_rms``, ``position_excess``,
+            ``velocity_excess``, ``saturation``, one value per joint.
 
         Raises
         ------
@@ -128,7 +152,7 @@ class Result:
         """
         check_writable(path)
         meta = json.dumps({"kind": KIND, **json_ready({name: getattr(self, name) for name in FIELDS})})
-        arrays = {name: getattr(self, name) for name in ARRAYS if getattr(self, name) is not None}
+        arrays = {name: getattr(self, name) for name in ARRAYS + LIMITS if getattr(self, name) is not None}
         buffer = io.BytesIO()
         np.savez_compressed(buffer, meta=np.frombuffer(meta.encode(), dtype=np.uint8), **arrays)
         return write_atomic(path, buffer.getvalue())
@@ -147,7 +171,10 @@ class Result:
 
 
 def load_result(path) -> Result:
-    """The Result that :meth:`Result.save` wrote to ``path``.
+    """The Result that :meth:`Result.save` wrote to ``path``, every part checked against
+    the others: the metadata's kinds, one joint unit per joint name, every array a
+    finite float array of its shape -- rows of one length, q and q_d of one width at
+    least the joints', the per-joint columns and limits one per joint name.
 
     Raises
     ------
@@ -159,21 +186,50 @@ def load_result(path) -> Result:
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:
             meta = json.loads(bytes(archive["meta"]).decode())
-            arrays = {name: archive[name] if name in archive.files else None for name in ARRAYS}
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, UnicodeDecodeError) as error:
-        raise InputError(f"{path} is not a saved adsmc Result: {' '.join(str(error).split()) or type(error).__name__}") from None
+            arrays = {name: archive[name] if name in archive.files else None for name in ARRAYS + LIMITS}
+    except Exception as error:  # whatever a damaged archive makes numpy, zipfile or zlib raise: not a saved Result
+        raise InputError(f"{path} is not a saved adsmc Result: {' '.join(str(error).split())[:200] or type(error).__name__}"
+                         ) from None
+
+    def refused(why: str) -> InputError:
+        return InputError(f"{path} is not a saved adsmc Result: {why}")
+
     if isinstance(meta, dict) and isinstance(meta.get("joint_names"), list):  # a file saved before units were kept: rad
         meta.setdefault("joint_units", ["rad"] * len(meta["joint_names"]))
     if not isinstance(meta, dict) or meta.get("kind") != KIND or any(name not in meta for name in FIELDS):
-        raise InputError(f"{path} is not a saved adsmc Result (its metadata is not {KIND!r} with {', '.join(FIELDS)})")
+        raise InputError(f"{path} is not a saved adsmc Result (its metadata is not {shown(KIND)} with {', '.join(FIELDS)})")
+    names, units = meta["joint_names"], meta["joint_units"]
+    if not isinstance(names, list) or not names or not all(isinstance(name, str) for name in names):
+        raise refused("its joint_names are not a list of names")
+    if not isinstance(units, list) or len(units) != len(names) or not all(isinstance(unit, str) and unit in UNITS for unit in units):
+        raise refused(f"its joint_units are not one of {', '.join(UNITS)} per joint")
+    for name, kind in (("robot", str), ("controller", str), ("mode", str), ("info", dict)):
+        if not isinstance(meta[name], kind):
+            raise refused(f"its {name} is not a {kind.__name__}")
+    if isinstance(meta["dt"], bool) or not isinstance(meta["dt"], (int, float)) or not 0 < meta["dt"] < float("inf"):
+        raise refused(f"its dt is not a number > 0 [s], got {shown(meta['dt'])}")
     missing = [name for name in ARRAYS if arrays[name] is None and name not in OPTIONAL]
     if missing:
-        raise InputError(f"{path} is not a saved adsmc Result: it lacks {', '.join(missing)}")
-    rows = {arrays[name].shape[0] for name in ARRAYS if arrays[name] is not None}
-    if len(rows) != 1 or any(arrays[name].dtype.kind != "f" for name in ARRAYS if arrays[name] is not None):
-        raise InputError(f"{path} is not a saved adsmc Result: its arrays are not float columns of one length")
-    meta["joint_names"] = tuple(meta["joint_names"])
-    units = meta["joint_units"]
-    if not isinstance(units, list) or len(units) != len(meta["joint_names"]) or not all(isinstance(unit, str) and unit in UNITS for unit in units):
-        raise InputError(f"{path} is not a saved adsmc Result: its joint_units are not one of {', '.join(UNITS)} per joint")
+        raise refused(f"it lacks {', '.join(missing)}")
+    observed = [arrays[name] is not None for name in OPTIONAL]
+    if any(observed) and not all(observed):
+        raise refused(f"it has some of {', '.join(OPTIONAL)} (an observer's record) but not all")
+    present = [name for name in ARRAYS + LIMITS if arrays[name] is not None]
+    if not all(arrays[name].dtype.kind == "f" for name in present):
+        raise refused("its arrays are not float arrays")
+    n, rows, nq = len(names), arrays["t"].shape[0] if arrays["t"].ndim == 1 else -1, arrays["q"].shape[-1]
+    shapes = {"t": (rows,), "gamma_hat": (rows,), "q": (rows, nq), "q_d": (rows, nq),
+              **{name: (rows, n) for name in ("v", "tau", "v_d", "e", "d_hat", "d_true", "q_d_offset")},
+              **{name: (n,) for name in LIMITS}}
+    wrong = next((name for name in present if arrays[name].shape != shapes[name]), None)
+    if rows < 1 or nq < n or wrong is not None:
+        what = f"{wrong} has shape {arrays[wrong].shape}" if wrong else f"t has shape {arrays['t'].shape}, q {arrays['q'].shape}"
+        raise refused(f"its arrays do not fit one another ({what}; {n} joints)")
+    limits = [arrays[name] is not None for name in LIMITS]
+    if any(limits) and not all(limits):
+        raise refused(f"it has some of {', '.join(LIMITS)} but not all")
+    if not all(np.isfinite(arrays[name]).all() for name in ARRAYS if arrays[name] is not None) or any(
+            np.isnan(arrays[name]).any() for name in LIMITS if arrays[name] is not None):
+        raise refused("its arrays hold numbers that are not finite")
+    meta["joint_names"], meta["joint_units"] = tuple(names), tuple(units)
     return Result(**arrays, **{name: meta[name] for name in FIELDS})

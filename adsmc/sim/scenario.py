@@ -13,25 +13,30 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, instance, integer, number, text
+from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, flag, instance, integer, number, shown, text
 from ..controllers import CONTROLLERS, gain_names, gains_of
 from ..controllers.base import Controller
 from ..controllers.limits import torque_limits
 from ..dynamics.base import Dynamics
-from ..errors import GainError, InputError, TrajectoryError
+from ..errors import GainError, InputError, LimitError, TrajectoryError
 from ..resources import check_fits
 from . import loop
-from .disturbances import Disturbance, Friction
+from .disturbances import Disturbance, Friction, plant_friction
 from .plants import MAX_SUBSTEPS, Plant, RigidBodyPlant
 from .result import Result
 from .sensors import Sensor
 from .trajectories import Reference
+from .verdicts import flags_text, judged_by
 
-__all__ = ["MODES", "PLANTS", "Scenario"]
+__all__ = ["MAX_PERIODS", "MODES", "PLANTS", "Scenario"]
 
 MODES = ("sampled", "continuous")
 #: what may step a scenario's plant (:meth:`Scenario.stepped_by`), and MuJoCo's integrator
 PLANTS = {"pinocchio": None, "mujoco": "RK4", "mujoco-euler": "Euler", "mujoco-implicitfast": "implicitfast"}
+
+
+#: the most control periods a run may have: a double counts every integer up to 2^53
+MAX_PERIODS = 2.0**53
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,7 +67,13 @@ class Scenario:
     sensor : Sensor, optional
         What the controller measures (default: exact, v = x2).
     friction : None, "urdf" or Friction
-        Joint friction of the plant ("urdf": its URDF's damping and friction).
+        Joint friction of the plant beyond the file's ("urdf": the file's alone).
+    file_friction : bool
+        The joint damping and friction the robot's file declares (a URDF's ``<dynamics
+        damping friction>``, an MJCF's ``damping`` and ``frictionloss``) act on the plant,
+        on either engine, as friction the controllers' model does not know (False: they
+        do not). :attr:`file_terms` says which acted; so do the run's ``info`` and the
+        command line.
     torque_limit : None, "urdf" or one per joint
         The plant's actuator saturation [N·m].
     substeps : int
@@ -79,6 +90,10 @@ class Scenario:
         :meth:`controller` applies them.
     description : str
         What the plant has that the controllers' model has not, in words.
+    strict : bool
+        Make a flagged run (beyond its limits, saturated: :mod:`adsmc.sim.verdicts`) a
+        failure, :class:`adsmc.errors.LimitError`, instead of a Result whose
+        :attr:`~adsmc.Result.flags` say so.
 
     Raises
     ------
@@ -99,6 +114,7 @@ class Scenario:
     mode: str = "sampled"
     sensor: Sensor | None = None
     friction: Friction | str | None = None
+    file_friction: bool = True
     torque_limit: object = None
     substeps: int = 1
     record_every: int = 1
@@ -107,6 +123,7 @@ class Scenario:
     plant_change: tuple | None = None
     gains: dict = field(default_factory=dict)
     description: str = ""
+    strict: bool = False
 
     def __post_init__(self):
         def set_(name, value):
@@ -127,6 +144,9 @@ class Scenario:
         if self.dt > self.duration:
             raise InputError(f"dt must be <= duration = {self.duration:g} s, got {self.dt:g}")
         periods = self.duration / self.dt
+        if not periods < MAX_PERIODS:  # a double beyond 2^53 counts no single period, and round() of inf fails
+            raise InputError(f"duration / dt must be at most {MAX_PERIODS:.0f} control periods, got {self.duration:g} s / "
+                             f"{self.dt:g} s = {periods:.4g}")
         if abs(periods - round(periods)) > 1e-9 * periods:
             raise InputError(f"duration must be a whole number of control periods dt = {self.dt:g} s, got "
                              f"{self.duration:g} s ({periods:.6g} periods)")
@@ -137,12 +157,9 @@ class Scenario:
         if self.mode == "continuous" and not self.sensor.ideal:
             raise InputError("sensor noise, quantization and delay need mode='sampled'")
         # what depends on the plant is worked out from it here, and again by replace()
-        friction = Friction.from_urdf(plant) if isinstance(self.friction, str) and self.friction == "urdf" else self.friction
-        if friction is not None and not isinstance(friction, Friction):
-            raise InputError(f"friction must be None, 'urdf' or an adsmc Friction, got {self.friction!r}")
-        if friction is not None and friction.viscous.shape != (plant.nv,):
-            raise InputError(f"friction has {friction.viscous.size} joints, the robot nv = {plant.nv}")
+        friction, file_terms = plant_friction(plant, self.friction, flag("file_friction", self.file_friction))
         set_("_friction", friction)
+        set_("_file_terms", file_terms)
         set_("_actuator_limits", torque_limits(plant, self.torque_limit))
         set_("substeps", integer("substeps", self.substeps, 1, MAX_SUBSTEPS))
         if self.substeps != 1 and isinstance(self.plant, Plant):
@@ -160,19 +177,18 @@ class Scenario:
                 set_(name, as_vector(name, getattr(self, name), size).copy())  # the caller keeps its array
         if not isinstance(self.gains, dict) or any(name not in CONTROLLERS or not isinstance(values, dict)
                                                    for name, values in self.gains.items()):
-            raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}) to dicts of gains, got {self.gains!r}")
+            raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}) to dicts of gains, got {shown(self.gains)}")
         for name, values in self.gains.items():
             self._check_gain_names(name, values)
         text("description", self.description)
+        set_("strict", flag("strict", self.strict))
 
     def _check_resources(self, plant: Dynamics, reference: Reference) -> None:
         """Refuse, before any work, a run that cannot fit in memory, a sensor delay longer
         than the run and a reference the control period cannot sample."""
         periods = self.duration / self.dt  # a float: it may be far beyond any int a run can hold
-        recorded = (periods / self.record_every + 1) * (2 + 2 * plant.nq + 6 * plant.nv)  # loop.COLUMNS
-        if self.mode == "continuous":
-            recorded += periods + 1  # solve_ivp's output times
-        check_fits(8.0 * recorded, f"recording {periods / self.record_every + 1:.4g} samples of the run",
+        samples = periods / self.record_every + 1
+        check_fits(samples * loop.bytes_per_sample(plant, self.mode), f"recording {samples:.4g} samples of the run",
                    "shorten the duration or raise dt or record_every")
         if self.sensor.delay >= periods:
             raise InputError(f"sensor delay must be shorter than the run ({round(periods)} control periods), "
@@ -193,10 +209,10 @@ class Scenario:
         if change is None:
             return
         if not (isinstance(change, tuple) and len(change) == 2 and isinstance(change[1], (Dynamics, Plant))):
-            raise InputError(f"plant_change must be None or a (time [s], Dynamics or Plant) pair, got {change!r}")
+            raise InputError(f"plant_change must be None or a (time [s], Dynamics or Plant) pair, got {shown(change)}")
         when = number("plant_change time", change[0], NONNEGATIVE, "s")
         if not 0 < when < self.duration:
-            raise InputError(f"plant_change time must be in (0, duration = {self.duration:g}) s, got {change[0]!r}")
+            raise InputError(f"plant_change time must be in (0, duration = {self.duration:g}) s, got {shown(change[0])}")
         later = self._plant_dynamics("plant_change plant", change[1])
         if (later.nq, later.nv) != (plant.nq, plant.nv):
             raise InputError(f"the changed plant has nq = {later.nq}, nv = {later.nv} but the robot has "
@@ -218,8 +234,16 @@ class Scenario:
 
     @property
     def plant_friction(self) -> Friction | None:
-        """The plant's joint friction (``friction`` worked out for the plant), or None."""
+        """The plant's joint friction (``friction`` and the file's, worked out for the
+        plant), or None."""
         return self._friction
+
+    @property
+    def file_terms(self) -> dict:
+        """What of the robot's file acts on the plant (:attr:`file_friction`): ``damping``
+        [N·m·s/rad, N·s/m] and ``friction`` [N·m, N], one per joint, each where the file
+        declares some; empty where nothing acts."""
+        return dict(self._file_terms)
 
     def with_gains(self, gains: dict) -> "Scenario":
         """A copy whose :attr:`gains` are this one's with ``gains`` (per controller name,
@@ -231,7 +255,7 @@ class Scenario:
             An unknown controller; GainError for a gain it does not have.
         """
         if not isinstance(gains, dict) or any(not isinstance(values, dict) for values in gains.values()):
-            raise InputError(f"gains must map controller names to dicts of gains, got {gains!r}")
+            raise InputError(f"gains must map controller names to dicts of gains, got {shown(gains)}")
         merged = {name: dict(values) for name, values in self.gains.items()}
         for name, values in gains.items():
             merged.setdefault(name, {}).update(values)
@@ -308,7 +332,7 @@ class Scenario:
     def _check_gain_names(name: str, gains: dict) -> None:
         unknown = sorted(set(gains) - set(gain_names(CONTROLLERS[name])), key=str)
         if unknown:
-            raise GainError(f"{name} has no gain {unknown[0]!r} (gains: {', '.join(gain_names(CONTROLLERS[name]))})")
+            raise GainError(f"{name} has no gain {shown(unknown[0])} (gains: {', '.join(gain_names(CONTROLLERS[name]))})")
 
     def new_plant(self, plant=None) -> Plant:
         """The Plant a run steps: ``plant`` (default :attr:`plant`, else the robot) as
@@ -336,7 +360,8 @@ class Scenario:
         InputError
             ``controller`` is not a Controller of a model of the robot's size.
         SimulationError
-            The closed loop diverged or could not be integrated.
+            The closed loop diverged or could not be integrated; LimitError: the run is
+            flagged and the scenario is :attr:`strict`.
         """
         controller = instance("controller", controller, Controller, "an adsmc Controller")
         model, robot = controller.dynamics, self.robot
@@ -353,7 +378,7 @@ class Scenario:
         columns = run(self, controller, plant)
         if not controller.has_observer:
             columns.update(d_hat=None, d_true=None, gamma_hat=None)
-        return Result(
+        result = Result(
             **columns,
             q_d_offset=loop.differences(dynamics, dynamics.neutral(), columns["q_d"]),
             joint_names=tuple(dynamics.joint_names),
@@ -363,5 +388,10 @@ class Scenario:
             mode=self.mode,
             dt=self.dt,
             info={"steps": self.steps, "substeps": self.substeps, "record_every": self.record_every,
-                  "plant": plant.describe(), "gains": gains_of(controller)},
+                  "plant": plant.describe(), "gains": gains_of(controller), "file_terms": self.file_terms},
+            **judged_by(dynamics, self.actuator_limits),
         )
+        if self.strict and result.flags:
+            raise LimitError(f"{result.controller}'s run on {result.robot} is flagged: {flags_text(result.flags)}",
+                             result, result.flags)
+        return result

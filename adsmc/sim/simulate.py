@@ -30,6 +30,8 @@ def simulate(
     rtol=1e-8,
     atol=1e-10,
     plant_change=None,
+    strict=False,
+    file_friction=True,
 ) -> Result:
     """Run ``controller`` on ``plant`` (default ``dynamics``) tracking ``reference`` for
     ``duration`` [s].
@@ -44,15 +46,16 @@ def simulate(
         ``reference(t) -> (q_d, v_d, a_d)``, within the joint limits.
     duration : number
         Run length [s].
-    q0, v0, plant, disturbance, dt, mode, sensor, friction, torque_limit, substeps, record_every, rtol, atol, plant_change
+    q0, v0, plant, disturbance, dt, mode, sensor, friction, torque_limit, substeps, record_every, rtol, atol, plant_change, strict, file_friction
         As the fields of :class:`adsmc.Scenario` (``plant``: a Dynamics, stepped by
-        RK4, or any :class:`adsmc.sim.plants.Plant`).
+        RK4, or any :class:`adsmc.sim.plants.Plant`; ``strict``: a flagged run is a
+        LimitError).
 
     Returns
     -------
     Result
         One row per recorded sample: ``t, q, v, tau, q_d, v_d, e, d_hat, d_true,
-        gamma_hat``, with ``metrics()`` and ``plot()``.
+        gamma_hat``, with ``metrics()``, ``flags`` and ``plot()``.
 
     Raises
     ------
@@ -61,10 +64,12 @@ def simulate(
     TrajectoryError
         The reference leaves the joint limits.
     SimulationError
-        The closed loop diverged or could not be integrated.
+        The closed loop diverged or could not be integrated; LimitError (a
+        SimulationError): with ``strict``, the run is flagged.
     """
     instance("dynamics", dynamics, Dynamics, "an adsmc Dynamics object")
     scenario = Scenario(dynamics, reference, duration, q0=q0, v0=v0, plant=plant, disturbance=disturbance, dt=dt,
                         mode=mode, sensor=sensor, friction=friction, torque_limit=torque_limit, substeps=substeps,
-                        record_every=record_every, rtol=rtol, atol=atol, plant_change=plant_change)
+                        record_every=record_every, rtol=rtol, atol=atol, plant_change=plant_change, strict=strict,
+                        file_friction=file_friction)
     return scenario.run(controller)

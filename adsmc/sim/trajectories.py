@@ -57,13 +57,13 @@ class Reference(ABC):
         if robot is not None:
             self.origin = as_vector("configuration", self.origin, robot.nq)
             if self.nv != robot.nv:
-                raise TrajectoryError(f"the reference moves {self.nv} joints, {robot.name!r} has {robot.nv}")
+                raise TrajectoryError(f"the reference moves {self.nv} joints, {shown(robot.name)} has {robot.nv}")
             layout = robot.tangent_layout()
             for i, name in enumerate(robot.joint_names):
                 if layout is not None and layout[i, 1] == 1:  # a continuous joint: (cos, sin) on the unit circle
                     pair = self.origin[layout[i, 0]: layout[i, 0] + 2]
                     if abs(np.hypot(*pair) - 1.0) > 1e-6:
-                        raise TrajectoryError(f"the configuration's (cos, sin) of continuous joint {name!r} must be on the "
+                        raise TrajectoryError(f"the configuration's (cos, sin) of continuous joint {shown(name)} must be on the "
                                               f"unit circle, got ({pair[0]:g}, {pair[1]:g})")
 
     def highest_frequency(self) -> float | None:
@@ -116,7 +116,7 @@ class Reference(ABC):
             if outside.size:
                 k = outside[0]
                 raise TrajectoryError(
-                    f"the reference leaves the limits [{low:g}, {high:g}] of joint {name!r} at t = {times[k]:g} s: "
+                    f"the reference leaves the limits [{low:g}, {high:g}] of joint {shown(name)} at t = {times[k]:g} s: "
                     f"q_d = {q_d[k, index]:.6g}"
                 )
 

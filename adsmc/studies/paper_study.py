@@ -51,7 +51,8 @@ def _row(model: str, controller: str, result) -> dict:
     whole, steady = result.metrics(), result.metrics(after=split)
     transient = np.sqrt(np.mean(result.e[result.t < split] ** 2, axis=0))
     gains = result.info["gains"]
-    row = {"model": model, "controller": controller, "joints": list(result.joint_names), "gains": gains}
+    row = {"model": model, "controller": controller, "joints": list(result.joint_names), "gains": gains,
+           "file_terms": result.info["file_terms"], "flags": [flag.as_data() for flag in result.flags]}
     row.update({key: value.tolist() for key, value in whole.items()})
     row["rmse_transient"] = transient.tolist()
     row["rmse_steady"] = steady["rmse"].tolist()

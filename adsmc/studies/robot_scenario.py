@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import shown
 from ..controllers import CONTROLLERS
 from ..errors import GainError, RobotFileError
 from ..sim.disturbances import Friction
@@ -14,7 +15,7 @@ from ..sim.metrics import settling_text
 from ..sim.scenario import Scenario
 from ..sim.trajectories import Sinusoid
 
-__all__ = ["AMPLITUDE", "FREQUENCY", "default_amplitude", "home_sinusoid", "robot_scenario", "scenario_table"]
+__all__ = ["AMPLITUDE", "FREQUENCY", "default_amplitude", "home_sinusoid", "plant_text", "robot_scenario", "scenario_table"]
 
 AMPLITUDE, FREQUENCY = 0.3, 0.25  # [rad], [Hz]: the sinusoid when the robot file gives none
 DURATION = 10.0  # [s]
@@ -67,10 +68,26 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Sc
         notes.append(f"friction viscous {table.get('viscous', 0.0)} N·m·s/rad, Coulomb {table.get('coulomb', 0.0)} N·m")
     torque_limit = table.get("torque_limit")
     if torque_limit is not None:
-        notes.append("torque limits " + ("from the URDF" if torque_limit == "urdf" else str(torque_limit)))
+        notes.append("torque limits " + (f"from the {_kind(robot)}" if torque_limit == "urdf" else str(torque_limit)))
     scenario = Scenario(robot, reference, table.get("duration", DURATION) if duration is None else duration, plant=plant,
                         friction=friction, torque_limit=torque_limit, dt=dt, description="; ".join(notes) or "nominal plant")
     return _with_file_gains(scenario, robot)
+
+
+def plant_text(scenario: Scenario) -> str:
+    """What the plant of ``scenario`` has that the controllers' model does not, in words:
+    its description, and what of the robot's file acts on it (:attr:`Scenario.file_terms`)."""
+    units = {"damping": "N·m·s/rad", "friction": "N·m"}
+    terms = [f"joint {name} {values} {units[name]}" for name, values in scenario.file_terms.items()]
+    if not terms:
+        return scenario.description
+    from_file = f"the {_kind(scenario.robot)}'s " + " and ".join(terms)
+    return from_file if scenario.description in ("", "nominal plant") else f"{scenario.description}; {from_file}"
+
+
+def _kind(robot) -> str:
+    """What ``robot``'s file is: "MJCF" or "URDF"."""
+    return "MJCF" if getattr(robot, "mjcf_path", None) is not None else "URDF"
 
 
 def _with_file_gains(scenario: Scenario, robot) -> Scenario:
@@ -79,7 +96,7 @@ def _with_file_gains(scenario: Scenario, robot) -> Scenario:
     gains = getattr(robot, "gains", {})
     unknown = sorted(set(gains) - set(CONTROLLERS))
     if unknown:
-        raise RobotFileError(f"{robot.robot_file}: table 'gains': there is no controller {unknown[0]!r} "
+        raise RobotFileError(f"{robot.robot_file}: table 'gains': there is no controller {shown(unknown[0])} "
                              f"(controllers: {', '.join(CONTROLLERS)})")
     try:
         scenario = scenario.with_gains(gains)  # refuses a gain the controller has not

@@ -26,7 +26,7 @@ from meshcat.commands import SetObject
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import loadMesh
 
-from ..checks import Bound, flag, instance, number, numbers, text
+from ..checks import Bound, flag, instance, number, numbers, shown, text
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError
 from ..native import native_message, native_stderr
@@ -54,7 +54,7 @@ def visual_model(robot: RobotDynamics) -> pin.GeometryModel:
                                               package_dirs=packages)
     except (ValueError, RuntimeError) as error:  # a mesh that cannot be found or read
         said = f" (the mesh loader: {loader.condensed()})" if loader.lines else ""
-        raise InputError(f"cannot read the visual geometry of {robot.name!r} ({robot.urdf_path or robot.mjcf_path}): "
+        raise InputError(f"cannot read the visual geometry of {shown(robot.name)} ({robot.urdf_path or robot.mjcf_path}): "
                          f"{native_message(str(error))}{said}") from None
     loader.show()
     return model
@@ -136,7 +136,7 @@ class _Geometry(MeshcatVisualizer):
             try:
                 super().loadViewerGeometryObject(geometry_object, geometry_type, color)
             except Warning as warning:
-                raise InputError(f"cannot show the geometry {geometry_object.name!r}: {warning}") from None
+                raise InputError(f"cannot show the geometry {shown(geometry_object.name)}: {warning}") from None
 
 
 def drawn_color(geometry_object: pin.GeometryObject) -> np.ndarray:
@@ -234,17 +234,17 @@ def frames_of(robot: RobotDynamics, result, fps: float = 30.0) -> Frames:
     """The run ``result`` of ``robot``, one sample per display frame (the nearest recorded one)."""
     instance("robot", robot, RobotDynamics, "an adsmc RobotDynamics (adsmc.load_robot)")
     if robot.urdf_path is None and robot.mjcf_path is None:
-        raise InputError(f"robot {robot.name!r} has no URDF or MJCF, so no geometry to show")
+        raise InputError(f"robot {shown(robot.name)} has no URDF or MJCF, so no geometry to show")
     for name in ("t", "q", "q_d"):
         if not isinstance(getattr(result, name, None), np.ndarray):
             raise InputError(f"result must be an adsmc Result (adsmc.simulate), got {type(result).__name__}")
     if result.q.shape[1] != robot.nq:
-        raise InputError(f"the result has {result.q.shape[1]} coordinates per sample, robot {robot.name!r} has nq = {robot.nq}")
+        raise InputError(f"the result has {result.q.shape[1]} coordinates per sample, robot {shown(robot.name)} has nq = {robot.nq}")
     fps = number("fps", fps, FPS, "frames/s")
     t = result.t - result.t[0]
-    shown = np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)
-    index = np.rint(np.interp(shown, t, np.arange(t.size))).astype(int)  # the nearest recorded sample
-    return Frames(shown, result.q[index], result.q_d[index], fps, str(result.controller))
+    on_screen = np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)
+    index = np.rint(np.interp(on_screen, t, np.arange(t.size))).astype(int)  # the nearest recorded sample
+    return Frames(on_screen, result.q[index], result.q_d[index], fps, str(result.controller))
 
 
 class RobotScene:
@@ -264,7 +264,7 @@ class RobotScene:
         self.ghost_rgba = check_ghost(ghost_color, ghost_opacity)
         frame = robot.last_frame if frame is None else text("frame", frame)
         if not robot.model.existFrame(frame):
-            raise InputError(f"robot {robot.name!r} has no frame {frame!r}")
+            raise InputError(f"robot {shown(robot.name)} has no frame {shown(frame)}")
         self.frame_id = robot.model.getFrameId(frame)
         self.visual_model = visual_model(robot)
         self.visual_data = pin.GeometryData(self.visual_model)

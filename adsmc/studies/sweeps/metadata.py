@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...checks import shown
 from ...errors import StudyError
 from ...io import json_ready, read_input
 from .study import Study
@@ -33,7 +34,7 @@ from .study import Study
 __all__ = ["FORMAT", "LEFT", "fingerprint", "metadata_path", "metadata_text", "read_metadata", "record"]
 
 #: the ``format`` of a table's metadata
-FORMAT = "adsmc sweep table 2"
+FORMAT = "adsmc sweep table 3"
 #: how a refused resume ends: what happened to the files, and what to do
 LEFT = "the table and its metadata are left as they are (choose another output, or remove both to start again)"
 _COMPARED = ("format", "study", "seed", "plant", "gains", "versions", "sources", "columns", "units")
@@ -89,7 +90,7 @@ def _unique_keys(pairs) -> dict:
     keys = [key for key, _ in pairs]
     twice = next((key for key in keys if keys.count(key) > 1), None)
     if twice is not None:
-        raise ValueError(f"the key {twice!r} twice in one object")
+        raise ValueError(f"the key {shown(twice)} twice in one object")
     return dict(pairs)
 
 

@@ -17,7 +17,7 @@ from contextlib import contextmanager
 
 from tqdm import tqdm
 
-from ...checks import NONNEGATIVE, flag, instance, integer, number, text
+from ...checks import NONNEGATIVE, flag, instance, integer, number, shown, text
 from ...checks import path as check_path
 from ...errors import GainError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
@@ -342,7 +342,7 @@ def _check_scheduler(address: str) -> None:
         reason = f"{type(failure[0]).__name__}: {failure[0]}" if failure else f"no answer in {_CONNECT_SECONDS:g} s"
         if failure and isinstance(failure[0], asyncio.TimeoutError):
             reason = f"no Dask scheduler answered in {_CONNECT_SECONDS:g} s"
-        raise InputError(f"cannot reach a Dask scheduler at {address!r}: {reason}")
+        raise InputError(f"cannot reach a Dask scheduler at {shown(address)}: {reason}")
 
 
 @contextmanager
@@ -382,7 +382,7 @@ def dask_executor(address: str = "local", workers: int | None = None):
         try:
             client = Client(address, timeout=_CONNECT_SECONDS)
         except (OSError, TimeoutError, ValueError) as error:
-            raise InputError(f"cannot reach a Dask scheduler at {address!r}: {error}") from None
+            raise InputError(f"cannot reach a Dask scheduler at {shown(address)}: {error}") from None
     try:
         yield client.get_executor()
     finally:

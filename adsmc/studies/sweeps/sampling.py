@@ -8,12 +8,13 @@ not on the executor or the number of workers.
 
 from __future__ import annotations
 
+import json
 from functools import lru_cache
 
 import numpy as np
 
 from ...controllers import gains_of
-from ...errors import MissingDependencyError, StudyError
+from ...errors import LimitError, MissingDependencyError, StudyError
 from ...paper import MODELS as PAPER_MODELS
 from ...paper import PaperTwoDof, paper_disturbance, paper_model, paper_scenario, table1
 from ...robots import load_robot
@@ -31,16 +32,28 @@ REDRAWS = 1000
 
 
 @lru_cache(maxsize=4)
-def _base(robot: str, duration: float, dt: float) -> Scenario:
-    if robot in PAPER_MODELS:
-        return paper_scenario(paper_model(robot), duration, dt=dt)
-    return robot_scenario(load_robot(robot), duration, dt)
+def _base(definition: str) -> Scenario:
+    """The base scenario of the study whose :func:`_key` is ``definition``."""
+    study = json.loads(definition)
+    if study["robot"] in PAPER_MODELS:
+        base = paper_scenario(paper_model(study["robot"]), study["duration"], dt=study["dt"])
+    else:
+        base = robot_scenario(load_robot(study["robot"], locked_joints=study["locked_joints"]), study["duration"], study["dt"])
+    base = base.with_gains(study["gains"]) if study["gains"] else base
+    return base.replace(strict=True) if study["strict"] else base
+
+
+def _key(study: Study) -> str:
+    """What the base scenario of ``study`` is built from, as text (a cache key)."""
+    return json.dumps({name: getattr(study, name) for name in ("robot", "duration", "dt", "gains", "locked_joints", "strict")},
+                      sort_keys=True)
 
 
 def base_scenario(study: Study) -> Scenario:
     """The study's base scenario (cached per process): the paper's for the paper models,
-    the robot file's ``[scenario]`` otherwise, with the study's duration and dt."""
-    return _base(study.robot, study.duration, study.dt)
+    the robot file's ``[scenario]`` otherwise (its robot with the study's locked joints),
+    with the study's duration, dt, gains and strictness."""
+    return _base(_key(study))
 
 
 def columns(study: Study) -> Columns:
@@ -129,6 +142,8 @@ def run_sample(study: Study, seed: int, index: int) -> list:
         gains = {key.partition(".")[2]: value for key, value in values.items() if key.partition(".")[0] == name}
         try:
             rows.append(table.row(index, name, values, scenario.run(scenario.controller(name, **gains)), ""))
+        except LimitError as error:  # strict: a flagged run fails, its metrics kept
+            rows.append(table.row(index, name, values, error.result, f"{type(error).__name__}: {error}"))
         except Exception as error:  # one failing run is recorded in its row
             rows.append(table.row(index, name, values, None, f"{type(error).__name__}: {error}"))
     return rows

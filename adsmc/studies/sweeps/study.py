@@ -18,6 +18,12 @@ plant, the disturbances, the sensor or the gains. Parameters, each sampled unifo
 ``position_noise = [lo, hi]``, ``velocity_noise = [lo, hi]``   sensor noise σ [rad], [rad/s]
 ``<controller>.<gain> = [lo, hi]``                 e.g. ``adsmc.delta``, ``smc.c``, ``ctc.kp``;
                                                    a number x is the constant [x, x]
+
+Beside the distributions, constants of every sample: ``gains`` (per controller, the
+spelling of a robot file's ``[gains.<controller>]``: a number or one per joint, e.g.
+``{"adsmc": {"K": [1, 1, 1, 1, 1, 1, 5], "gamma_max": 5}}``), ``locked_joints`` (as
+:func:`adsmc.load_robot` takes them) and ``strict`` (a flagged run is a failure:
+:mod:`adsmc.sim.verdicts`).
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ...checks import FINITE, POSITIVE, Bound, choice, number, numbers, text
+from ...checks import FINITE, POSITIVE, Bound, choice, flag, gain_value, number, numbers, shown, text
 from ...checks import path as check_path
 from ...controllers import CONTROLLERS, gain_names
 from ...errors import StudyError
@@ -43,7 +49,7 @@ FRACTIONS = ("table1", "mass", "inertia")  # one number each
 RANGES = ("d1_scale", "d2_scale", "disturbance_frequency", "position_noise", "velocity_noise")
 #: what names a robot by its file (load_robot's model files and robot files)
 _FILE_SUFFIXES = (*MODEL_SUFFIXES, ".toml")
-_KEYS = ("robot", "parameters", "controllers", "duration", "dt", "plant")
+_KEYS = ("robot", "parameters", "controllers", "duration", "dt", "plant", "gains", "locked_joints", "strict")
 
 
 @dataclass(frozen=True)
@@ -63,6 +69,12 @@ class Study:
     plant : {"pinocchio", "mujoco", "mujoco-euler", "mujoco-implicitfast"}
         What steps the plant (:meth:`adsmc.Scenario.stepped_by`); MuJoCo needs a robot
         with a body, not eq. (28) in closed form.
+    gains : dict
+        Constant gains per controller name, over the robot file's (module doc).
+    locked_joints : list or dict
+        Joints of the robot held still (:func:`adsmc.load_robot`), over its file's.
+    strict : bool
+        A flagged run (:mod:`adsmc.sim.verdicts`) is a failed row.
 
     Raises
     ------
@@ -76,10 +88,13 @@ class Study:
     duration: float = 10.0
     dt: float = 1e-3
     plant: str = "pinocchio"
+    gains: dict = field(default_factory=dict)
+    locked_joints: list | dict = field(default_factory=list)
+    strict: bool = False
 
     def __post_init__(self):
         if not isinstance(self.robot, str) or not self.robot:
-            raise StudyError(f"study robot must be a robot name or path, got {self.robot!r}")
+            raise StudyError(f"study robot must be a robot name or path, got {shown(self.robot)}")
         controllers = tuple(self.controllers) if isinstance(self.controllers, (list, tuple)) else ()
         if not controllers or any(not isinstance(c, str) or c not in CONTROLLERS for c in controllers) or len(set(controllers)) != len(controllers):
             raise StudyError(f"study controllers must be distinct names among {', '.join(CONTROLLERS)}, got {list(controllers)}")
@@ -90,11 +105,14 @@ class Study:
             raise StudyError(f"study dt must be <= duration = {self.duration:g} s, got {self.dt:g}")
         choice("study plant", self.plant, tuple(PLANTS), StudyError)
         if self.plant != "pinocchio" and self.robot == "PaperTwoDof":
-            raise StudyError(f"study plant {self.plant!r} needs a robot with a body; PaperTwoDof is eq. (28) in closed "
+            raise StudyError(f"study plant {shown(self.plant)} needs a robot with a body; PaperTwoDof is eq. (28) in closed "
                              "form: use its URDF fixture paper_2dof")
         if not isinstance(self.parameters, dict):
             raise StudyError(f"study parameters must be a table of name = value, got {type(self.parameters).__name__}")
         object.__setattr__(self, "parameters", {name: self._checked(name, value) for name, value in self.parameters.items()})
+        object.__setattr__(self, "gains", self._checked_gains(self.gains))
+        object.__setattr__(self, "locked_joints", self._checked_locks(self.locked_joints))
+        object.__setattr__(self, "strict", flag("study strict", self.strict, StudyError))
 
     @property
     def paper(self) -> bool:
@@ -136,7 +154,7 @@ class Study:
         data = read_toml(path, read_input(path, "study file", StudyError), StudyError)
         unknown = set(data) - set(_KEYS)
         if unknown:
-            raise StudyError(f"study file {path}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(_KEYS)})")
+            raise StudyError(f"study file {path}: unknown key {shown(sorted(unknown)[0])} (known: {', '.join(_KEYS)})")
         if "robot" not in data:
             raise StudyError(f"study file {path}: missing key 'robot'")
         robot = text(f"study file {path}: key 'robot'", data.pop("robot"), StudyError)
@@ -164,11 +182,42 @@ class Study:
         file's path as the absolute path, however it was written."""
         robot = os.path.realpath(self.robot) if Path(self.robot).suffix.lower() in _FILE_SUFFIXES else self.robot
         return {"robot": robot, "parameters": self.parameters, "controllers": list(self.controllers),
-                "duration": self.duration, "dt": self.dt, "plant": self.plant}
+                "duration": self.duration, "dt": self.dt, "plant": self.plant, "gains": self.gains,
+                "locked_joints": self.locked_joints, "strict": self.strict}
+
+    def _checked_gains(self, gains) -> dict:
+        """``gains``: one table per controller the study runs, of gains it has, each a number
+        or a list of numbers (the controller checks the values when the base is built)."""
+        if not isinstance(gains, dict) or not all(isinstance(table, dict) for table in gains.values()):
+            raise StudyError(f"study gains must hold one table per controller, [gains.<controller>], got {shown(gains)}")
+        for controller, table in gains.items():
+            if controller not in self.controllers:
+                raise StudyError(f"study gains.{controller} is for a controller the study does not run "
+                                 f"({', '.join(self.controllers)})")
+            known = gain_names(CONTROLLERS[controller])
+            for gain, value in table.items():
+                if gain not in known:
+                    raise StudyError(f"study gains.{controller}: {controller} has no gain {shown(gain)} (gains: {', '.join(known)})")
+                gain_value(f"study gains.{controller}.{gain}", value, StudyError)
+        return {controller: dict(table) for controller, table in gains.items()}
+
+    def _checked_locks(self, locked):
+        """``locked``: joint names, or a table of joint name = position [rad, m] (the
+        robot checks the names and positions when the base is built)."""
+        if isinstance(locked, dict):
+            for joint, position in locked.items():
+                number(f"study locked_joints.{joint}", position, FINITE, "rad or m", StudyError)
+            return dict(locked)
+        if not isinstance(locked, (list, tuple)) or not all(isinstance(name, str) for name in locked):
+            raise StudyError(f"study locked_joints must be a list of joint names or a table of name = position, "
+                             f"got {shown(locked)}")
+        if locked and self.robot == "PaperTwoDof":
+            raise StudyError("study locked_joints: PaperTwoDof is eq. (28) in closed form, it has no joint to lock")
+        return list(locked)
 
     def _checked(self, name, value):
         if not isinstance(name, str):
-            raise StudyError(f"study parameter names must be strings, got {name!r}")
+            raise StudyError(f"study parameter names must be strings, got {shown(name)}")
         label = f"study parameter {name}"
         if name in FRACTIONS:
             if (name == "table1") != (self.robot == "PaperTwoDof"):
@@ -176,7 +225,7 @@ class Study:
             return number(label, value, Bound(0.0, 1.0 if name == "table1" else 0.99), error=StudyError)
         controller, _, gain = name.partition(".")
         if name not in RANGES and not (controller in CONTROLLERS and gain):
-            raise StudyError(f"unknown study parameter {name!r} (known: {', '.join(FRACTIONS + RANGES)}, <controller>.<gain>)")
+            raise StudyError(f"unknown study parameter {shown(name)} (known: {', '.join(FRACTIONS + RANGES)}, <controller>.<gain>)")
         if name in RANGES[:3] and not self.paper:
             raise StudyError(f"{label} applies to the paper's 2-DOF scenario (PaperTwoDof, paper_2dof)")
         if controller in CONTROLLERS and isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -194,6 +243,6 @@ class Study:
                 raise StudyError(f"{label} is for {controller}, which the study does not run")
             known = gain_names(CONTROLLERS[controller])
             if gain not in known:
-                raise StudyError(f"{label}: {controller} has no numeric gain {gain!r} (gains: {', '.join(known)})")
+                raise StudyError(f"{label}: {controller} has no gain {shown(gain)} (gains: {', '.join(known)})")
         return [low, high]
 

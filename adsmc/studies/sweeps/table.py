@@ -4,7 +4,8 @@ pyarrow is installed, read back to resume, and summarised.
 
 The CSV is plain, what ``pandas.read_csv`` reads with its defaults: a header line, then
 one line per row; ``sample`` an integer, ``controller`` a name, ``error`` empty (NaN to
-pandas) or why the run failed, every other column a float written exactly (its shortest
+pandas) or why the run failed, ``flags`` empty or what the run did beyond its limits
+(:mod:`adsmc.sim.verdicts`), every other column a float written exactly (its shortest
 repr): ``nan`` where a run failed or a metric does not apply (no observer, a joint that
 does not move), ``inf`` for a settling time never reached.
 """
@@ -21,16 +22,22 @@ from pathlib import Path
 
 import numpy as np
 
+from ...checks import shown
 from ...errors import StudyError
 from ...io import read_input, write_atomic
 from ...optional import require
 from .metadata import FORMAT, LEFT, fingerprint, metadata_path, metadata_text, read_metadata
 from .study import Study
+from ...sim.verdicts import flags_of, flags_text
 
 __all__ = ["METRICS", "Columns", "SweepResult", "parquet_available", "read_finished", "sorted_rows", "summary_table",
            "write_parquet", "write_table"]
 
-METRICS = ("rmse", "mse", "max_error", "settling_time", "rms_torque", "chattering", "observer_error_rms")
+METRICS = ("rmse", "mse", "max_error", "settling_time", "rms_torque", "chattering", "observer_error_rms", "position_excess",
+           "velocity_excess", "saturation")
+#: the columns of text before the numbers: the sample, the controller, why the run
+#: failed, and what was flagged (:mod:`adsmc.sim.verdicts`), empty where nothing was
+TEXT = ("sample", "controller", "error", "flags")
 _EARLIER = b"# adsmc sweep "  # the first line of an earlier release's table: its study and seed
 
 
@@ -49,14 +56,15 @@ class Columns:
                 self.parameters += [f"{name}_{body}" for body in robot.body_names]
             else:
                 self.parameters.append(name)
-        self.names = ["sample", "controller", "error"] + self.parameters + [
-            f"{metric}_{joint}" for metric in METRICS for joint in self.joints]
+        self.names = list(TEXT) + self.parameters + [f"{metric}_{joint}" for metric in METRICS for joint in self.joints]
 
     def row(self, index: int, controller: str, values: dict, result, error: str) -> dict:
-        """The row of one run: ``result`` (None if it failed, then ``error`` says why)."""
-        row = {"sample": index, "controller": controller, "error": error.replace("\n", " ")}
-        row.update({name: values.get(name, math.nan) for name in self.parameters})
+        """The row of one run: ``result`` (None if it failed, then ``error`` says why; a
+        run strict mode failed for its flags keeps its metrics)."""
         metrics = result.metrics() if result is not None else {}
+        flags = flags_text(flags_of(result, metrics)) if result is not None else ""
+        row = {"sample": index, "controller": controller, "error": error.replace("\n", " "), "flags": flags}
+        row.update({name: values.get(name, math.nan) for name in self.parameters})
         for metric in METRICS:
             for j, joint in enumerate(self.joints):
                 row[f"{metric}_{joint}"] = float(metrics[metric][j]) if metric in metrics else math.nan
@@ -117,7 +125,7 @@ class SweepResult:
             pandas is not installed.
         """
         pandas = require("pandas", "pandas", "SweepResult.to_dataframe")
-        rows = [{**row, "error": row["error"] or math.nan} for row in self.rows]
+        rows = [{**row, "error": row["error"] or math.nan, "flags": row["flags"] or math.nan} for row in self.rows]
         return pandas.DataFrame(rows, columns=self.columns)
 
     def failures(self) -> list:
@@ -198,21 +206,21 @@ def _rows(text: str, study: Study, samples: int, names: list, expected_parameter
             row = dict(zip(names, fields))
             index = row["sample"]
             if not (index.isascii() and index.isdecimal() and str(int(index)) == index and int(index) < samples):
-                raise _BadLine(number, f"the sample must be an integer in [0, {samples}) (--samples {samples}), got {index!r}")
+                raise _BadLine(number, f"the sample must be an integer in [0, {samples}) (--samples {samples}), got {shown(index)}")
             index = row["sample"] = int(index)
             if row["controller"] not in study.controllers:
-                raise _BadLine(number, f"the controller must be one of {', '.join(study.controllers)}, got {row['controller']!r}")
-            for name in names[3:]:
+                raise _BadLine(number, f"the controller must be one of {', '.join(study.controllers)}, got {shown(row['controller'])}")
+            for name in names[len(TEXT):]:
                 try:
                     row[name] = _number(row[name])
                 except ValueError:
-                    raise _BadLine(number, f"column {name} must be a number, got {row[name]!r}") from None
+                    raise _BadLine(number, f"column {name} must be a number, got {shown(row[name])}") from None
             if any(r["controller"] == row["controller"] for r in by_sample.get(index, [])):
                 raise _BadLine(number, f"sample {index} of {row['controller']} is there twice (line {lines[index]} too)")
             expected = expected_parameters(index)
             wrong = next((name for name in expected if repr(row[name]) != repr(expected[name])), None)
             if wrong is not None:
-                raise _BadLine(number, f"sample {index}'s {wrong} = {row[wrong]!r} is not the {expected[wrong]!r} "
+                raise _BadLine(number, f"sample {index}'s {wrong} = {shown(row[wrong])} is not the {shown(expected[wrong])} "
                                f"the seed draws for it")
             by_sample.setdefault(index, []).append(row)
             lines.setdefault(index, number)
@@ -292,10 +300,11 @@ def write_parquet(result: SweepResult, path: Path) -> bool:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    types = {"sample": pa.int64(), "controller": pa.string(), "error": pa.string()}
+    types = {"sample": pa.int64(), "controller": pa.string(), "error": pa.string(), "flags": pa.string()}
     schema = pa.schema([(name, types.get(name, pa.float64())) for name in result.columns],
                        metadata={"adsmc": json.dumps(result.metadata, sort_keys=True)})
-    table = pa.Table.from_pylist([{**row, "error": row["error"] or None} for row in result.rows], schema=schema)
+    table = pa.Table.from_pylist([{**row, "error": row["error"] or None, "flags": row["flags"] or None} for row in result.rows],
+                                 schema=schema)
     buffer = pa.BufferOutputStream()
     pq.write_table(table, buffer)
     write_atomic(path, buffer.getvalue().to_pybytes())
@@ -304,17 +313,19 @@ def write_parquet(result: SweepResult, path: Path) -> bool:
 
 def summary_table(result: SweepResult) -> str:
     """Per controller and joint: the median RMSE and its 5-95 % range over the samples,
-    failed runs; with adsmc and smc both run, the share of samples where ADSMC's RMSE is
-    the lower (paired by sample)."""
+    failed runs and flagged ones (:mod:`adsmc.sim.verdicts`; under strict mode a flagged
+    run is a failed one too); with adsmc and smc both run, the share of samples where
+    ADSMC's RMSE is the lower (paired by sample)."""
     controllers, joints = result.study.controllers, result.joint_names
-    lines = [f"{'ctrl':<6} {'joint':<22} {'median RMSE':>12} {'5 %':>10} {'95 %':>10} {'failed':>7}  unit"]
+    lines = [f"{'ctrl':<6} {'joint':<22} {'median RMSE':>12} {'5 %':>10} {'95 %':>10} {'failed':>7} {'flagged':>8}  unit"]
     for controller in controllers:
         failed = sum(1 for row in result.rows if row["controller"] == controller and row["error"])
+        flagged = sum(1 for row in result.rows if row["controller"] == controller and row["flags"])
         for joint, unit in zip(joints, result.joint_units):
             values = result.column(f"rmse_{joint}", controller)
             values = values[np.isfinite(values)]
             low, median, high = np.percentile(values, [5, 50, 95]) if values.size else (math.nan,) * 3
-            lines.append(f"{controller:<6} {joint:<22} {median:>12.4g} {low:>10.4g} {high:>10.4g} {failed:>7}  {unit}")
+            lines.append(f"{controller:<6} {joint:<22} {median:>12.4g} {low:>10.4g} {high:>10.4g} {failed:>7} {flagged:>8}  {unit}")
     if "adsmc" in controllers and "smc" in controllers:
         for joint in joints:
             adsmc, smc = result.column(f"rmse_{joint}", "adsmc"), result.column(f"rmse_{joint}", "smc")

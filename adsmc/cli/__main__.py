@@ -1,0 +1,7 @@
+"""``python -m adsmc.cli``: the ``adsmc`` command."""
+
+import sys
+
+from . import main
+
+sys.exit(main())
