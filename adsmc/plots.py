@@ -5,12 +5,15 @@ axes; and the RMSE distribution of a study.
 
 The functions draw on what they are given (a Result, a SweepResult) and import nothing
 of the simulation or the studies; they leave matplotlib's backend to the user (the
-command line chooses Agg).
+command line chooses Agg). Every text they draw is drawn as given (:data:`PLAIN`): names
+come from robot files and URDFs, and matplotlib parses a text with two ``$`` as mathtext,
+and fails on most; only matplotlib's own tick numbers use it (the decades of a log axis).
 """
 
 from __future__ import annotations
 
 import io
+import textwrap
 from numbers import Integral
 
 import matplotlib.pyplot as plt
@@ -27,6 +30,9 @@ __all__ = ["joint_indices", "plot_comparison", "plot_result", "plot_sweep", "sav
 COLUMNS = 4
 #: the part of a run whose transient does not set a comparison's torque and D scales
 TRANSIENT = 0.05
+#: the properties of every text drawn: the text itself, not mathtext; kept by each Text,
+#: so they hold whenever and however the figure is drawn
+PLAIN = {"parse_math": False, "usetex": False}
 
 
 def plot_result(result, zoom=None, joints=None):
@@ -50,17 +56,17 @@ def plot_result(result, zoom=None, joints=None):
         rows[2].plot(t, result.tau[:, j], linewidth=0.8)
         inset = rows[2].inset_axes([0.55, 0.55, 0.42, 0.4])
         inset.plot(t[window], result.tau[window, j], linewidth=0.8)
-        inset.set_title(f"tau, t ≤ {zoom[1]:.3g} s", fontsize=6, pad=2)
+        inset.set_title(f"tau, t ≤ {zoom[1]:.3g} s", fontsize=6, pad=2, **PLAIN)
         inset.tick_params(labelsize=6)
         _scale_to(rows[2], [result.tau[steady, j]], room_above=0.5)  # the inset shows the start, above the data
         if result.d_hat is not None:
             rows[3].plot(t, result.d_true[:, j], "k--", linewidth=1, label="D")
             rows[3].plot(t, result.d_hat[:, j], linewidth=1, label="D_hat")
             _scale_to(rows[3], [result.d_true[steady, j], result.d_hat[steady, j]])
-    cells[0][0].legend(fontsize=7)
+    _legend(cells[0][0])
     if result.d_hat is not None:
-        cells[0][3].legend(fontsize=7)
-    figure.suptitle(f"{result.controller} on {result.robot} ({result.mode})", fontsize=10)
+        _legend(cells[0][3])
+    figure.suptitle(f"{result.controller} on {result.robot} ({result.mode})", fontsize=10, **PLAIN)
     figure.tight_layout(rect=(0, 0, 1, _below_title(figure)))
     return figure
 
@@ -103,14 +109,14 @@ def _grid(result, picked: list, quantities: list, height: float):
     for k, j in enumerate(picked):
         block, column = divmod(k, COLUMNS)
         rows = axes[block * len(quantities): (block + 1) * len(quantities), column]
-        rows[0].set_title(result.joint_names[j], fontsize=9)
+        rows[0].set_title(result.joint_names[j], fontsize=9, **PLAIN)
         for row, quantity in zip(rows, quantities):
             label, kind = _QUANTITIES[quantity]
-            row.set_ylabel(f"{label} [{UNITS[result.joint_units[j]][kind]}]", fontsize=8)
+            row.set_ylabel(f"{label} [{UNITS[result.joint_units[j]][kind]}]", fontsize=8, **PLAIN)
             row.tick_params(labelsize=7)
             row.grid(alpha=0.3, which="both")
         rows[-1].xaxis.set_tick_params(labelbottom=True)
-        rows[-1].set_xlabel("t [s]", fontsize=8)
+        rows[-1].set_xlabel("t [s]", fontsize=8, **PLAIN)
         cells.append(rows)
     for k in range(count, blocks * columns):
         for axis in axes[(blocks - 1) * len(quantities):, k % COLUMNS]:
@@ -148,11 +154,29 @@ def plot_comparison(results: dict, title: str = "", joints=None):
                 rows[2].plot(t, result.d_hat[:, j], linewidth=0.9, label=f"D_hat {name}")
             _scale_to(rows[2], [observed[0][1].d_true[steady, j]] + [r.d_hat[steady, j] for _, r in observed])
     for row in cells[0]:
-        row.legend(fontsize=7)
-    figure.suptitle(title or f"{', '.join(name for name, _ in runs)} on {first.robot}", fontsize=10)
-    figure.text(0.01, 0.005, _gains_caption(runs), fontsize=6, va="bottom", wrap=True)
+        _legend(row)
+    figure.suptitle(title or f"{', '.join(name for name, _ in runs)} on {first.robot}", fontsize=10, **PLAIN)
+    figure.text(0.01, 0.005, _wrapped(_gains_caption(runs), figure, fontsize=6), fontsize=6, va="bottom", **PLAIN)
     figure.tight_layout(rect=(0, 0.04, 1, _below_title(figure)))
     return figure
+
+
+def _legend(axis) -> None:
+    """The legend of ``axis``'s lines (each drawn with a label), its entries drawn as given
+    (:data:`PLAIN`), also a label starting with ``_``, which matplotlib leaves out of a
+    legend it gathers itself."""
+    lines = axis.get_lines()
+    for entry in axis.legend(lines, [line.get_label() for line in lines], fontsize=7).get_texts():
+        entry.update(PLAIN)
+
+
+def _wrapped(text: str, figure, fontsize: float) -> str:
+    """``text`` broken at spaces into lines as wide as ``figure`` at ``fontsize`` [pt],
+    a character being 0.6 em wide (0.5-0.55 measured in a caption). matplotlib's own
+    wrapping (``wrap=True``) measures each line as mathtext where it has two ``$``,
+    whatever ``parse_math`` says, and failed on a name such as ``a$\\foo{$b``."""
+    return textwrap.fill(text, int(figure.get_figwidth() * 72 / (0.6 * fontsize)), break_long_words=False,
+                         break_on_hyphens=False, replace_whitespace=False, expand_tabs=False)
 
 
 def _below_title(figure) -> float:
@@ -202,15 +226,15 @@ def plot_sweep(result):
         data = [result.column(f"rmse_{joint}", c) for c in result.study.controllers]
         data = [values[np.isfinite(values)] for values in data]
         axis.boxplot(data, whis=(5, 95), showfliers=False)
-        axis.set_xticks(range(1, len(data) + 1), result.study.controllers)
+        axis.set_xticks(range(1, len(data) + 1), result.study.controllers, **PLAIN)  # every tick made here: all keep PLAIN
         axis.set_yscale("log")
-        axis.set_title(joint, fontsize=9)
+        axis.set_title(joint, fontsize=9, **PLAIN)
         axis.grid(alpha=0.3, which="both")
         axis.tick_params(labelsize=7)
-        axis.set_ylabel(f"RMSE [{unit}]", fontsize=9)
+        axis.set_ylabel(f"RMSE [{unit}]", fontsize=9, **PLAIN)
     samples = len({row["sample"] for row in result.rows})
     figure.suptitle(f"{result.study.robot}: {samples} samples of {', '.join(result.study.parameters) or 'the base scenario'}",
-                    fontsize=10)
+                    fontsize=10, **PLAIN)
     figure.tight_layout()
     return figure
 

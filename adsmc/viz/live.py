@@ -6,6 +6,10 @@ process returns from :func:`show`, on Ctrl-C and on SIGTERM, and by itself when 
 process dies any other way (it watches its standard input): no orphan server. During
 playback Ctrl-C and SIGTERM are recorded and end it between two frames, so that no
 exception lands inside a meshcat request.
+
+Every command waits :data:`REPLY_TIMEOUT` seconds at most for the server's reply: a
+missing reply, and a command the server refuses, are a :class:`ViewerError`, never a raw
+zmq exception, and the next command is sent as usual (a late reply is dropped).
 """
 
 from __future__ import annotations
@@ -21,7 +25,9 @@ import time
 import webbrowser
 
 import meshcat
+import umsgpack
 import zmq
+from meshcat.visualizer import ViewerWindow
 
 from ..checks import POSITIVE, number
 from ..errors import AdsmcError
@@ -37,7 +43,42 @@ STOP_LATENCY = 0.1
 
 
 class ViewerError(AdsmcError, RuntimeError):
-    """The meshcat server could not be started, or stopped answering."""
+    """The meshcat server could not be started, stopped answering, or refused a command."""
+
+
+class _Socket(zmq.Socket):
+    """A REQ socket whose reply missing after :data:`REPLY_TIMEOUT` seconds is a
+    :class:`ViewerError`."""
+
+    def recv(self, *args, **kwargs):
+        try:
+            return super().recv(*args, **kwargs)
+        except zmq.Again:
+            raise ViewerError(f"the meshcat server stopped answering (no reply within {REPLY_TIMEOUT:g} s)") from None
+
+
+class _Window(ViewerWindow):
+    """meshcat's client of the server at ``zmq_url``, through a :class:`_Socket` that may
+    send again after a missing reply (``REQ_RELAXED``) and drops a late one
+    (``REQ_CORRELATE``), and raising the server's refusal of a command (meshcat's drops
+    the reply)."""
+
+    def __init__(self, zmq_url: str):
+        super().__init__(zmq_url, start_server=False, server_args=[])
+
+    def connect_zmq(self):
+        self.zmq_socket = _Socket(self.context, zmq.REQ)
+        for option, value in ((zmq.RCVTIMEO, int(1000 * REPLY_TIMEOUT)), (zmq.LINGER, 0), (zmq.REQ_RELAXED, 1),
+                              (zmq.REQ_CORRELATE, 1)):
+            self.zmq_socket.setsockopt(option, value)
+        self.zmq_socket.connect(self.zmq_url)
+
+    def send(self, command):
+        data = command.lower()
+        self.zmq_socket.send_multipart([data["type"].encode(), data["path"].encode(), umsgpack.packb(data)])
+        reply = self.zmq_socket.recv()
+        if reply != b"ok":
+            raise ViewerError(f"the meshcat server refused {data['type']} {data['path']!r}: {reply.decode(errors='replace')}")
 
 
 class Viewer:
@@ -50,7 +91,8 @@ class Viewer:
     Raises
     ------
     ViewerError
-        The server did not start within :data:`START_TIMEOUT` seconds.
+        The server did not start within :data:`START_TIMEOUT` seconds, or did not answer
+        within :data:`REPLY_TIMEOUT` seconds.
     """
 
     def __init__(self):
@@ -64,10 +106,7 @@ class Viewer:
         try:
             zmq_url, self.url = self._read_urls()
             with contextlib.redirect_stdout(None):  # meshcat prints the URL; show() says it itself
-                self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
-            socket = self.visualizer.window.zmq_socket
-            socket.setsockopt(zmq.RCVTIMEO, int(1000 * REPLY_TIMEOUT))  # a dead server is an error, not a hang
-            socket.setsockopt(zmq.LINGER, 0)
+                self.visualizer = meshcat.Visualizer(window=_Window(zmq_url))
         except BaseException:
             self.close()
             raise
@@ -157,7 +196,7 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     InputError
         A bad option, or a robot without a URDF or of another size than the run.
     ViewerError
-        The meshcat server did not start, or stopped answering.
+        The meshcat server did not start, stopped answering, or refused a command.
     """
     speed = number("speed", speed, POSITIVE)
     check_flags(loop=loop, ghost=ghost, end_effector_path=end_effector_path, open_browser=open_browser, wait=wait)
@@ -173,11 +212,7 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
                 webbrowser.open(viewer.url, new=2)
             if wait:
                 print("adsmc viewer: waiting for a browser to open that page", flush=True)
-            try:
-                if wait:
-                    viewer.wait_for_browser(stop)
-                play(scene, frames, speed, loop, stop)
-            except zmq.Again:
-                raise ViewerError(f"the meshcat server stopped answering (no reply within {REPLY_TIMEOUT:g} s)") from None
+                viewer.wait_for_browser(stop)
+            play(scene, frames, speed, loop, stop)
     if stop.signum == signal.SIGTERM:  # the server has stopped; now leave as SIGTERM asks
         raise SystemExit(128 + signal.SIGTERM)
