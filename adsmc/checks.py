@@ -43,6 +43,7 @@ __all__ = [
     "Bound",
     "as_vector",
     "choice",
+    "cut",
     "expected_number",
     "flag",
     "float_text",
@@ -105,6 +106,16 @@ def one_line(text: str) -> str:
 
 #: the longest echo of a value in a message, in characters (then cut, its length said)
 SHOWN_LENGTH = 200
+
+
+def cut(text: str, length: int = SHOWN_LENGTH, tail: int = 0) -> str:
+    """``text`` as given if it has at most ``length`` characters, else its first
+    ``length`` (and its last ``tail``) and how long it was: for names from the user's
+    files inside a message, and for a whole message (whose end says why)."""
+    if len(text) <= length + tail:
+        return text
+    return f"{text[:length]}... ({len(text)} characters) ...{text[len(text) - tail:]}" if tail else (
+        f"{text[:length]}... ({len(text)} characters)")
 
 
 def shown(value) -> str:
@@ -298,8 +309,12 @@ def folder(name: str, value, error=InputError, base: Path | None = None) -> Path
     existing folder, symlinks resolved."""
     given = path(name, value, error)
     found = Path(os.path.realpath(given if base is None else base / given))
-    if not found.is_dir():
-        raise error(f"{name} must be a folder, got {shown(str(value))} ({'a file' if found.exists() else 'not found'})")
+    try:
+        kind = "" if found.is_dir() else "a file" if found.exists() else "not found"
+    except OSError as failure:  # a name too long, a permission
+        kind = f"cannot be read: {failure.strerror}"
+    if kind:
+        raise error(f"{name} must be a folder, got {shown(str(value))} ({kind})")
     return found
 
 

@@ -563,7 +563,7 @@ def escaped_cases(tmp_path):
         "NUL in a robot file's path": (lambda: adsmc.load_robot(write(tmp_path, "nul.toml", VALID.replace(
             'urdf = "r.urdf"', 'urdf = "a\\u0000b.urdf"'))), adsmc.RobotFileError, "key 'model.urdf' must be a path"),
         "a robot name that is a path": (lambda: adsmc.load_robot(write(tmp_path, "up.toml", VALID.replace(
-            'name = "r"', 'name = "../../escaped"'))), adsmc.RobotFileError, "key 'name' must be a name of letters"),
+            'name = "r"', 'name = "../../escaped"'))), adsmc.RobotFileError, "key 'name' must be a name of at most 100 letters"),
     }
 
 

@@ -24,7 +24,7 @@ def test_values_that_look_like_code_stay_strings(tmp_path, monkeypatch):
     robot_file.write_text(f'name = "r"\ndescription = "{CODE}"\n[model]\nurdf = "tree.urdf"\n')
     assert adsmc.load_robot(robot_file).description == CODE
     robot_file.write_text(f'name = "{CODE}"\ndescription = "a robot"\n[model]\nurdf = "tree.urdf"\n')
-    with pytest.raises(adsmc.RobotFileError, match="key 'name' must be a name of letters, digits"):
+    with pytest.raises(adsmc.RobotFileError, match="key 'name' must be a name of at most 100 letters, digits"):
         adsmc.load_robot(robot_file)  # a name names output files: no path, no code
     study_file = tmp_path / "study.toml"
     study_file.write_text(f'robot = "{CODE}"\n')

@@ -16,7 +16,7 @@ import sys
 import warnings
 
 from .. import __version__
-from ..checks import one_line
+from ..checks import cut, one_line
 from ..controllers import CONTROLLERS
 from ..errors import AdsmcError
 from ..interrupts import sigterm_as_exit
@@ -25,6 +25,11 @@ from . import commands
 from .arguments import gain, given, integer, locked, seconds
 
 __all__ = ["main"]
+
+#: the longest error line the command prints, in characters: a longer one keeps this many
+#: of its start and half as many of its end (which says why), and says how long it was.
+#: What each message echoes is bounded already; this bounds the whole
+MESSAGE_LENGTH = 1500
 
 
 class _Parser(argparse.ArgumentParser):
@@ -111,7 +116,7 @@ def main(argv=None) -> int:
             warnings.showwarning = _warning_line
             return args.run(args)
     except (AdsmcError, OSError, Warning) as error:  # a Warning: one that a filter (python -W error) made an error
-        print(f"adsmc: error: {one_line(str(error))}", file=sys.stderr)
+        print(f"adsmc: error: {one_line(cut(str(error), MESSAGE_LENGTH, MESSAGE_LENGTH // 2))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("adsmc: interrupted", file=sys.stderr)

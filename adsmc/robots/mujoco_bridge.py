@@ -24,6 +24,7 @@ import numpy as np
 from ..checks import shown
 from ..errors import InputError, ModelError
 from ..optional import require
+from .urdf import moving_links
 
 __all__ = ["SAME_DYNAMICS", "Layout", "cannot_load", "copy_inertias", "dynamics_difference", "held_warnings", "import_mujoco",
            "mujoco_model", "raise_held_warnings"]
@@ -116,20 +117,38 @@ def mujoco_model(robot):
 
 
 def _urdf_for_dynamics(urdf, locked: dict) -> str:
-    """The URDF's text for MuJoCo: no geometry, MuJoCo's compiler options, and each joint
-    of ``locked`` ({name: position [rad, m]}) a fixed joint at that position."""
+    """The URDF's text for MuJoCo: no geometry, MuJoCo's compiler options, each joint of
+    ``locked`` ({name: position [rad, m]}) a fixed joint at that position, and no inertia
+    on a link welded to the world (it takes no part in the dynamics, and MuJoCo refuses
+    one that is not positive definite, as Tiago's antennas have). Where a body with mass
+    has a principal moment 0 (a thin rod's, as the finger_edu's), MuJoCo's
+    ``boundinertia`` of 1e-12 kg·m² lets MuJoCo take it, which Pinocchio takes as it
+    is: the two engines' dynamics are compared afterwards all the same."""
     root = ElementTree.parse(urdf).getroot()
     for joint in root.findall("joint"):
         if joint.get("name") in locked:
             _fix(joint, locked[joint.get("name")])
+    moving = moving_links(root, root.findall("joint"))
     for link in root.findall("link"):
-        for element in link.findall("visual") + link.findall("collision"):
+        for element in link.findall("visual") + link.findall("collision") + (
+                [] if link.get("name") in moving else link.findall("inertial")):
             link.remove(element)
     for old in root.findall("mujoco"):
         root.remove(old)
     extension = ElementTree.SubElement(root, "mujoco")
-    ElementTree.SubElement(extension, "compiler", discardvisual="true", fusestatic="false", angle="radian")
+    bound = {"boundinertia": "1e-12"} if any(_singular_inertia(link) for link in root.findall("link")) else {}
+    ElementTree.SubElement(extension, "compiler", discardvisual="true", fusestatic="false", angle="radian", **bound)
     return ElementTree.tostring(root, encoding="unicode")
+
+
+def _singular_inertia(link) -> bool:
+    """Whether the (checked) URDF ``link`` has mass with a principal moment of inertia 0."""
+    mass, inertia = link.find("inertial/mass"), link.find("inertial/inertia")
+    if mass is None or inertia is None or not float(mass.get("value", "0")) > 0:
+        return False
+    i = {key: float(inertia.get(key, "0")) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    tensor = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]])
+    return np.linalg.eigvalsh(tensor)[0] <= 1e-12
 
 
 def _fix(joint, position: float) -> None:

@@ -5,8 +5,8 @@ only: nothing in it is executed, and paths in it are resolved relative to the fi
 The schema (documented for users in ``robots/README.md``):
 
 ``name`` (string, required)
-    The robot's name: letters, digits and _ . + - (it names output files); for a
-    bundled robot it equals the file's stem.
+    The robot's name: at most 100 letters, digits and _ . + - (it names output files);
+    for a bundled robot it equals the file's stem.
 ``description`` (string, required)
     One line: what the robot is and where its model comes from.
 ``[model]`` (table, required) -- exactly one of:
@@ -52,7 +52,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..checks import FINITE, NONNEGATIVE, POSITIVE, flag, folder, gain_value, number, numbers, per_joint, shown, text
+from ..checks import FINITE, NONNEGATIVE, POSITIVE, cut, flag, folder, gain_value, number, numbers, per_joint, shown, text
 from ..checks import path as check_path
 from ..errors import RobotFileError, RobotNotFoundError
 from ..io import read_input, read_toml
@@ -97,7 +97,7 @@ def _gains(name, tables):
         raise RobotFileError(f"{name} must hold one table per controller, [gains.<controller>], got {shown(tables)}")
     for controller, table in tables.items():
         for gain, value in table.items():
-            gain_value(f"{name[:-1]}.{controller}.{gain}'", value, RobotFileError)
+            gain_value(f"{name[:-1]}.{cut(controller)}.{cut(gain)}'", value, RobotFileError)
     return tables
 
 
@@ -105,7 +105,7 @@ def _locked_joints(name, value):
     """A list of joint names, or a table of joint name = position [rad, m]."""
     if isinstance(value, dict):
         for joint, position in value.items():
-            number(f"{name[:-1]}.{joint}'", position, FINITE, "rad or m", RobotFileError)
+            number(f"{name[:-1]}.{cut(joint)}'", position, FINITE, "rad or m", RobotFileError)
         return value
     return _texts(name, value)
 
@@ -175,7 +175,7 @@ class RobotFile:
 
 def _check_table(path: Path, table: dict, schema: dict, prefix: str) -> None:
     for key, value in table.items():
-        dotted = prefix + key
+        dotted = cut(prefix + key)  # a key of the user's file: its echo bounded
         if key not in schema:
             expected = ", ".join(schema)
             raise RobotFileError(f"{path}: unknown key '{dotted}' (expected one of: {expected})")
@@ -189,10 +189,12 @@ def _check_table(path: Path, table: dict, schema: dict, prefix: str) -> None:
     for key, rule in schema.items():
         required = (key in _REQUIRED_TABLES) if isinstance(rule, dict) else rule[1]
         if required and key not in table:
-            raise RobotFileError(f"{path}: missing required key '{prefix + key}'")
+            raise RobotFileError(f"{path}: missing required key '{cut(prefix + key)}'")
 
 
 _NAME = re.compile(r"[A-Za-z0-9_.+-]+")
+#: the longest robot name: it names output files, whose names a file system holds to 255 bytes
+NAME_LENGTH = 100
 
 
 def read_robot_file(path: str | Path) -> RobotFile:
@@ -208,9 +210,9 @@ def read_robot_file(path: str | Path) -> RobotFile:
             f"{path}: table 'model' must have exactly one of 'urdf', 'mjcf', 'example_robot_data', "
             f"got {sources or 'neither'}"
         )
-    if not _NAME.fullmatch(table["name"]) or table["name"] in (".", ".."):
-        raise RobotFileError(f"{path}: key 'name' must be a name of letters, digits and _ . + - (it names output "
-                             f"files), got {shown(table['name'])}")
+    if not _NAME.fullmatch(table["name"]) or table["name"] in (".", "..") or len(table["name"]) > NAME_LENGTH:
+        raise RobotFileError(f"{path}: key 'name' must be a name of at most {NAME_LENGTH} letters, digits and _ . + - (it "
+                             f"names output files), got {shown(table['name'])}")
     here = path.parent
 
     def relative(key, value):  # a path in the file, relative to it

@@ -28,7 +28,7 @@ from ..errors import ModelError, RobotNotFoundError
 from ..io import read_input
 from .mimic import read_mimics
 
-__all__ = ["INERTIA_TOLERANCE", "check_mass_matrix", "check_urdf", "mimics_of", "urdfdom_numbers"]
+__all__ = ["INERTIA_TOLERANCE", "check_mass_matrix", "check_urdf", "mimics_of", "moving_links", "urdfdom_numbers"]
 
 #: relative tolerance of the inertia checks, of the tensor's trace (plus 1e-12 kg·m^2)
 INERTIA_TOLERANCE = 1e-6
@@ -92,7 +92,7 @@ def check_urdf(urdf: Path):
     joints = root.findall("joint")
     _check_joints(urdf, joints)
     _check_tree(urdf, root, joints)
-    _check_bodies(urdf, root, _moving_links(root, joints))
+    _check_bodies(urdf, root, moving_links(root, joints))
     for joint in joints:
         kind = joint.get("type")
         if kind in _FLOATING:
@@ -163,7 +163,7 @@ def _number(element, attribute, default=0.0) -> float:
     return default if text is None else urdfdom_numbers(text, 1)[0]
 
 
-def _moving_links(root, joints) -> set:
+def moving_links(root, joints) -> set:
     """The links of the (checked) tree that move: those with a movable joint between them
     and the root link."""
     joints = [joint for joint in joints if joint.find("parent") is not None and joint.find("child") is not None]

@@ -54,7 +54,7 @@ from ..errors import InputError, SimulationError
 from ..robots import mujoco_bridge
 from ..robots.mujoco_bridge import (SAME_DYNAMICS, Layout, copy_inertias, dynamics_difference, held_warnings, import_mujoco,
                                     mujoco_model, raise_held_warnings)
-from .plants import MAX_SUBSTEPS, Plant
+from .plants import MAX_SUBSTEPS, Plant, damping_rate, stable_substeps
 
 __all__ = ["INTEGRATORS", "MuJoCoPlant"]
 
@@ -82,7 +82,8 @@ class MuJoCoPlant(Plant):
         MuJoCo's integrator.
     timestep : number, optional
         MuJoCo's step [s]; it must divide the control period. Default: one step per
-        control period.
+        control period, more under RK4 where the run's viscous friction needs them for
+        stability (:func:`adsmc.sim.plants.stable_substeps`).
     armature, damping, frictionloss : number or one per joint, optional
         What the plant has beyond the model [kg·m², N·m·s/rad, N·m], >= 0. Default: the
         robot file's ``[mujoco]`` table, else 0.
@@ -188,8 +189,11 @@ class MuJoCoPlant(Plant):
     # -- Plant --------------------------------------------------------------------------
     def start(self, q0, v0, disturbance, friction) -> None:
         super().start(q0, v0, disturbance, friction)
-        viscous = 0.0 if friction is None else friction.viscous
-        self.model.dof_damping[self.layout.v_address] = self._damping + viscous  # at each stage, as on our RK4
+        viscous = self._damping + (0.0 if friction is None else friction.viscous)
+        self.model.dof_damping[self.layout.v_address] = viscous  # at each stage, as on our RK4
+        explicit = self.integrator == "RK4" and self.timestep is None  # Euler and implicitfast take damping implicitly
+        self._rate = damping_rate(self.dynamics, self.q, viscous, self._armature) if explicit else 0.0
+        self._h = None  # the period's stepping worked out again at the first step
         self._coulomb = None if friction is None or not friction.coulomb.any() else friction.coulomb
         self._plain = self._coulomb is None and disturbance.d2 is None
         self._reset(self.model, self.data)  # nothing of an earlier run (time, warm starts, forces) carries over
@@ -208,8 +212,16 @@ class MuJoCoPlant(Plant):
         import mujoco
 
         return {"engine": "mujoco", "version": mujoco.__version__, "integrator": self.integrator,
-                "timestep": "dt" if self.timestep is None else self.timestep, "limits": self.limits,
+                "timestep": self._timestep_said(), "limits": self.limits,
                 **{name: value.tolist() for name, value in self.extras.items()}}
+
+    def _timestep_said(self):
+        """MuJoCo's step as the record says it: the one given [s], or "dt" (one per period),
+        or "dt/N" where the run's damping needed N."""
+        if self.timestep is not None:
+            return self.timestep
+        steps = getattr(self, "_substeps", 1) if self._h is not None else 1
+        return "dt" if steps == 1 else f"dt/{steps}"
 
     def moves_as(self, model) -> bool:
         return model is self.dynamics and self._as_model  # MuJoCo's forward dynamics are Pinocchio's
@@ -263,8 +275,11 @@ class MuJoCoPlant(Plant):
                               f"non-finite or huge acceleration and reset its state")
 
     def _check_timestep(self, dt: float) -> int:
-        """MuJoCo steps per control period ``dt``."""
-        h = dt if self.timestep is None else self.timestep
+        """MuJoCo steps per control period ``dt``: one per ``timestep``, or by default as
+        few as keep the run's viscous friction stable under RK4 (:func:`stable_substeps`)."""
+        if self.timestep is None:
+            return stable_substeps(self._rate, dt)
+        h = self.timestep
         substeps = round(dt / h)
         if substeps < 1 or abs(substeps * h - dt) > 1e-9 * dt:
             raise InputError(f"MuJoCoPlant timestep must divide the control period dt = {dt:g} s, got {h:g} s")

@@ -14,18 +14,54 @@ physics engine is another subclass.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
 
 from ..checks import instance, integer
+from ..errors import InputError
 from ..dynamics.base import Dynamics
 from .disturbances import Disturbance, Friction, evaluate_signal
 
-__all__ = ["MAX_SUBSTEPS", "Plant", "RigidBodyPlant", "plant_in_words"]
+__all__ = ["MAX_SUBSTEPS", "RK4_STABLE", "Plant", "RigidBodyPlant", "damping_rate", "plant_in_words", "stable_substeps"]
 
 #: plant steps per control period at most: a step a thousandth of the period is finer than any use
 MAX_SUBSTEPS = 1000
+#: the largest h * rate an explicit RK4 step takes on a decay at ``rate`` [1/s]: its region
+#: of stability reaches 2.785 on the real axis, and the rate is the one at the start
+RK4_STABLE = 2.0
+
+
+def damping_rate(dynamics: Dynamics, q: np.ndarray, viscous, armature=0.0) -> float:
+    """The fastest decay viscous friction ``viscous`` [N·m·s/rad] gives ``dynamics`` at
+    ``q`` [1/s]: the largest eigenvalue of (M(q) + diag(armature))^-1 diag(viscous). A
+    file's joint damping on a light link (xArm7's 10 N·m·s/rad: 1.4e4 1/s) is far faster
+    than the control period."""
+    viscous = np.broadcast_to(np.asarray(viscous, dtype=float), (dynamics.nv,))
+    if not viscous.any():
+        return 0.0
+    from scipy.linalg import eigh
+
+    M = dynamics.mass_matrix(q) + np.diag(np.broadcast_to(armature, (dynamics.nv,)))
+    return float(eigh(np.diag(viscous), M, eigvals_only=True).max())
+
+
+def stable_substeps(rate: float, dt: float) -> int:
+    """The fewest RK4 steps per control period ``dt`` [s] that keep a decay at ``rate``
+    [1/s] stable (:data:`RK4_STABLE`).
+
+    Raises
+    ------
+    InputError
+        More than :data:`MAX_SUBSTEPS` would be needed.
+    """
+    steps = max(1, math.ceil(dt * rate / RK4_STABLE))
+    if steps > MAX_SUBSTEPS:
+        raise InputError(f"the plant's viscous friction decays at {rate:.3g} 1/s, which RK4 steps only {MAX_SUBSTEPS} per "
+                         f"period of {dt:g} s cannot follow stably; lower the damping (file_friction=False turns the "
+                         "file's off) or dt")
+    return steps
 
 
 class Plant(ABC):
@@ -118,7 +154,9 @@ class Plant(ABC):
 class RigidBodyPlant(Plant):
     """The rigid-body dynamics ``dynamics`` (any :class:`adsmc.Dynamics`: Pinocchio for a
     URDF, the paper's eq. (28)) stepped by ``substeps`` classic RK4 steps per control
-    period, on the configuration manifold (continuous joints included).
+    period at least, on the configuration manifold (continuous joints included): more
+    where the run's viscous friction would make fewer unstable (:func:`stable_substeps`
+    at the start's :func:`damping_rate`; :meth:`describe` says how many).
 
     Raises
     ------
@@ -141,6 +179,8 @@ class RigidBodyPlant(Plant):
 
     def start(self, q0, v0, disturbance, friction) -> None:
         super().start(q0, v0, disturbance, friction)
+        self._rate = 0.0 if friction is None else damping_rate(self.dynamics, self.q, friction.viscous)
+        self._dt = self._steps = None  # worked out at the first step, which knows the period
         # the right-hand side of (2), specialised once: a step calls each part several times
         self._velocity = self._plain_velocity if disturbance.d1 is None else super().velocity_at
         plain = friction is None and disturbance.d2 is None
@@ -153,10 +193,12 @@ class RigidBodyPlant(Plant):
         return self._acceleration(t, q, v, tau)
 
     def step(self, t, tau, dt) -> np.ndarray:
-        h = dt / self.substeps
+        if dt != self._dt:
+            self._dt, self._steps = dt, max(self.substeps, stable_substeps(self._rate, dt))
+        h = dt / self._steps
         q, v = self.q, self.v
         first = a = self._acceleration(t, q, v, tau)
-        for j in range(self.substeps):
+        for j in range(self._steps):
             if j:
                 a = self._acceleration(t + j * h, q, v, tau)
             q, v = self._rk4(t + j * h, q, v, tau, h, a)
@@ -170,7 +212,7 @@ class RigidBodyPlant(Plant):
         import pinocchio
 
         return {"engine": "pinocchio", "version": pinocchio.__version__, "integrator": "RK4 (adsmc)",
-                "substeps": self.substeps}
+                "substeps": getattr(self, "_steps", None) or self.substeps}
 
     # -- the right-hand side of (2) ---------------------------------------------------
     def _full_acceleration(self, t, q, v, tau) -> np.ndarray:

@@ -217,13 +217,14 @@ def load_result(path) -> Result:
     present = [name for name in ARRAYS + LIMITS if arrays[name] is not None]
     if not all(arrays[name].dtype.kind == "f" for name in present):
         raise refused("its arrays are not float arrays")
-    n, rows, nq = len(names), arrays["t"].shape[0] if arrays["t"].ndim == 1 else -1, arrays["q"].shape[-1]
+    n, rows = len(names), arrays["t"].shape[0] if arrays["t"].ndim == 1 else -1
+    nq = arrays["q"].shape[1] if arrays["q"].ndim == 2 else -1
     shapes = {"t": (rows,), "gamma_hat": (rows,), "q": (rows, nq), "q_d": (rows, nq),
               **{name: (rows, n) for name in ("v", "tau", "v_d", "e", "d_hat", "d_true", "q_d_offset")},
               **{name: (n,) for name in LIMITS}}
-    wrong = next((name for name in present if arrays[name].shape != shapes[name]), None)
-    if rows < 1 or nq < n or wrong is not None:
-        what = f"{wrong} has shape {arrays[wrong].shape}" if wrong else f"t has shape {arrays['t'].shape}, q {arrays['q'].shape}"
+    wrong = "q" if 0 <= nq < n else next((name for name in present if arrays[name].shape != shapes[name]), None)
+    if rows < 1 or wrong is not None:
+        what = f"{wrong} has shape {arrays[wrong].shape}" if wrong else f"t has shape {arrays['t'].shape}"
         raise refused(f"its arrays do not fit one another ({what}; {n} joints)")
     limits = [arrays[name] is not None for name in LIMITS]
     if any(limits) and not all(limits):

@@ -77,7 +77,8 @@ class Scenario:
     torque_limit : None, "urdf" or one per joint
         The plant's actuator saturation [N·m].
     substeps : int
-        RK4 steps of a Dynamics plant per control period (sampled mode), >= 1.
+        RK4 steps of a Dynamics plant per control period (sampled mode), >= 1; more
+        where the plant's viscous friction needs them (:class:`RigidBodyPlant`).
     record_every : int
         Keep one sample in this many, >= 1 (long runs stay small).
     rtol, atol : number
@@ -378,6 +379,7 @@ class Scenario:
         columns = run(self, controller, plant)
         if not controller.has_observer:
             columns.update(d_hat=None, d_true=None, gamma_hat=None)
+        described = plant.describe()
         result = Result(
             **columns,
             q_d_offset=loop.differences(dynamics, dynamics.neutral(), columns["q_d"]),
@@ -387,8 +389,8 @@ class Scenario:
             controller=type(controller).__name__,
             mode=self.mode,
             dt=self.dt,
-            info={"steps": self.steps, "substeps": self.substeps, "record_every": self.record_every,
-                  "plant": plant.describe(), "gains": gains_of(controller), "file_terms": self.file_terms},
+            info={"steps": self.steps, "substeps": described.get("substeps", self.substeps), "record_every": self.record_every,
+                  "plant": described, "gains": gains_of(controller), "file_terms": self.file_terms},
             **judged_by(dynamics, self.actuator_limits),
         )
         if self.strict and result.flags:

@@ -43,6 +43,21 @@ def _configuration(name: str, value, robot=None) -> np.ndarray:
     return q
 
 
+def _per_joint(name: str, value, size: int, bound, unit: str, robot) -> np.ndarray:
+    """``value``, a number or ``size`` of them (:func:`adsmc.checks.per_joint`). Without
+    ``robot``, ``size`` counts the centre's coordinates: where fewer values are given, the
+    message says that a centre holding continuous joints' (cos, sin) needs ``robot=``."""
+    try:
+        return per_joint(name, value, size, bound, unit, TrajectoryError)
+    except TrajectoryError as error:
+        fewer = robot is None and isinstance(value, (list, tuple, np.ndarray)) and 0 < len(value) < size
+        if not fewer:
+            raise
+        raise TrajectoryError(f"{error} -- without robot= each of the centre's {size} coordinates is a joint; a robot "
+                              f"with continuous joints, whose centre holds each one's (cos, sin), needs robot= to count "
+                              f"its {len(value)} joints") from None
+
+
 class Reference(ABC):
     """A joint-space reference: ``origin`` (+) ``dq(t)``; subclasses give ``_offset``."""
 
@@ -144,9 +159,9 @@ class Sinusoid(Reference):
     def __init__(self, center, amplitude, frequency, phase=0.0, robot=None):
         self.origin = _configuration("center", center, robot)
         nv = robot.nv if robot is not None else self.origin.size
-        self.amplitude = per_joint("amplitude", amplitude, nv, FINITE, "rad", TrajectoryError)
-        self.frequency = per_joint("frequency", frequency, nv, NONNEGATIVE, "Hz", TrajectoryError)
-        self.phase = per_joint("phase", phase, nv, FINITE, "rad", TrajectoryError)
+        self.amplitude = _per_joint("amplitude", amplitude, nv, FINITE, "rad", robot)
+        self.frequency = _per_joint("frequency", frequency, nv, NONNEGATIVE, "Hz", robot)
+        self.phase = _per_joint("phase", phase, nv, FINITE, "rad", robot)
         self.nv = nv
         self._bind(robot)
 
