@@ -218,6 +218,7 @@ def test_one_robot_naming_across_the_commands(tmp_path):
         "adsmc: error: unknown robot 'PaperTwoDOF': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, ")
 
 
+@pytest.mark.slow
 def test_view_plays_one_run_and_computes_only_that_one(tmp_path):
     refused = run_cli("run", "paper_2dof", "--view", "--controller", "all")
     assert refused.returncode == 2 and refused.stderr == (

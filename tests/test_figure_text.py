@@ -80,7 +80,7 @@ def sweep_named(joints, robot="robot", unit="rad") -> SweepResult:
     return result
 
 
-@pytest.mark.parametrize("name", HOSTILE)
+@pytest.mark.parametrize("name", [pytest.param(name, marks=[] if i < 1 else [pytest.mark.slow]) for i, name in enumerate(HOSTILE)])
 def test_every_figure_draws_names_as_given(run, tmp_path, name):
     named = result_named(run, [name, "elbow"], robot=name, controller=name, mode=name)
     named.info["gains"] = {name: 1.0}
@@ -99,6 +99,7 @@ def test_every_figure_draws_names_as_given(run, tmp_path, name):
 
 
 @FIGURES
+@pytest.mark.slow
 @given(joint=NAMES, robot=NAMES, controller=NAMES)
 def test_any_names_are_drawn_as_given_in_every_figure(run, tmp_path, joint, robot, controller):
     named = result_named(run, [joint, "elbow"], robot=robot, controller=controller)
@@ -110,6 +111,7 @@ def test_any_names_are_drawn_as_given_in_every_figure(run, tmp_path, joint, robo
     assert_drawn_as_given(figure, tmp_path / "sweep.png", [joint, f"RMSE [{controller}]"])
 
 
+@pytest.mark.slow
 def test_a_urdf_whose_joints_read_as_mathtext_draws_them_as_given(tmp_path):
     name = "a$\\foo{$b"
     (tmp_path / "arm.urdf").write_text(URDF.read_text().replace('"base_yaw"', f'"{name}"'))

@@ -118,3 +118,30 @@ def test_file_friction_must_be_true_or_false(fixture_robot, value):
         return
     with pytest.raises(adsmc.InputError, match=f"file_friction must be True or False, got {value!r}"):
         adsmc.Scenario(fixture_robot, reference, 0.1, file_friction=value)
+
+
+def test_the_fastest_decay_of_viscous_friction_is_its_rate_on_the_joints_inertia(fixture_robot):
+    from adsmc.sim.plants import RK4_STABLE, damping_rate, stable_substeps
+
+    q = fixture_robot.home
+    M = fixture_robot.mass_matrix(q)  # the fixture's M is diagonal (eq. (28)'s structure)
+    assert damping_rate(fixture_robot, q, [0.02, 0.5]) == pytest.approx(max(0.02 / M[0, 0], 0.5 / M[1, 1]), rel=1e-12)
+    assert damping_rate(fixture_robot, q, 0.0) == 0.0
+    assert stable_substeps(RK4_STABLE / 1e-3, 1e-3) == 1 and stable_substeps(1.01 * RK4_STABLE / 1e-3, 1e-3) == 2
+    with pytest.raises(adsmc.InputError, match="which RK4 steps only 1000 per period of 0.001 s cannot follow stably"):
+        stable_substeps(1e9, 1e-3)
+
+
+def test_a_file_whose_damping_is_fast_for_the_period_is_stepped_finer_on_both_plants():
+    """xArm7's URDF damps its light wrist at 1.4e4 1/s: one RK4 step per millisecond
+    diverged within 2 ms; the plants now take as many as stability needs, and say so."""
+    from example_robot_data import getModelPath
+
+    xarm = adsmc.load_robot(getModelPath("xarm_description/urdf/xarm7.urdf") + "/xarm_description/urdf/xarm7.urdf")
+    scenario = adsmc.robot_scenario(xarm, 0.05)
+    run = scenario.run(adsmc.ADSMC(xarm))
+    assert run.info["substeps"] == run.info["plant"]["substeps"] > 1
+    assert scenario.replace(file_friction=False).run(adsmc.ADSMC(xarm)).info["substeps"] == 1
+    on_mujoco = scenario.stepped_by("mujoco").run(adsmc.ADSMC(xarm))
+    assert on_mujoco.info["plant"]["timestep"].startswith("dt/")
+    assert np.abs(on_mujoco.e - run.e).max() < 5e-3  # its 1 N·m Coulomb friction, held over the period on MuJoCo

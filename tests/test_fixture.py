@@ -81,6 +81,7 @@ def test_closed_form_explains_why_table1_cannot_be_met(rng):
     assert np.hypot(nominal[1], nominal[2]) > 5 * nominal[5] / 2
 
 
+@pytest.mark.slow
 def test_refit_reproduces_the_shipped_urdf(a_hat, tmp_path):
     theta, refit = fit_table1()
     np.testing.assert_allclose(refit, a_hat, rtol=1e-6)

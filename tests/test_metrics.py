@@ -139,6 +139,7 @@ def test_the_comparison_figure_puts_every_controller_on_the_same_axes(tmp_path, 
     assert save_figure(figure, tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_adsmc_run_writes_the_comparison_beside_the_per_run_figures(tmp_path):
     from conftest import run_cli
 
@@ -169,6 +170,7 @@ def test_a_run_on_a_prismatic_joint_is_drawn_in_metres_and_newtons(tree_robot):
     assert adsmc.Result(**{**saved.__dict__, "joint_units": ()}).joint_units == ("rad",) * 4  # made by hand: rad
 
 
+@pytest.mark.slow
 def test_many_joints_wrap_four_to_a_row_and_joints_picks_some():
     t = np.linspace(0.0, 1.0, 51)
     e = np.column_stack([np.full(51, 0.01)] * 17)

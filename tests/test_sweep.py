@@ -35,6 +35,7 @@ def profiling_enabled() -> bool:
     return dask.config.get("distributed.worker.profile.enabled")
 
 
+@pytest.mark.slow
 def test_processes_and_a_dask_cluster_give_the_same_table(on_processes):
     with dask_executor("local", workers=2) as executor:
         on_dask = sweep(SMALL, 4, seed=3, executor=executor, progress=False)

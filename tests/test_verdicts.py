@@ -153,3 +153,21 @@ def test_a_study_file_may_be_strict(tmp_path):
     path.write_text('robot = "panda"\nstrict = "yes"\n')
     with pytest.raises(adsmc.StudyError, match="study strict must be True or False, got 'yes'"):
         Study.from_file(path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", adsmc.bundled_robots())
+def test_the_bundled_robots_default_scenarios_are_not_flagged(name):
+    robot = adsmc.load_robot(name)
+    scenario = adsmc.robot_scenario(robot)
+    for controller in ("adsmc", "smc", "ctc"):
+        result = scenario.run(scenario.controller(controller))
+        assert not result.flags, (controller, [str(flag) for flag in result.flags])
+
+
+@pytest.mark.slow
+def test_the_papers_study_is_not_flagged(tmp_path):
+    from adsmc.studies.paper_study import run_paper_study
+
+    document = run_paper_study(tmp_path, figures=False, html=False, echo=lambda *_: None)
+    assert len(document["runs"]) == 4 and all(row["flags"] == [] for row in document["runs"])

@@ -144,6 +144,7 @@ def zmtp1_messages():
     return st.lists(st.lists(frames, min_size=1, max_size=5), min_size=1, max_size=4).map(lambda messages: zmtp1(*messages))
 
 
+@pytest.mark.slow
 @GARBAGE
 @given(data=st.one_of(st.binary(max_size=4096), zmtp1_messages()))
 def test_random_bytes_on_the_zmq_port_leave_the_owner_served(viewer, data):
@@ -197,6 +198,7 @@ def requests():
     return st.tuples(st.one_of(command, st.binary(max_size=16)), st.lists(st.one_of(st.binary(max_size=16), data), max_size=3))
 
 
+@pytest.mark.slow
 @GARBAGE
 @given(request=requests())
 def test_random_requests_are_answered_and_leave_the_owner_served(viewer, request):
@@ -230,6 +232,7 @@ def test_a_request_waiting_for_a_browser_holds_only_its_sender():
         assert_the_owner_is_served(viewer)
 
 
+@pytest.mark.slow
 def test_a_server_that_stops_answering_is_a_viewer_error_and_the_owner_is_served_once_it_answers():
     with started_viewer(reply_timeout=1.0) as viewer:
         os.kill(viewer.process.pid, signal.SIGSTOP)
@@ -259,6 +262,7 @@ HANDSHAKE = ("GET / HTTP/1.1\r\nHost: {host}\r\nUpgrade: websocket\r\nConnection
              "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n")
 
 
+@pytest.mark.slow
 @GARBAGE
 @given(data=st.binary(max_size=4096), upgraded=st.booleans())
 def test_random_bytes_on_the_web_port_leave_the_owner_served(viewer, data, upgraded):
@@ -272,6 +276,7 @@ def test_the_server_writes_nothing_more_to_the_pipe_the_owner_stops_reading(view
     assert os.readlink(f"{fds}/1") == os.readlink(f"{fds}/2")  # its log, not the pipe
 
 
+@pytest.mark.slow
 def test_a_flood_of_malformed_websocket_messages_leaves_the_owner_served(viewer):
     handshake = HANDSHAKE.format(host=f"{HOST}:{ports(viewer)['web']}").encode()
     message = b"\x82\xe4" + b"\0" * 4 + b"\xff" * 100  # a binary frame of 100 bytes, masked by zeros: not JSON
