@@ -153,9 +153,9 @@ def float_text(text: str) -> float:
     digits = text.strip().lstrip("+-").lower()
     written_zero = not any(c in "123456789" for c in digits.split("e")[0])
     if value == 0.0 and not written_zero:
-        raise ValueError(f"{text} is below the smallest number a double holds (it would be read as 0.0)")
+        raise ValueError(f"{cut(text)} is below the smallest number a double holds (it would be read as 0.0)")
     if math.isinf(value) and digits not in ("inf", "infinity"):
-        raise ValueError(f"{text} is beyond the largest number a double holds (it would be read as inf)")
+        raise ValueError(f"{cut(text)} is beyond the largest number a double holds (it would be read as inf)")
     return value
 
 
@@ -163,6 +163,11 @@ def gain_value(name: str, value, error=InputError):
     """``value`` if it has the form of a gain: a finite number, a non-empty list of them
     (one per joint) or the word ``"urdf"`` (a torque limit from the robot's file); the
     controller checks the rest.
+
+    Returns
+    -------
+    float, list of float or "urdf"
+        ``value`` in plain Python types (numpy's numbers and arrays made floats and lists).
 
     Raises
     ------
@@ -173,10 +178,14 @@ def gain_value(name: str, value, error=InputError):
         x = real(x)
         return x is not None and math.isfinite(x)
 
+    if isinstance(value, np.ndarray) and value.ndim == 1:
+        value = list(value)
     listed = isinstance(value, (list, tuple)) and len(value) > 0 and all(finite(x) for x in value)
-    if not (finite(value) or listed or value == "urdf"):
+    if isinstance(value, str) and value == "urdf":
+        return value
+    if not (finite(value) or listed):
         raise error(f"{name} must be a finite number or a list of them (one per joint), got {shown(value)}")
-    return value
+    return [real(x) for x in value] if listed else real(value)
 
 
 def real(value) -> float | None:

@@ -123,18 +123,21 @@ def read_toml(path: Path, data: bytes, error) -> dict:
     ------
     error
         It is not UTF-8, not TOML, nested too deeply for the reader, or it writes a
-        number no double holds (the message names the file, and the line where the
-        reader says).
+        number no double holds (the message names the file and the line).
     """
+    read = []  # the float literals read so far: the last is the one refused
     try:  # a float as the double that is the number written (float_text: 1e-400 is no 0.0)
-        return tomllib.loads(data.decode("utf-8"), parse_float=lambda text: float_text(text.replace("_", "")))
+        return tomllib.loads(data.decode("utf-8"), parse_float=lambda x: read.append(x) or float_text(x.replace("_", "")))
     except UnicodeDecodeError as failure:
         line = 1 + data[: failure.start].count(b"\n")
         raise error(f"{path}: not valid TOML: line {line} is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as failure:
         raise error(f"{path}: not valid TOML: {failure}") from None
-    except ValueError as failure:  # float_text's
-        raise error(f"{path}: {failure}") from None
+    except ValueError as failure:  # float_text's, of the last literal read: found after those before it
+        text, end = data.decode("utf-8"), 0
+        for literal in read:
+            end = text.find(literal, end) + len(literal)
+        raise error(f"{path}: line {1 + text.count(chr(10), 0, end)}: {failure}") from None
     except RecursionError:
         raise error(f"{path}: not valid TOML here: arrays or tables nested too deeply to read") from None
 

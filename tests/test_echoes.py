@@ -102,6 +102,16 @@ def test_a_robot_files_package_dirs_are_checked_as_the_apis(tmp_path, entry, mes
     assert str(caught.value).startswith("package_dirs entry must be a folder, got ")
 
 
+def test_a_long_number_no_double_holds_is_echoed_bounded_on_its_line(tmp_path):
+    path = tmp_path / "s.toml"
+    number = "1" * 5000 + "e-9000"
+    path.write_text(f'robot = "paper_2dof"\n# 1e-400 in a comment is no number\n[parameters]\nmass = 0.1\nd1_scale = [1.0, {number}]\n')
+    with pytest.raises(adsmc.StudyError) as caught:
+        adsmc.Study.from_file(path)
+    assert str(caught.value) == (f"{path}: line 5: {number[:200]}... (5006 characters) is below the smallest number a double "
+                                 "holds (it would be read as 0.0)")
+
+
 @pytest.mark.parametrize("number, said", [("1e-400", "below the smallest"), ("1e400", "beyond the largest"),
                                           ("-2.5e-330", "below the smallest")])
 def test_a_number_no_double_holds_is_refused_as_written_in_files_and_on_the_command_line(tmp_path, number, said):
@@ -109,7 +119,7 @@ def test_a_number_no_double_holds_is_refused_as_written_in_files_and_on_the_comm
     path.write_text(f'robot = "paper_2dof"\nduration = {number}\n')
     with pytest.raises(adsmc.StudyError) as caught:
         adsmc.Study.from_file(path)
-    assert str(caught.value).startswith(f"{path}: {number} is {said} number a double holds")
+    assert str(caught.value).startswith(f"{path}: line 2: {number} is {said} number a double holds")
     done = run_cli("run", "paper_2dof", f"--duration={number}")
     assert done.returncode == 2 and f"got {number!r}" in done.stderr
     assert adsmc.checks.float_text("0.0e-999") == 0.0 and adsmc.checks.float_text("-inf") == -np.inf  # zero and inf as written

@@ -101,7 +101,7 @@ def test_available_memory_is_at_most_what_the_address_space_and_data_limits_leav
 @pytest.mark.slow
 @needs_prlimit
 def test_a_run_that_cannot_fit_under_the_address_space_limit_is_refused_at_once():
-    needed = 8 * 10_000_001 * (2 + 2 * 2 + 6 * 2)  # 10^4 s of paper_2dof at dt = 1 ms: 1.44 GB
+    needed = 8 * 10_000_001 * (2 + 2 * 2 + 7 * 2)  # 10^4 s of paper_2dof at dt = 1 ms: 1.6 GB (loop.bytes_per_sample)
     if available_memory() < 2 * needed:
         pytest.skip("the machine itself has too little memory to show the address-space limit")
     limit = size_after(RUN_SETUP) + 150_000_000
@@ -115,7 +115,7 @@ except adsmc.ResourceError as refused:
     assert result.returncode == 0 and result.stderr == "", result.stderr  # no traceback: refused, nothing else
     seconds, message = result.stdout.splitlines()
     assert float(seconds) < 5.0
-    assert message.startswith("recording 1e+07 samples of the run would need 1.44 GB of memory, more than the ")
+    assert message.startswith("recording 1e+07 samples of the run would need 1.6 GB of memory, more than the ")
     assert message.endswith(f"{AS_LIMIT}; shorten the duration or raise dt or record_every")
 
 

@@ -130,6 +130,35 @@ def test_a_follower_of_a_follower_and_a_follower_before_its_leader_are_resolved(
     assert robot.damping[0] == pytest.approx(0.1 + 0.25 * 0.3 + 0.25 * 0.4)
 
 
+def test_joints_below_a_follower_have_the_full_models_dynamics_call_after_call(tmp_path, rng):
+    # b and d sit below the followers a and c: Pinocchio's CRBA in its default convention
+    # adds to M on a reused Data there, and its Coriolis matrix is wrong with mimic joints
+    path = chain(tmp_path, [("a", "revolute", ""), ("b", "revolute", '<mimic joint="a" multiplier="-0.5" offset="0.1"/>'),
+                            ("c", "revolute", ""), ("d", "revolute", '<mimic joint="c" multiplier="2" offset="0"/>'),
+                            ("e", "revolute", "")])
+    robot = adsmc.load_robot(path)
+    plain, G, c = reduction(path, robot)
+    for _ in range(4):
+        q, v, h = robot.random_configuration(rng), rng.normal(size=robot.nv), 1e-6
+        M_full = pin.crba(plain, plain.createData(), full_configuration(robot, plain, G, c, q))
+        np.testing.assert_allclose(robot.mass_matrix(q), G.T @ (np.triu(M_full) + np.triu(M_full, 1).T) @ G, atol=1e-12)
+        C = robot.coriolis_matrix(q, v)
+        np.testing.assert_allclose(C @ v, robot.nonlinear_effects(q, v) - robot.gravity(q), atol=1e-10)
+        rate = (robot.mass_matrix(robot.integrate(q, h * v)) - robot.mass_matrix(robot.integrate(q, -h * v))) / (2 * h)
+        np.testing.assert_allclose(rate - 2 * C, -(rate - 2 * C).T, atol=1e-6 * np.abs(rate).max())
+
+
+def test_a_follower_of_a_continuous_joint_takes_its_leaders_angle_on_mujoco(tmp_path):
+    path = chain(tmp_path, [("a", "continuous", ""), ("b", "continuous", '<mimic joint="a" multiplier="1" offset="0.2"/>')])
+    robot = adsmc.load_robot(path)
+    assert (robot.nq, robot.nv) == (2, 1)
+    robot.home = np.array([np.cos(0.7), np.sin(0.7)])
+    reference = adsmc.Sinusoid(robot.home, [0.5], 0.5, robot=robot)
+    on_pinocchio = adsmc.simulate(robot, adsmc.ADSMC(robot), reference, 0.5)
+    on_mujoco = adsmc.simulate(robot, adsmc.ADSMC(robot), reference, 0.5, plant=adsmc.MuJoCoPlant(robot))
+    assert np.abs(on_mujoco.q - on_pinocchio.q).max() < 1e-7
+
+
 @pytest.mark.parametrize("joints, message", [
     ([("a", "revolute", '<mimic joint="z"/>')], "joint 'a' mimics joint 'z', which the URDF does not have"),
     ([("a", "revolute", '<mimic joint="a"/>')], "joint 'a' mimics itself"),
@@ -233,6 +262,18 @@ def test_the_users_lock_of_a_pair_overrides_the_robot_files(tmp_path):
     path.write_text(f'name = "p"\ndescription = "a Panda"\n[model]\nurdf = "{PANDA}"\nlocked_joints = {{ panda_finger_joint1 = 0.01 }}\n')
     robot = adsmc.load_robot(path, locked_joints={"panda_finger_joint2": 0.03})
     assert robot.locked_joints == pytest.approx({"panda_finger_joint1": 0.03, "panda_finger_joint2": 0.03})
+
+
+def test_a_run_locks_a_joint_of_a_robot_file_that_locks_its_own():
+    # panda.toml locks the fingers and gives its per-joint lists for the 7 arm joints left:
+    # the run's lock cuts those lists again, to the joints it leaves
+    robot = adsmc.load_robot("panda", locked_joints=["panda_joint7"])
+    whole = adsmc.load_robot("panda")
+    assert robot.joint_names == whole.joint_names[:6]
+    assert robot.scenario["amplitude"] == whole.scenario["amplitude"][:6]
+    assert robot.scenario["viscous"] == whole.scenario["viscous"][:6]
+    locked_second = adsmc.load_robot("panda", locked_joints=["panda_joint2"])
+    assert locked_second.scenario["frequency"] == [0.2, 0.3, 0.35, 0.4, 0.45, 0.5]
 
 
 def test_robots_describes_the_mimic_joints(tmp_path):

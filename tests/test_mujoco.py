@@ -234,7 +234,7 @@ def test_a_scenario_stepped_by_mujoco_keeps_its_payload_and_its_change(ur5):
     assert isinstance(on_mujoco.plant, MuJoCoPlant) and on_mujoco.plant.dynamics is scenario.plant  # the 2 kg payload
     a, b = (s.run(s.controller("adsmc")) for s in (scenario, on_mujoco))
     assert a.info["plant"]["engine"] == "pinocchio" and b.info["plant"] == {
-        "engine": "mujoco", "version": mujoco.__version__, "integrator": "RK4", "timestep": "dt", "limits": False}
+        "engine": "mujoco", "version": mujoco.__version__, "integrator": "RK4", "timestep": "dt", "substeps": 1, "limits": False}
     # the friction torque (Coulomb's sign(v) too) is held over the period in MuJoCo, evaluated at each RK4 stage in ours
     assert np.abs(a.q - b.q).max() < 0.01 * np.abs(a.e).max()
     without_friction = scenario.replace(friction=None)

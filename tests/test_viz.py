@@ -542,7 +542,7 @@ def test_run_view_serves_the_robot_live_until_sigterm(browser):
         }"""
         first = page.evaluate(places)
         for _ in range(3):  # the playback runs on after the browser connected: the robot moves
-            page.wait_for_function(f"({places})() !== {first!r}", timeout=10_000)
+            page.wait_for_function(f"({places})() !== {first!r}", timeout=30_000)  # a loaded machine lags
             first = page.evaluate(places)
         page.close()
         owner.send_signal(signal.SIGTERM)

@@ -35,7 +35,9 @@ class RobotDynamics(Dynamics):
     viewer and MuJoCo need them; no output may overwrite them); ``home`` is the robot
     file's default configuration, or the middle of the limits (:meth:`mid_configuration`);
     ``scenario`` its default study
-    (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`), ``mujoco`` what
+    (the ``[scenario]`` table, see :mod:`adsmc.robots.robot_file`), ``motion_limits`` what the
+    file says of the joints' motion beyond the model (``acceleration``, ``jerk``: the
+    ``[limits]`` table), ``mujoco`` what
     a MuJoCo plant adds (the ``[mujoco]`` table) and ``gains`` the gains that suit it, per
     controller (the ``[gains.<controller>]`` tables); ``locked_joints`` {name: position
     [rad, m]} the joints of the file held still, which the model does not have.
@@ -57,6 +59,7 @@ class RobotDynamics(Dynamics):
         home=None,
         description: str = "",
         scenario: dict | None = None,
+        limits: dict | None = None,
         mujoco: dict | None = None,
         gains: dict | None = None,
         locked_joints: dict | None = None,
@@ -86,6 +89,7 @@ class RobotDynamics(Dynamics):
         self.friction = np.array(model.friction, dtype=float)
         self.home = self.mid_configuration() if home is None else self._q(home)
         self.scenario = dict(scenario or {})
+        self.motion_limits = dict(limits or {})
         self.mujoco = dict(mujoco or {})
         self.gains = {controller: dict(values) for controller, values in (gains or {}).items()}
         self.locked_joints = dict(locked_joints or {})
@@ -100,9 +104,17 @@ class RobotDynamics(Dynamics):
         return self._joint_units
 
     def mass_matrix(self, q) -> np.ndarray:
-        M = pin.crba(self.model, self.data, self._q(q))
+        M = self._crba(self._q(q))
         M[self._lower_triangle] = M.T[self._lower_triangle]  # CRBA may fill only the upper triangle
         return M
+
+    def _crba(self, q) -> np.ndarray:
+        """CRBA's M(q) (its upper triangle). With mimic joints, in Pinocchio's WORLD
+        convention: its default (LOCAL) one, on a Data used before, adds to M where a
+        joint sits below a mimic joint (measured with Pinocchio 4.1)."""
+        if self.mimics:
+            return pin.crba(self.model, self.data, q, pin.Convention.WORLD)
+        return pin.crba(self.model, self.data, q)
 
     def nonlinear_effects(self, q, v) -> np.ndarray:
         return pin.nonLinearEffects(self.model, self.data, self._q(q), self._v(v))
@@ -111,7 +123,15 @@ class RobotDynamics(Dynamics):
         return pin.computeGeneralizedGravity(self.model, self.data, self._q(q))
 
     def coriolis_matrix(self, q, v) -> np.ndarray:
-        return pin.computeCoriolisMatrix(self.model, self.data, self._q(q), self._v(v))
+        q, v = self._q(q), self._v(v)
+        if not self.mimics:
+            return pin.computeCoriolisMatrix(self.model, self.data, q, v)
+        # Pinocchio 4.1's is wrong with mimic joints; the Christoffel C(q, x) y is symmetric in
+        # x and y, so C(q, v) e_j = (h(v + e_j) - h(v - e_j)) / 4 with h(x) = C(q, x) x, by RNEA
+        zero = np.zeros(self.nv)
+        def h(x):
+            return pin.rnea(self.model, self.data, q, x, zero)
+        return np.column_stack([(h(v + e) - h(v - e)) / 4 for e in np.eye(self.nv)])
 
     def inverse_dynamics_unchecked(self, q, v, a) -> np.ndarray:
         return pin.rnea(self.model, self.data, q, v, a)
@@ -123,10 +143,10 @@ class RobotDynamics(Dynamics):
 
     def _forward_by_cholesky(self, q, v, tau) -> np.ndarray:
         """M(q)^-1 (tau - n(q, v)) by CRBA (its upper triangle), RNEA and Cholesky."""
-        M = pin.crba(self.model, self.data, q)
+        M = self._crba(q)
         _, a, info = lapack.dposv(M, tau - pin.nonLinearEffects(self.model, self.data, q, v))
         if info:
-            raise NotPositiveDefiniteError(f"the mass matrix is not positive definite at q = {np.asarray(q).tolist()}")
+            raise NotPositiveDefiniteError(f"the mass matrix is not positive definite at q = {shown(q)}")
         return a
 
     def difference_unchecked(self, q0, q1) -> np.ndarray:
@@ -225,6 +245,7 @@ class RobotDynamics(Dynamics):
             home=self.home,
             description=self.description,
             scenario=self.scenario,
+            limits=self.motion_limits,
             mujoco=self.mujoco,
             gains=self.gains,
             locked_joints=self.locked_joints,

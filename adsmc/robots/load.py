@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pinocchio as pin
 
-from ..checks import NONNEGATIVE, folder, per_joint, shown
+from ..checks import NONNEGATIVE, POSITIVE, folder, per_joint, shown
 from ..checks import path as check_path
 from ..dynamics.robot import RobotDynamics
 from ..errors import InputError, ModelError, RobotFileError, RobotNotFoundError, UnknownRobotError
@@ -155,6 +155,7 @@ def _from_robot_file(spec: RobotFile, extra_dirs: tuple[Path, ...], locked=None)
         description=spec.description,
         source=spec.path,
         scenario=spec.scenario,
+        limits=spec.limits,
         mujoco=spec.mujoco,
         gains=spec.gains,
         mjcf=spec.mjcf is not None,
@@ -172,6 +173,7 @@ def _from_model_file(
     description: str = "",
     source: Path | None = None,
     scenario: dict | None = None,
+    limits: dict | None = None,
     mujoco: dict | None = None,
     gains: dict | None = None,
     mjcf: bool | None = None,
@@ -195,25 +197,30 @@ def _from_model_file(
         )
     details = dict(name=name, urdf_path=None if mjcf else path, mjcf_path=path if mjcf else None, robot_file=source,
                    package_dirs=package_dirs, description=description or f"{kind} {path.name}", scenario=scenario,
-                   mujoco=mujoco, gains=gains)
+                   limits=limits, mujoco=mujoco, gains=gains)
     robot = RobotDynamics(model, home=home, **details)
     if mjcf:
         check_parsed(path, robot, compiled)
     if locked or locked_in_file:
-        positions = overridden(robot, locked_positions(robot, locked_in_file or [], f"{source}: key 'model.locked_joints'",
-                                                       RobotFileError), locked_positions(robot, locked or []))
+        in_file = locked_positions(robot, locked_in_file or [], f"{source}: key 'model.locked_joints'", RobotFileError)
+        positions = overridden(robot, in_file, locked_positions(robot, locked or []))
         if all(name in positions for name in robot.joint_names):
             raise InputError(f"locked_joints and the robot file's must leave at least one joint of {robot.name} free, "
                              "got all of them")
         model, home = reduced_model(robot, positions)
         free = [j for j, name in enumerate(robot.joint_names) if name not in positions]
-        tables = {key: free_joints_of(details[key], free, robot.nv) for key in ("scenario", "mujoco")}
-        tables["gains"] = {name: free_joints_of(values, free, robot.nv) for name, values in (gains or {}).items()}
+        free_in_file = [j for j, name in enumerate(robot.joint_names) if name not in in_file]
+        cut = dict(free=free, joints=robot.nv, free_in_file=free_in_file)
+        tables = {key: free_joints_of(details[key], **cut) for key in ("scenario", "limits", "mujoco")}
+        tables["gains"] = {name: free_joints_of(values, **cut) for name, values in (gains or {}).items()}
         robot = RobotDynamics(model, home=home, locked_joints=positions, **{**details, **tables})
     check_mass_matrix(robot)
     for key in ("armature", "damping", "frictionloss"):  # one number or one per joint: the length is known now
         if key in robot.mujoco:
             per_joint(f"{source}: key 'mujoco.{key}'", robot.mujoco[key], robot.nv, NONNEGATIVE, error=RobotFileError)
+    for key, unit in (("acceleration", "rad/s^2, m/s^2"), ("jerk", "rad/s^3, m/s^3")):
+        if key in robot.motion_limits:
+            per_joint(f"{source}: key 'limits.{key}'", robot.motion_limits[key], robot.nv, POSITIVE, unit, RobotFileError)
     return robot
 
 
@@ -241,5 +248,5 @@ def _parse_urdf(urdf: Path):
         raise ModelError(f"{urdf}: urdfdom built the model without what it could not read ({urdfdom.condensed()}); "
                          "adsmc refuses a model read in part")
     urdfdom.show()
-    fold_followers(model, mimics)
+    fold_followers(urdf, model, mimics)
     return model

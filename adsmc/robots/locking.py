@@ -6,8 +6,9 @@ remains has only the other joints (``pin.buildReducedModel``). ``locked_joints``
 list of joint names, locked at the robot's home, or a dict {name: position} [rad for a
 revolute or continuous joint (an angle), m for a prismatic one], each position within
 the joint's limits. A robot file's per-joint lists may give every joint of the file
-(the locked ones' values are dropped) or only those that remain. A mimic joint locks
-with its leader (:func:`locked_positions`).
+(the locked ones' values are dropped) or only those the file's own locks leave free
+(cut again to the joints a run locks on top). A mimic joint locks with its leader
+(:func:`locked_positions`).
 """
 
 from __future__ import annotations
@@ -148,8 +149,21 @@ def _renamed_back(model: pin.Model, renamed: dict) -> pin.Model:
     return model
 
 
-def free_joints_of(table: dict | None, free: list, joints: int) -> dict:
+def free_joints_of(table: dict | None, free: list, joints: int, free_in_file: list | None = None) -> dict:
     """``table`` (a robot file's table) with each list of one value per joint of the file
-    (``joints`` long) cut to the ``free`` joints' values; other values as they are."""
-    return {key: [value[j] for j in free] if isinstance(value, list) and len(value) == joints else value
-            for key, value in (table or {}).items()}
+    (``joints`` long) cut to the ``free`` joints' values, and each list of one value per
+    joint the file leaves free (``free_in_file``, indices of the file's joints, a superset
+    of ``free``: the lists of a file that locks joints itself) cut to those ``free`` too;
+    other values as they are."""
+    kept = [free_in_file.index(j) for j in free] if free_in_file is not None else None
+
+    def cut(value):
+        if not isinstance(value, list):
+            return value
+        if len(value) == joints:
+            return [value[j] for j in free]
+        if kept is not None and len(value) == len(free_in_file):
+            return [value[j] for j in kept]
+        return value
+
+    return {key: cut(value) for key, value in (table or {}).items()}

@@ -153,20 +153,37 @@ def with_leaders(root, mimics: dict) -> None:
                                    offset=repr(relation.offset))
 
 
-def fold_followers(model, mimics: dict) -> None:
-    """Fold what the URDF says of each follower onto its leader in Pinocchio's mimic
-    ``model`` (module doc): position and velocity limits, damping and friction."""
+def fold_followers(urdf, model, mimics: dict) -> None:
+    """Fold what the URDF ``urdf`` says of each follower onto its leader in Pinocchio's
+    mimic ``model`` (module doc): position and velocity limits, damping and friction. A
+    follower's position limits that leave it no room (lower = upper, urdfdom's reading
+    of a ``<limit>`` without ``lower`` and ``upper``) and a velocity limit of 0 are no
+    limits, as MuJoCo reads them.
+
+    Raises
+    ------
+    ModelError
+        No position of the leader keeps both within their limits, or a follower held at
+        its offset (multiplier 0) outside its own limits; the message gives the numbers.
+    """
     for name, relation in mimics.items():
         leader = model.joints[model.getJointId(relation.leader)]
-        q, v, s = leader.idx_q, leader.idx_v, relation.multiplier
-        if leader.nq == 1 and s != 0:
-            bounds = sorted(((relation.lower - relation.offset) / s, (relation.upper - relation.offset) / s))
-            model.lowerPositionLimit[q] = max(model.lowerPositionLimit[q], bounds[0])
-            model.upperPositionLimit[q] = min(model.upperPositionLimit[q], bounds[1])
-            if model.lowerPositionLimit[q] > model.upperPositionLimit[q]:
-                raise ModelError(f"joint {shown(name)} mimics joint {shown(relation.leader)}: no position of the leader keeps both "
-                                 "within their limits")
-        if s != 0:
-            model.velocityLimit[v] = min(model.velocityLimit[v], relation.velocity / abs(s))
+        q, v, s, o = leader.idx_q, leader.idx_v, relation.multiplier, relation.offset
+        bounded = relation.lower < relation.upper
+        if s == 0 and bounded and not relation.lower <= o <= relation.upper:
+            raise ModelError(f"{urdf}: joint {shown(name)} mimics joint {shown(relation.leader)} with multiplier 0: it stays at "
+                             f"its offset {o:g}, outside its limits [{relation.lower:g}, {relation.upper:g}]")
+        if leader.nq == 1 and s != 0 and bounded:
+            low, high = sorted(((relation.lower - o) / s, (relation.upper - o) / s))
+            own = model.lowerPositionLimit[q], model.upperPositionLimit[q]
+            if max(own[0], low) > min(own[1], high):
+                raise ModelError(f"{urdf}: joint {shown(name)} = {s:g} x {shown(relation.leader)} + {o:g} must stay within "
+                                 f"[{relation.lower:g}, {relation.upper:g}], which takes {shown(relation.leader)} in "
+                                 f"[{low:g}, {high:g}], outside its own limits [{own[0]:g}, {own[1]:g}]")
+            model.lowerPositionLimit[q], model.upperPositionLimit[q] = max(own[0], low), min(own[1], high)
+        if s != 0 and 0 < relation.velocity < np.inf:
+            own = model.velocityLimit[v] if model.velocityLimit[v] > 0 else np.inf  # 0: no limit
+            model.lowerVelocityLimit[v] = model.upperVelocityLimit[v] = min(own, relation.velocity / abs(s))
         model.damping[v] += s * s * relation.damping
-        model.friction[v] += abs(s) * relation.friction
+        model.upperDryFrictionLimit[v] += abs(s) * relation.friction
+        model.lowerDryFrictionLimit[v] = -model.upperDryFrictionLimit[v]

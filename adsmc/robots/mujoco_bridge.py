@@ -179,8 +179,8 @@ class Layout:
     and qvel of MuJoCo's ``model`` (joints matched by name), Pinocchio's (cos, sin) pairs
     of continuous joints, which MuJoCo holds as one angle, and the mimic joints MuJoCo
     holds as joints of their own, tied to their leaders by its equality constraints
-    (:attr:`followers`: qpos and dof address, the leader's q and v index, multiplier,
-    offset; :attr:`expand`: the (MuJoCo nv, Pinocchio nv) matrix G with MuJoCo's
+    (:attr:`followers`: qpos and dof address, the leader's q index, whether it is
+    continuous (its angle from its (cos, sin)), its v index, multiplier, offset; :attr:`expand`: the (MuJoCo nv, Pinocchio nv) matrix G with MuJoCo's
     velocity = G Pinocchio's, None without followers).
 
     Raises
@@ -206,8 +206,8 @@ class Layout:
         self.followers = []
         for name, (leader, multiplier, offset) in getattr(robot, "mimics", {}).items():
             found, joint = self._joint(mujoco, robot, model, name), robot.model.joints[robot.model.getJointId(leader)]
-            self.followers.append((model.jnt_qposadr[found], model.jnt_dofadr[found], joint.idx_q, joint.idx_v, multiplier,
-                                   offset))
+            self.followers.append((model.jnt_qposadr[found], model.jnt_dofadr[found], joint.idx_q, joint.nq == 2,
+                                   joint.idx_v, multiplier, offset))
         if model.nv != robot.nv + len(self.followers):
             raise ModelError(f"MuJoCo's model of {shown(robot.name)} has {model.nv} degrees of freedom, Pinocchio's {robot.nv}"
                              + (f" and {len(self.followers)} mimic joints" if self.followers else ""))
@@ -217,7 +217,7 @@ class Layout:
         if self.followers:
             self.expand = np.zeros((model.nv, robot.nv))
             self.expand[v_address, np.arange(robot.nv)] = 1.0
-            for _, dof, _, leader, multiplier, _ in self.followers:
+            for _, dof, _, _, leader, multiplier, _ in self.followers:
                 self.expand[dof, leader] = multiplier
         #: MuJoCo's order is Pinocchio's (most robots): states are then copied whole
         self.same_order = (not circle and not self.followers and np.array_equal(q_address, np.arange(robot.nq))
@@ -243,8 +243,9 @@ class Layout:
         for i, address in self.circle:
             data.qpos[address] = np.arctan2(q[i + 1], q[i])
         data.qvel[self.v_address] = v
-        for q_address, dof, leader_q, leader_v, multiplier, offset in self.followers:
-            data.qpos[q_address] = multiplier * q[leader_q] + offset
+        for q_address, dof, leader_q, continuous, leader_v, multiplier, offset in self.followers:
+            angle = np.arctan2(q[leader_q + 1], q[leader_q]) if continuous else q[leader_q]
+            data.qpos[q_address] = multiplier * angle + offset
             data.qvel[dof] = multiplier * v[leader_v]
 
     def get(self, data) -> tuple[np.ndarray, np.ndarray]:

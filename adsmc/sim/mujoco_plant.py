@@ -212,15 +212,19 @@ class MuJoCoPlant(Plant):
         import mujoco
 
         return {"engine": "mujoco", "version": mujoco.__version__, "integrator": self.integrator,
-                "timestep": self._timestep_said(), "limits": self.limits,
+                "timestep": self._timestep_said(), "substeps": self._steps_per_period(), "limits": self.limits,
                 **{name: value.tolist() for name, value in self.extras.items()}}
+
+    def _steps_per_period(self) -> int:
+        """MuJoCo's steps per control period of the last run (1 before any)."""
+        return self._substeps if self._h is not None else 1
 
     def _timestep_said(self):
         """MuJoCo's step as the record says it: the one given [s], or "dt" (one per period),
         or "dt/N" where the run's damping needed N."""
         if self.timestep is not None:
             return self.timestep
-        steps = getattr(self, "_substeps", 1) if self._h is not None else 1
+        steps = self._steps_per_period()
         return "dt" if steps == 1 else f"dt/{steps}"
 
     def moves_as(self, model) -> bool:
