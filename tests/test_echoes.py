@@ -173,6 +173,11 @@ def with_meta(arrays, change) -> dict:
     (lambda a: with_meta(a, lambda m: m.update(joint_names=[1, 2])), "its joint_names are not a list of names"),
     (lambda a: with_meta(a, lambda m: m.update(dt=-1)), "its dt is not a number > 0 [s], got -1"),
     (lambda a: with_meta(a, lambda m: m.update(info=[])), "its info is not a dict"),
+    (lambda a: with_meta(a, lambda m: m.update(joint_names=["a", "a"])), "its joint_names name a joint twice: ['a', 'a']"),
+    (lambda a: {**a, "t": a["t"][::-1].copy()}, "its times t do not increase"),
+    (lambda a: {**a, "lower_limit": a["upper_limit"] + 1.0}, "its limits are not limits"),
+    (lambda a: {**a, "effort_limit": -a["effort_limit"]}, "its limits are not limits"),
+    (lambda a: {**a, "upper_limit": np.full_like(a["upper_limit"], -np.inf)}, "its limits are not limits"),
 ])
 def test_a_tampered_result_is_refused_saying_what_does_not_fit(saved, tmp_path, tamper, message):
     path = tmp_path / "t.npz"

@@ -170,6 +170,8 @@ def test_a_follower_of_a_continuous_joint_takes_its_leaders_angle_on_mujoco(tmp_
      "joint 'b' (revolute) mimics joint 'a' (continuous); Pinocchio models a mimic between joints of one kind"),
     ([("a", "revolute", '<mimic joint="b" multiplier="abc"/>'), ("b", "revolute", "")],
      "joint 'a': <mimic multiplier='abc'> must be 1 finite number"),
+    ([("a", "revolute", ""), ("b", "revolute", '<mimic joint="a"/><mimic joint="a" multiplier="2"/>')],
+     "joint 'b' has 2 <mimic> elements; a joint follows one leader (keep one)"),
 ])
 def test_a_mimic_adsmc_cannot_model_is_refused_by_name(tmp_path, joints, message):
     path = chain(tmp_path, joints + [("tip", "revolute", "")])
@@ -245,7 +247,8 @@ def test_locking_another_joint_keeps_the_mimic_and_the_pair_moves_on_both_plants
 @pytest.mark.parametrize("locked, message", [
     ({"panda_finger_joint1": 0.01, "panda_finger_joint2": 0.03},
      "locked_joints locks 'panda_finger_joint1' and 'panda_finger_joint2', which move together (mimic joints), at positions "
-     "no position of 'panda_finger_joint1' gives both"),
+     "no position of 'panda_finger_joint1' gives both: 'panda_finger_joint1' at 0.01 puts it at 0.01, 'panda_finger_joint2' "
+     "at 0.03 at 0.03"),
     ({"panda_finger_joint2": 0.05},
      "locked_joints['panda_finger_joint2'] must put its leader 'panda_finger_joint1' within the limits [0, 0.04] (the mimic "
      "relation gives 0.05), got 0.05"),
@@ -262,6 +265,16 @@ def test_the_users_lock_of_a_pair_overrides_the_robot_files(tmp_path):
     path.write_text(f'name = "p"\ndescription = "a Panda"\n[model]\nurdf = "{PANDA}"\nlocked_joints = {{ panda_finger_joint1 = 0.01 }}\n')
     robot = adsmc.load_robot(path, locked_joints={"panda_finger_joint2": 0.03})
     assert robot.locked_joints == pytest.approx({"panda_finger_joint1": 0.03, "panda_finger_joint2": 0.03})
+
+
+def test_locking_a_follower_held_still_keeps_the_files_lock_of_its_leader(tmp_path):
+    # b follows a with multiplier 0: it moves with nothing, so locking it leaves a's lock alone
+    urdf = chain(tmp_path, [("a", "revolute", ""), ("b", "revolute", '<mimic joint="a" multiplier="0" offset="0.3"/>'),
+                            ("c", "revolute", "")])
+    path = tmp_path / "r.toml"
+    path.write_text(f'name = "r"\ndescription = "d"\n[model]\nurdf = "{urdf}"\nlocked_joints = {{ a = 0.2 }}\n')
+    robot = adsmc.load_robot(path, locked_joints=["b"])
+    assert robot.joint_names == ("c",) and robot.locked_joints == pytest.approx({"a": 0.2, "b": 0.3})
 
 
 def test_a_run_locks_a_joint_of_a_robot_file_that_locks_its_own():

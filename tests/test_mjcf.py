@@ -173,7 +173,7 @@ def test_a_file_mujoco_reads_otherwise_than_pinocchio_is_refused_not_overwritten
     other = adsmc.RobotDynamics(model, name="other", urdf_path=ur5.urdf_path)
     with pytest.raises(adsmc.InputError) as caught:
         adsmc.MuJoCoPlant(other)
-    assert str(caught.value).startswith(f"MuJoCo reads 'other''s file ({ur5.urdf_path}) as other dynamics than Pinocchio "
+    assert str(caught.value).startswith(f"MuJoCo reads the file of 'other' ({ur5.urdf_path}) as other dynamics than Pinocchio "
                                         "does (relative difference ")
 
 

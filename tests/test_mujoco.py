@@ -185,7 +185,7 @@ def test_a_robot_changed_in_code_otherwise_is_refused_not_stepped_as_its_file(ur
     moon.model.gravity.linear = np.array([0.0, 0.0, -1.62])
     with pytest.raises(adsmc.InputError) as caught:
         MuJoCoPlant(moon)
-    assert str(caught.value).startswith("MuJoCoPlant steps 'ur5 on the moon''s file (")
+    assert str(caught.value).startswith("MuJoCoPlant steps the file of 'ur5 on the moon' (")
     assert "whose dynamics are not this robot's even with its inertias copied (relative difference" in str(caught.value)
 
 

@@ -69,8 +69,10 @@ def locked_positions(robot: RobotDynamics, locked, source: str = "locked_joints"
         if value is None:  # a follower held still whatever its leader does: it alone is locked
             continue
         if leader in leaders and abs(leaders[leader][0] - value) > 1e-9 * max(1.0, abs(value)):
-            raise error(f"{source} locks {shown(leaders[leader][1])} and {shown(name)}, which move together (mimic "
-                        f"joints), at positions no position of {shown(leader)} gives both")
+            first = leaders[leader][1]
+            raise error(f"{source} locks {shown(first)} and {shown(name)}, which move together (mimic joints), at "
+                        f"positions no position of {shown(leader)} gives both: {shown(first)} at {shown(given[first])} "
+                        f"puts it at {leaders[leader][0]:g}, {shown(name)} at {shown(given[name])} at {value:g}")
         leaders.setdefault(leader, (value, name))
     positions = {}
     for leader, (value, name) in leaders.items():
@@ -105,8 +107,12 @@ def _home_position(robot: RobotDynamics, name: str) -> float:
 def overridden(robot: RobotDynamics, positions: dict, later: dict) -> dict:
     """``positions`` (of :func:`locked_positions`) with ``later``'s set over them: a joint
     ``later`` locks takes its position there, and so do the joints that move with it."""
-    moved = {robot.mimics.get(name, (name,))[0] for name in later}
-    return {**{name: x for name, x in positions.items() if robot.mimics.get(name, (name,))[0] not in moved}, **later}
+    def group(name):  # a joint and those that move with it: a leader's followers, but not one held still
+        leader, multiplier, _ = robot.mimics.get(name, (name, 1.0, 0.0))
+        return name if multiplier == 0 else leader
+
+    moved = {group(name) for name in later}
+    return {**{name: x for name, x in positions.items() if group(name) not in moved}, **later}
 
 
 def reduced_model(robot: RobotDynamics, positions: dict) -> tuple[pin.Model, np.ndarray]:

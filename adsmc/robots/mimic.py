@@ -63,10 +63,13 @@ def read_mimics(urdf, joints, number, order=None) -> dict:
     by_name = {joint.get("name"): joint for joint in joints}
     direct = {}
     for joint in joints:
-        mimic = joint.find("mimic")
+        mimic, elements = joint.find("mimic"), len(joint.findall("mimic"))
         if mimic is None or joint.get("type") == "fixed":  # a fixed joint follows nothing
             continue
         name, leader = joint.get("name"), mimic.get("joint")
+        if elements > 1:
+            raise ModelError(f"{urdf}: joint {shown(name)} has {elements} <mimic> elements; a joint follows one leader "
+                             "(keep one)")
         if leader not in by_name:
             raise ModelError(f"{urdf}: joint {shown(name)} mimics joint {shown(leader)}, which the URDF does not have")
         if leader == name:

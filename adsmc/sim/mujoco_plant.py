@@ -161,13 +161,13 @@ class MuJoCoPlant(Plant):
         if worst <= SAME_DYNAMICS:
             return
         if not robot.inertias_changed:
-            raise InputError(f"MuJoCo reads {shown(robot.name)}'s file ({source}) as other dynamics than Pinocchio does "
+            raise InputError(f"MuJoCo reads the file of {shown(robot.name)} ({source}) as other dynamics than Pinocchio does "
                              f"(relative difference {worst:.2g}, allowed {SAME_DYNAMICS:g}); MuJoCoPlant steps only a "
                              "robot both engines agree on")
         copy_inertias(robot, model)
         worst = dynamics_difference(robot, model, layout)
         if worst > SAME_DYNAMICS:
-            raise InputError(f"MuJoCoPlant steps {shown(robot.name)}'s file ({source}), whose dynamics are not this robot's "
+            raise InputError(f"MuJoCoPlant steps the file of {shown(robot.name)} ({source}), whose dynamics are not this robot's "
                              f"even with its inertias copied (relative difference {worst:.2g}); write the change into "
                              "the file")
 

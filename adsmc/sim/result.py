@@ -26,6 +26,8 @@ ARRAYS = ("t", "q", "v", "tau", "q_d", "v_d", "e", "d_hat", "d_true", "gamma_hat
 OPTIONAL = ("d_hat", "d_true", "gamma_hat")
 #: the joints' limits a run was judged by, one value per joint (absent in a file saved before)
 LIMITS = ("lower_limit", "upper_limit", "velocity_limit", "effort_limit")
+#: what prefixes each of a Result's extras in its file
+EXTRA = "extra:"
 #: the other fields, stored as JSON
 FIELDS = ("joint_names", "robot", "controller", "mode", "dt", "info", "joint_units")
 #: what marks a file as a saved Result
@@ -45,6 +47,10 @@ class Result:
     continuous joint], ``velocity_limit`` and ``effort_limit`` (the actuators' where the
     run had them, else the model's; 0 or inf: none), one per joint: the limits the run
     is judged by (:attr:`flags`); None in a run saved before they were kept.
+
+    ``extras``: what else the run recorded, by name, one row per sample: a controller's
+    signals (its ``signal_names``) and what the reference says of the motion (a
+    task-space reference's frame error, :mod:`adsmc.sim.cartesian`).
     """
 
     t: np.ndarray
@@ -69,6 +75,7 @@ class Result:
     upper_limit: np.ndarray | None = None
     velocity_limit: np.ndarray | None = None
     effort_limit: np.ndarray | None = None
+    extras: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.joint_units = tuple(self.joint_units) or ("rad",) * len(self.joint_names)
@@ -111,9 +118,10 @@ class Result:
 
         Columns: ``t`` [s]; per joint ``q_<joint>``, ``v_<joint>``, ``tau_<joint>``,
         ``q_d_<joint>``, ``v_d_<joint>``, ``e_<joint>`` and, with an observer,
-        ``d_hat_<joint>``, ``d_true_<joint>`` and ``gamma_hat``. A configuration with more
-        coordinates than joints (a continuous joint's cos and sin) has ``q_0``, ``q_1``,
-        ... and ``q_d_0``, ... instead.
+        ``d_hat_<joint>``, ``d_true_<joint>`` and ``gamma_hat``; each of :attr:`extras`,
+        ``<name>`` for a number per sample, else ``<name>_<joint>`` (or ``<name>_0``,
+        ...). A configuration with more coordinates than joints (a continuous joint's cos
+        and sin) has ``q_0``, ``q_1``, ... and ``q_d_0``, ... instead.
 
         Returns
         -------
@@ -133,6 +141,10 @@ class Result:
                 columns.update({f"{name}_{label}": values[:, i] for i, label in enumerate(labels)})
         if self.gamma_hat is not None:
             columns["gamma_hat"] = self.gamma_hat
+        for name, values in self.extras.items():
+            flat = values.reshape(len(self.t), -1)
+            labels = [""] if values.ndim == 1 else self.joint_names if flat.shape[1] == len(self.joint_names) else range(flat.shape[1])
+            columns.update({f"{name}_{label}" if values.ndim > 1 else name: flat[:, i] for i, label in enumerate(labels)})
         return pandas.DataFrame(columns)
 
     def save(self, path):
@@ -153,6 +165,7 @@ class Result:
         check_writable(path)
         meta = json.dumps({"kind": KIND, **json_ready({name: getattr(self, name) for name in FIELDS})})
         arrays = {name: getattr(self, name) for name in ARRAYS + LIMITS if getattr(self, name) is not None}
+        arrays.update({EXTRA + name: values for name, values in self.extras.items()})
         buffer = io.BytesIO()
         np.savez_compressed(buffer, meta=np.frombuffer(meta.encode(), dtype=np.uint8), **arrays)
         return write_atomic(path, buffer.getvalue())
@@ -172,9 +185,11 @@ class Result:
 
 def load_result(path) -> Result:
     """The Result that :meth:`Result.save` wrote to ``path``, every part checked against
-    the others: the metadata's kinds, one joint unit per joint name, every array a
-    finite float array of its shape -- rows of one length, q and q_d of one width at
-    least the joints', the per-joint columns and limits one per joint name.
+    the others: the metadata's kinds, one joint unit per distinct joint name, every array
+    a finite float array of its shape -- rows of one length, times increasing, q and q_d
+    of one width at least the joints', the per-joint columns and limits one per joint
+    name, the limits ordered (a run's :attr:`Result.flags` are judged by them, and a
+    Result saved without them has none).
 
     Raises
     ------
@@ -187,6 +202,7 @@ def load_result(path) -> Result:
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:
             meta = json.loads(bytes(archive["meta"]).decode())
             arrays = {name: archive[name] if name in archive.files else None for name in ARRAYS + LIMITS}
+            extras = {name[len(EXTRA):]: archive[name] for name in archive.files if name.startswith(EXTRA)}
     except Exception as error:  # whatever a damaged archive makes numpy, zipfile or zlib raise: not a saved Result
         raise InputError(f"{path} is not a saved adsmc Result: {' '.join(str(error).split())[:200] or type(error).__name__}"
                          ) from None
@@ -201,6 +217,8 @@ def load_result(path) -> Result:
     names, units = meta["joint_names"], meta["joint_units"]
     if not isinstance(names, list) or not names or not all(isinstance(name, str) for name in names):
         raise refused("its joint_names are not a list of names")
+    if len(set(names)) != len(names):
+        raise refused(f"its joint_names name a joint twice: {shown(names)}")
     if not isinstance(units, list) or len(units) != len(names) or not all(isinstance(unit, str) and unit in UNITS for unit in units):
         raise refused(f"its joint_units are not one of {', '.join(UNITS)} per joint")
     for name, kind in (("robot", str), ("controller", str), ("mode", str), ("info", dict)):
@@ -232,5 +250,15 @@ def load_result(path) -> Result:
     if not all(np.isfinite(arrays[name]).all() for name in ARRAYS if arrays[name] is not None) or any(
             np.isnan(arrays[name]).any() for name in LIMITS if arrays[name] is not None):
         raise refused("its arrays hold numbers that are not finite")
+    if rows > 1 and not np.all(np.diff(arrays["t"]) > 0):
+        raise refused("its times t do not increase")
+    if all(limits) and (np.any(arrays["lower_limit"] > arrays["upper_limit"]) or np.any(arrays["lower_limit"] == np.inf)
+                        or np.any(arrays["upper_limit"] == -np.inf)
+                        or any(np.any(arrays[name] < 0) for name in ("velocity_limit", "effort_limit"))):
+        raise refused("its limits are not limits (a lower one above its upper one, or a negative velocity or effort "
+                      "limit)")
+    for name, values in extras.items():
+        if values.dtype.kind != "f" or values.ndim < 1 or values.shape[0] != rows:
+            raise refused(f"its extra {shown(name)} is not a float array of one row per sample (shape {values.shape})")
     meta["joint_names"], meta["joint_units"] = tuple(names), tuple(units)
-    return Result(**arrays, **{name: meta[name] for name in FIELDS})
+    return Result(**arrays, **{name: meta[name] for name in FIELDS}, extras=extras)

@@ -43,6 +43,16 @@ from meshcat.servers.zmqserver import MESHCAT_COMMANDS, VIEWER_HTML, VIEWER_ROOT
 from zmq.eventloop.zmqstream import ZMQStream
 
 HOST = "127.0.0.1"
+#: the longest refusal a reply says, in characters (what it echoes of a request is cut)
+REPLY_LENGTH = 500
+
+
+def _error_reply(reason: str) -> bytes:
+    """The reply refusing a request for ``reason``, at most :data:`REPLY_LENGTH` characters of it."""
+    return ("error: " + (reason if len(reason) <= REPLY_LENGTH else f"{reason[:REPLY_LENGTH]}... ({len(reason)} "
+                         "characters)")).encode()
+
+
 #: the largest ZMQ message read, in bytes: 500 times the largest scene command adsmc sends
 #: (a 0.5 MB mesh of UR5); a peer that announces a larger one is disconnected unread
 MAX_MESSAGE_SIZE = 256 * 2**20
@@ -232,7 +242,7 @@ class LoopbackBridge(ZMQWebSocketBridge):
         peer, request = _Peer(self.zmq_stream, frames[:split]), frames[split:]
         try:
             if reason := refusal(request):
-                peer.send(f"error: {reason}".encode())
+                peer.send(_error_reply(reason))
             elif request[0] == b"wait":
                 self.when_connected(lambda: peer.send(b"ok"))
             elif request[0] == b"capture_image":
@@ -241,7 +251,7 @@ class LoopbackBridge(ZMQWebSocketBridge):
                 self.zmq_socket = peer
                 super().handle_zmq(request)
         except Exception as error:  # a REQ peer waits for its answer: it gets one, whatever failed
-            peer.send(f"error: {type(error).__name__}: {error}".encode())
+            peer.send(_error_reply(f"{type(error).__name__}: {error}"))
 
     def when_connected(self, action: Callable[[], None]) -> None:
         """Run ``action`` now if a browser is connected, else once one connects."""
