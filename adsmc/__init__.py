@@ -14,6 +14,7 @@ from .controllers import ADSMC, ClassicSMC, ComputedTorque, Controller, Evaluati
 from .dynamics import Dynamics, RobotDynamics
 from .errors import (
     AdsmcError,
+    ContractError,
     GainError,
     InputError,
     MissingDependencyError,
@@ -31,8 +32,10 @@ from .errors import (
 from .paper import PaperTwoDof, paper_disturbance, paper_scenario
 from .robots import bundled_robots, load_robot
 from .sim import (
+    CartesianReference,
     Disturbance,
     Friction,
+    FunctionReference,
     MuJoCoPlant,
     MultiSine,
     Plant,
@@ -44,7 +47,10 @@ from .sim import (
     Sensor,
     Sinusoid,
     Spline,
+    Trajectory,
+    Waypoints,
     load_result,
+    read_trajectory,
     simulate,
 )
 from .studies import Study, SweepResult, robot_scenario, sweep
@@ -54,13 +60,16 @@ __version__ = "0.1.0"
 __all__ = [
     "ADSMC",
     "AdsmcError",
+    "CartesianReference",
     "ClassicSMC",
     "ComputedTorque",
+    "ContractError",
     "Controller",
     "Disturbance",
     "Dynamics",
     "Evaluation",
     "Friction",
+    "FunctionReference",
     "GainError",
     "InputError",
     "MissingDependencyError",
@@ -87,13 +96,16 @@ __all__ = [
     "Study",
     "StudyError",
     "SweepResult",
+    "Trajectory",
     "TrajectoryError",
     "UnknownRobotError",
+    "Waypoints",
     "bundled_robots",
     "load_result",
     "load_robot",
     "paper_disturbance",
     "paper_scenario",
+    "read_trajectory",
     "robot_scenario",
     "simulate",
     "sweep",

@@ -2,7 +2,7 @@
 
 Every error adsmc raises derives from :class:`AdsmcError` and also from the builtin that
 matches it (``ValueError``, ``FileNotFoundError``, ``LookupError``, ``OSError``,
-``RuntimeError``, ``ImportError``, ``MemoryError``), so callers may catch
+``RuntimeError``, ``ImportError``, ``MemoryError``, ``AssertionError``), so callers may catch
 either. Messages say what was expected and what was given.
 """
 
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 __all__ = [
     "AdsmcError",
+    "ContractError",
     "GainError",
     "InputError",
     "LimitError",
@@ -29,6 +30,11 @@ __all__ = [
 
 class AdsmcError(Exception):
     """Base class of every error raised by adsmc."""
+
+
+class ContractError(AdsmcError, AssertionError):
+    """A user's controller, reference or plant breaks the contract the bundled ones keep
+    (:mod:`adsmc.testing`); the message names the property."""
 
 
 class InputError(AdsmcError, ValueError):

@@ -1,7 +1,8 @@
 """Figures (matplotlib): the paper's Figures 3 (tracking and tracking error) and 4
 (control torque with a zoomed inset of the start, and the lumped disturbance against its
-estimate) for any run, one column per joint; every controller of a scenario on the same
-axes; and the RMSE distribution of a study.
+estimate) for any run, one column per joint, and a task-space reference's frame error
+below them; every controller of a scenario on the same axes; and the RMSE distribution
+of a study.
 
 The functions draw on what they are given (a Result, a SweepResult) and import nothing
 of the simulation or the studies; they leave matplotlib's backend to the user (the
@@ -41,10 +42,15 @@ def plot_result(result, zoom=None, joints=None):
     torque and D axes scaled to the run after its first :data:`TRANSIENT` (the inset,
     in the room left above the data, shows the start); each in its joint's unit (rad, N·m, rad/s²; m, N, m/s² on a prismatic joint). ``joints``:
     the joints to draw (names or indices; default all), :data:`COLUMNS` side by side,
-    more wrapping onto further rows. Returns the matplotlib Figure."""
+    more wrapping onto further rows. A run that tracked a task-space reference
+    (``result.extras`` has ``frame_position_error``, :mod:`adsmc.sim.cartesian`) has a
+    panel below, the figure's width: the frame's position error |p_d - p| [m] over time
+    and, with orientations, the rotation error's angle [rad] on a second axis. Returns
+    the matplotlib Figure."""
     picked = joint_indices(result, joints)
     quantities = ["q", "e", "tau"] + (["D"] if result.d_hat is not None else [])
-    figure, cells = _grid(result, picked, quantities, height=2.1)
+    framed = "frame_position_error" in result.extras
+    figure, cells, below = _grid(result, picked, quantities, height=2.1, below=int(framed))
     t = result.t
     zoom = (t[0], t[0] + 0.05 * (t[-1] - t[0])) if zoom is None else zoom
     window = (t >= zoom[0]) & (t <= zoom[1])
@@ -66,6 +72,8 @@ def plot_result(result, zoom=None, joints=None):
     _legend(cells[0][0])
     if result.d_hat is not None:
         _legend(cells[0][3])
+    if framed:
+        _frame_panel(below[0], t, result.extras)
     figure.suptitle(f"{result.controller} on {result.robot} ({result.mode})", fontsize=10, **PLAIN)
     figure.tight_layout(rect=(0, 0, 1, _below_title(figure)))
     return figure
@@ -97,13 +105,15 @@ _QUANTITIES = {"q": ("q", "position"), "e": ("e", "position"), "|e|": ("|e|", "p
                "D": ("D, D_hat", "acceleration")}
 
 
-def _grid(result, picked: list, quantities: list, height: float):
+def _grid(result, picked: list, quantities: list, height: float, below: int = 0):
     """A figure of one column per picked joint (:data:`COLUMNS` at most side by side, the
     rest wrapping onto further rows), one row per quantity, titled by joint and each axis
-    labelled in its joint's unit; returns it and each joint's column of axes. Empty cells are hidden."""
+    labelled in its joint's unit, and ``below`` panels the figure's width under them;
+    returns it, each joint's column of axes and the panels. Empty cells are hidden."""
     count = len(picked)
     columns, blocks = min(count, COLUMNS), -(-count // COLUMNS)
-    figure, axes = plt.subplots(len(quantities) * blocks, columns, figsize=(3.6 * columns, height * len(quantities) * blocks + 0.5),
+    grid_rows = len(quantities) * blocks
+    figure, axes = plt.subplots(grid_rows + below, columns, figsize=(3.6 * columns, height * (grid_rows + below) + 0.5),
                                 sharex=True, squeeze=False)
     cells = []
     for k, j in enumerate(picked):
@@ -119,9 +129,36 @@ def _grid(result, picked: list, quantities: list, height: float):
         rows[-1].set_xlabel("t [s]", fontsize=8, **PLAIN)
         cells.append(rows)
     for k in range(count, blocks * columns):
-        for axis in axes[(blocks - 1) * len(quantities):, k % COLUMNS]:
+        for axis in axes[(blocks - 1) * len(quantities): grid_rows, k % COLUMNS]:
             axis.set_visible(False)
-    return figure, cells
+    panels = []
+    for row in axes[grid_rows:]:
+        spec = row[0].get_subplotspec()
+        for axis in row:
+            axis.remove()
+        panel = figure.add_subplot(spec.get_gridspec()[spec.rowspan.start, :], sharex=axes[0, 0])
+        panel.tick_params(labelsize=7)
+        panel.grid(alpha=0.3, which="both")
+        panel.set_xlabel("t [s]", fontsize=8, **PLAIN)
+        panels.append(panel)
+    return figure, cells, panels
+
+
+def _frame_panel(axis, t, extras: dict) -> None:
+    """On ``axis``, the norm of a task-space reference's frame position error [m] over
+    time and, where the run has it, the rotation error's angle [rad] on a second axis
+    (the extras of :mod:`adsmc.sim.cartesian`)."""
+    axis.set_title("frame tracking error", fontsize=9, **PLAIN)
+    axis.plot(t, np.linalg.norm(extras["frame_position_error"], axis=1), linewidth=1, label="|p_d - p|")
+    axis.set_ylabel("|p_d - p| [m]", fontsize=8, **PLAIN)
+    lines = list(axis.get_lines())
+    if "frame_rotation_error" in extras:
+        angle = axis.twinx()
+        angle.plot(t, np.linalg.norm(extras["frame_rotation_error"], axis=1), "C1", linewidth=1, label="rotation angle")
+        angle.set_ylabel("rotation angle [rad]", fontsize=8, **PLAIN)
+        angle.tick_params(labelsize=7)
+        lines += list(angle.get_lines())
+    _legend(axis, lines)
 
 
 def plot_comparison(results: dict, title: str = "", joints=None):
@@ -137,7 +174,7 @@ def plot_comparison(results: dict, title: str = "", joints=None):
     observed = [(name, r) for name, r in runs if r.d_hat is not None]
     quantities = ["|e|", "tau"] + (["D"] if observed else [])
     picked = joint_indices(first, joints)
-    figure, cells = _grid(first, picked, quantities, height=2.2)
+    figure, cells, _ = _grid(first, picked, quantities, height=2.2)
     t = first.t
     steady = t >= t[0] + TRANSIENT * (t[-1] - t[0])
     for rows, j in zip(cells, picked):
@@ -161,11 +198,11 @@ def plot_comparison(results: dict, title: str = "", joints=None):
     return figure
 
 
-def _legend(axis) -> None:
-    """The legend of ``axis``'s lines (each drawn with a label), its entries drawn as given
-    (:data:`PLAIN`), also a label starting with ``_``, which matplotlib leaves out of a
-    legend it gathers itself."""
-    lines = axis.get_lines()
+def _legend(axis, lines=None) -> None:
+    """The legend of ``lines`` (default ``axis``'s, each drawn with a label) on ``axis``,
+    its entries drawn as given (:data:`PLAIN`), also a label starting with ``_``, which
+    matplotlib leaves out of a legend it gathers itself."""
+    lines = axis.get_lines() if lines is None else lines
     for entry in axis.legend(lines, [line.get_label() for line in lines], fontsize=7).get_texts():
         entry.update(PLAIN)
 

@@ -18,7 +18,19 @@ from adsmc.robots import bundled_dir, read_robot_file
 
 DATA = Path(__file__).parent / "data"
 TREE_URDF = DATA / "tree_arm.urdf"
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ADSMC = Path(sys.executable).with_name("adsmc")  # the console script of this environment
+
+
+def example(name: str):
+    """The module of ``examples/<name>.py`` (its ``__main__`` part not run), imported once."""
+    import importlib.util
+
+    if f"example_{name}" not in sys.modules:  # kept there: its classes pickle
+        spec = importlib.util.spec_from_file_location(f"example_{name}", EXAMPLES / f"{name}.py")
+        sys.modules[spec.name] = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(sys.modules[spec.name])
+    return sys.modules[f"example_{name}"]
 
 
 def run_cli(*args, cwd=None) -> subprocess.CompletedProcess:

@@ -159,7 +159,7 @@ def test_a_link_without_inertia_about_its_axis_is_refused(tmp_path):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, scenario, mujoco, gains, eq28)"),
+        ("colour = 3\n" + VALID, "unknown key 'colour' (expected one of: name, description, model, defaults, scenario, limits, mujoco, gains, eq28)"),
         (VALID + "[gains]\nc = 4\n", "key 'gains' must hold one table per controller, [gains.<controller>], got {'c': 4}"),
         (VALID + "[gains.smc]\nc = \"4\"\n", "key 'gains.smc.c' must be a finite number or a list of them (one per joint), got '4'"),
         (VALID + "[gains.smc]\nc = [4, nan]\n", "key 'gains.smc.c' must be a finite number or a list of them (one per joint), got [4, nan]"),
@@ -424,7 +424,20 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         ([], "adsmc: error: the following arguments are required: command"),
         (["run", "ur55"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof (eq. (28) in closed form), a bundled name (mjcf_arm, panda, paper_2dof, ur5), "
          "a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
-        (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: invalid choice: 'pid'"),
+        (["run", "ur5", "--controller", "pid"], "adsmc: error: argument --controller: unknown controller 'pid': expected a "
+         "short name (adsmc, smc, ctc), module:Class or file.py:Class"),
+        (["run", "ur5", "--controller", "adsmc,adsmc"], "adsmc: error: argument --controller: expected distinct controllers "
+         "separated by commas, got 'adsmc,adsmc'"),
+        (["run", "ur5", "--controller", "no_such_module:PD"], "adsmc: error: argument --controller: controller "
+         "'no_such_module:PD': cannot import 'no_such_module': ModuleNotFoundError: \"No module named 'no_such_module'\""),
+        (["run", "ur5", "--controller", "nofile.py:PD"], "adsmc: error: argument --controller: controller 'nofile.py:PD': no "
+         "Python file 'nofile.py'"),
+        (["run", "ur5", "--controller", "adsmc:NoSuch"], "adsmc: error: argument --controller: controller 'adsmc:NoSuch': "
+         "'adsmc' has no class 'NoSuch'"),
+        (["run", "ur5", "--controller", "adsmc:Scenario"], "adsmc: error: argument --controller: controller "
+         "'adsmc:Scenario' must be a subclass of adsmc.Controller, got <class 'adsmc.sim.scenario.Scenario'>"),
+        (["run", "ur5", "--controller", "adsmc,smc", "--view"], "adsmc: error: --view plays one run: choose it with "
+         "--controller NAME (default with --view: adsmc)"),
         (["run", "ur5", "--duration", "-1"], "adsmc: error: argument --duration: expected a number > 0 [s], got '-1'"),
         (["paper", "--duration", "abc"], "adsmc: error: argument --duration: expected a number > 0 [s], got 'abc'"),
         (["paper", "--duration", "nan"], "adsmc: error: argument --duration: expected a number > 0 [s], got 'nan'"),
@@ -437,23 +450,26 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--seed", "-3"],
          "adsmc: error: argument --seed: expected an integer >= 0, got '-3'"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--controllers", "adsmc,pid"],
-         "adsmc: error: study controllers must be distinct names among adsmc, smc, ctc, got ['adsmc', 'pid']"),
+         "adsmc: error: argument --controllers: unknown controller 'pid': expected a short name (adsmc, smc, ctc), module:Class or "
+         "file.py:Class"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "/nonexistent-dir/study.toml"],
          "adsmc: error: study file not found: /nonexistent-dir/study.toml"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--duration", "1"],
-         "adsmc: error: --study sets the duration, the controllers, the plant, the gains and the locked joints; drop "
-         "--duration"),
+         "adsmc: error: --study sets the duration, the controllers, the plant, the gains, the locked joints and the "
+         "trajectory; drop --duration"),
         (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--study", "s.toml", "--plant", "mujoco"],
-         "adsmc: error: --study sets the duration, the controllers, the plant, the gains and the locked joints; drop "
-         "--plant"),
+         "adsmc: error: --study sets the duration, the controllers, the plant, the gains, the locked joints and the "
+         "trajectory; drop --plant"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--plant", "mujoco"],
          "adsmc: error: study plant 'mujoco' needs a robot with a body; PaperTwoDof is eq. (28) in closed form: use its URDF "
          "fixture paper_2dof"),
         (["run", "ur5", "--plant", "bullet"], "adsmc: error: argument --plant: invalid choice: 'bullet'"),
-        (["run", "paper_2dof", "--gain", "pid.kp=1"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE with "
-         "CONTROLLER one of adsmc, smc, ctc, got 'pid.kp=1'"),
+        (["run", "paper_2dof", "--gain", "pid.kp=1"], "adsmc: error: --gain pid.kp=1: the command runs no controller 'pid' "
+         "(it runs adsmc, smc, ctc; --controller chooses them)"),
         (["run", "paper_2dof", "--gain", "adsmc.delta"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE with "
-         "CONTROLLER one of adsmc, smc, ctc, got 'adsmc.delta'"),
+         "CONTROLLER a short name (adsmc, smc, ctc), module:Class or file.py:Class, got 'adsmc.delta'"),
+        (["run", "paper_2dof", "--gain", "delta=1"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE with "
+         "CONTROLLER a short name (adsmc, smc, ctc), module:Class or file.py:Class, got 'delta=1'"),
         (["run", "paper_2dof", "--gain", "adsmc.delta=1e999"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE "
          "with VALUE a finite number, one per joint separated by commas, or urdf, got 'adsmc.delta=1e999' (1e999 is beyond "
          "the largest number a double holds (it would be read as inf))"),
@@ -463,17 +479,24 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["run", "paper_2dof", "--gain", "adsmc.delta=1_0"], "adsmc: error: argument --gain: expected CONTROLLER.NAME=VALUE "
          "with VALUE a finite number, one per joint separated by commas, or urdf, got 'adsmc.delta=1_0'"),
         (["run", "paper_2dof", "--gain", "adsmc.K=1,1,5"],
-         "adsmc: error: K must be a number > 0 [rad/s^2] or 2 of them (one per joint), got [1.0, 1.0, 5.0]"),
+         "adsmc: error: K must be a number > 0 [rad/s^2] or 2 of them (one per joint), got [1.0, 1.0, 5.0] "
+         "(--gain adsmc.K=1,1,5)"),
+        (["run", "paper_2dof", "--gain", "adsmc.delta=-0"],
+         "adsmc: error: delta must be a number > 0 [1/s] or 2 of them (one per joint), got -0.0 (--gain adsmc.delta=-0)"),
         (["run", "paper_2dof", "--duration", "1e308"],
          "adsmc: error: duration / dt must be at most 9007199254740992 control periods, got 1e+308 s / 0.001 s = inf"),
         (["run", "paper_2dof", "--gain", "adsmc.foo=1"],
-         "adsmc: error: adsmc has no gain 'foo' (gains: delta, epsilon, h, K, c, boundary, beta0, gamma0, gamma_max, leakage, torque_limit)"),
+         "adsmc: error: adsmc has no gain 'foo' (gains: delta, epsilon, h, K, c, boundary, beta0, gamma0, gamma_max, leakage, "
+         "torque_limit) (--gain adsmc.foo=1)"),
         (["paper", "--no-figures", "--gain", "smc.c=-4"],
-         "adsmc: error: c must be a number > 0 [1/s] or 2 of them (one per joint), got -4.0"),
+         "adsmc: error: c must be a number > 0 [1/s] or 2 of them (one per joint), got -4.0 (--gain smc.c=-4)"),
+        (["paper", "--no-figures", "--gain", "pd.kp=4"],
+         "adsmc: error: --gain pd.kp=4: the command runs no controller 'pd' (it runs adsmc, smc, ctc)"),
         (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--gain", "smc.kq=3"],
-         "adsmc: error: study gains.smc: smc has no gain 'kq' (gains: c, kappa, phi, f_mid, f_half, boundary, torque_limit)"),
+         "adsmc: error: smc has no gain 'kq' (gains: c, kappa, phi, f_mid, f_half, boundary, torque_limit) (--gain smc.kq=3)"),
         (["sweep", "paper_2dof", "--samples", "2", "--out", "s.csv", "--gain", "ctc.kp=3"],
-         "adsmc: error: study gains.ctc is for a controller the study does not run (adsmc, smc)"),
+         "adsmc: error: --gain ctc.kp=3: the command runs no controller 'ctc' (it runs adsmc, smc; --controllers chooses "
+         "them)"),
         (["paper", "--plant", "MuJoCo"], "adsmc: error: argument --plant: invalid choice: 'MuJoCo'"),
         (["sweep", "ur55", "--samples", "2", "--out", "s.csv"], "adsmc: error: unknown robot 'ur55': expected PaperTwoDof "
          "(eq. (28) in closed form), a bundled name (mjcf_arm, panda, paper_2dof, ur5), a path to a .urdf, an MJCF (.xml, .mjcf) or a robot file (.toml)"),
@@ -483,7 +506,7 @@ def test_bad_viewer_arguments_are_refused(fixture_robot, kwargs, error, message)
         (["run", "paper_2dof", "--out", ""], "adsmc: error: argument --out: expected a folder, got ''"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", ""], "adsmc: error: argument --out: expected a file path, got ''"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--controllers", ""],
-         "adsmc: error: argument --controllers: expected a list of controllers, got ''"),
+         "adsmc: error: argument --controllers: expected distinct controllers separated by commas, got ''"),
         (["sweep", "PaperTwoDof", "--samples", "2", "--out", "s.csv", "--dask", ""],
          "adsmc: error: argument --dask: expected local or a scheduler address, got ''"),
         (["paper", "--json", ""], "adsmc: error: argument --json: expected a file path, got ''"),
@@ -592,7 +615,7 @@ def test_every_error_class_is_an_adsmc_error_and_a_builtin():
 
     classes = [getattr(adsmc.errors, name) for name in adsmc.errors.__all__]
     classes += [adsmc.GainError, adsmc.TrajectoryError, adsmc.SimulationError, adsmc.viz.ViewerError]
-    builtins = (ValueError, LookupError, OSError, RuntimeError, ImportError, MemoryError)
+    builtins = (ValueError, LookupError, OSError, RuntimeError, ImportError, MemoryError, AssertionError)
     for error in classes:
         assert issubclass(error, adsmc.AdsmcError)
         assert error is adsmc.AdsmcError or issubclass(error, builtins), error.__name__

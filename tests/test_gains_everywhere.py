@@ -112,6 +112,28 @@ def test_a_study_refuses_a_gain_it_cannot_set(gains, message):
     assert str(caught.value).startswith(message), str(caught.value)
 
 
+def test_a_study_holds_gains_and_locks_given_in_numpys_types_as_plain_data():
+    from adsmc.studies.sweeps.sampling import _key
+
+    study = Study("ur5", {"mass": 0.1}, gains={"adsmc": {"delta": np.float32(30), "K": np.arange(1, 7)}},
+                  locked_joints={"wrist_3_joint": np.float64(0.25)})
+    assert study.gains == {"adsmc": {"delta": 30.0, "K": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]}}
+    assert type(study.gains["adsmc"]["delta"]) is float and type(study.locked_joints["wrist_3_joint"]) is float
+    assert json.loads(_key(study))["locked_joints"] == {"wrist_3_joint": 0.25}
+
+
+@pytest.mark.parametrize("robot, locked, message", [
+    ("ur5", {1: 0.1}, "study locked_joints must name joints by strings, got [1]"),
+    ("ur5", {"wrist_3_joint": float("nan")}, "study locked_joints.wrist_3_joint must be a finite number [rad or m], got nan"),
+    ("paper_2dof", ["joint1"], "study locked_joints: paper_2dof is the paper's two-joint arm, whose scenario needs both"),
+    ("PaperTwoDof", {"joint1": 0.1}, "study locked_joints: PaperTwoDof is the paper's two-joint arm"),
+])
+def test_a_study_refuses_a_lock_it_cannot_make(robot, locked, message):
+    with pytest.raises(adsmc.StudyError) as caught:
+        Study(robot, locked_joints=locked)
+    assert str(caught.value).startswith(message), str(caught.value)
+
+
 def test_a_reference_of_a_continuous_jointed_robot_built_without_robot_says_so():
     from example_robot_data import getModelPath
 
@@ -122,6 +144,6 @@ def test_a_reference_of_a_continuous_jointed_robot_built_without_robot_says_so()
     assert str(caught.value) == (
         "amplitude must be a finite number [rad] or 9 of them (one per joint), got [0.1, 0.1, 0.1, 0.1, 0.1, 0.1] -- "
         "without robot= each of the centre's 9 coordinates is a joint; a robot with continuous joints, whose centre holds "
-        "each one's (cos, sin), needs robot= to count its 6 joints")
+        "each one's (cos, sin), needs robot= to count its joints")
     assert adsmc.Sinusoid(kinova.home, [0.1] * 6, 0.2, robot=kinova).nv == 6
     np.testing.assert_array_equal(adsmc.ADSMC(kinova, K=[1, 1, 1, 1, 1, 2]).K, [1, 1, 1, 1, 1, 2])

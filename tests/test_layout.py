@@ -26,7 +26,7 @@ LAYERS = [
     ("adsmc.plots", "adsmc.viz"),
     ("adsmc.sim",),
     ("adsmc.paper",),
-    ("adsmc.studies",),
+    ("adsmc.studies", "adsmc.testing"),
     ("adsmc.cli",),
 ]
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import adsmc
-from conftest import TREE_URDF, run_cli
+import adsmc.testing
+from conftest import TREE_URDF, example, run_cli
 from adsmc.paper import paper_scenario, smc_f_half
-from adsmc.sim.plants import Plant
 from adsmc.studies.faults import FAULTS, fault_scenario
 from adsmc.studies.sweeps import Study
 from adsmc.studies.sweeps.sampling import base_scenario
@@ -61,12 +61,14 @@ def test_the_scenarios_gains_apply_then_the_callers(fixture_robot):
     smc = scenario.controller("smc", c=6.0)
     assert smc.f_half.tolist() == [0.2, 0.2] and smc.c.tolist() == [6.0, 6.0]
     assert scenario.controller("adsmc").delta.tolist() == [15.0, 15.0]  # the paper's
-    with pytest.raises(adsmc.InputError, match="controller must be one of 'adsmc', 'smc', 'ctc', got 'pid'"):
+    with pytest.raises(adsmc.InputError, match=r"unknown controller 'pid': expected a short name \(adsmc, smc, ctc\), module:Class or file.py:Class"):
         scenario.controller("pid")
     with pytest.raises(adsmc.GainError):
         scenario.controller("adsmc", delta=-1.0)
-    with pytest.raises(adsmc.InputError, match="gains must map controller names"):
+    with pytest.raises(adsmc.InputError, match="unknown controller 'pid'"):
         adsmc.Scenario(fixture_robot, adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.1, gains={"pid": {}})
+    with pytest.raises(adsmc.InputError, match="gains must map controller names"):
+        adsmc.Scenario(fixture_robot, adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.1, gains={"adsmc": 3})
 
 
 def test_replace_works_out_what_depends_on_the_plant_again(tree_robot):
@@ -108,27 +110,12 @@ def test_each_fault_is_a_scenario_of_the_nominal_task(fixture_robot, fault):
     assert (scenario.robot is fixture_robot) == (fault != "model_error")
 
 
-class EulerPlant(Plant):
-    """A plant of one's own: explicit Euler in ``steps`` sub-steps, without disturbances."""
-
-    def __init__(self, dynamics, steps):
-        self.dynamics, self.steps = dynamics, steps
-
-    def acceleration_at(self, t, q, v, tau):
-        return self.dynamics.forward_dynamics(q, v, tau)
-
-    def step(self, t, tau, dt):
-        first = self.acceleration(t, tau)
-        q, v, h = self.q, self.v, dt / self.steps
-        for _ in range(self.steps):
-            q, v = self.dynamics.integrate(q, h * v), v + h * self.dynamics.forward_dynamics(q, v, tau)
-        self.q, self.v = q, v
-        return first
+EulerPlant = example("euler_plant").EulerPlant  # a plant of one's own, through the public door
 
 
 def test_a_plant_of_ones_own_runs_behind_the_same_loop(fixture_robot):
     """Euler's error is first order in its step: 10 and 20 sub-steps per period stay close
-    to RK4, the finer twice as close."""
+    to RK4, the finer twice as close; it keeps the plant contract."""
     reference = adsmc.Sinusoid([0, 0], 0.3, 0.5)
     rk4 = adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), reference, 1.0, q0=[0.1, -0.1])
     gaps = []
@@ -139,6 +126,7 @@ def test_a_plant_of_ones_own_runs_behind_the_same_loop(fixture_robot):
         gaps.append(np.abs(euler.q - rk4.q).max())
     assert 0 < gaps[1] < gaps[0] < 1e-3
     assert 1.6 < gaps[0] / gaps[1] < 2.4
+    adsmc.testing.check_plant(EulerPlant(fixture_robot, 3))
     with pytest.raises(adsmc.InputError, match="substeps applies to a plant given as a Dynamics"):
         adsmc.simulate(fixture_robot, adsmc.ComputedTorque(fixture_robot), reference, 1.0, plant=EulerPlant(fixture_robot, 1),
                        substeps=2)
@@ -174,8 +162,8 @@ def test_the_loop_asks_the_controller_only_through_its_declared_contract(fixture
 class Silent(adsmc.ADSMC):
     """Declares an observer, and its continuous-time form gives no estimate."""
 
-    def _evaluate(self, t, x, q, v, q_d, v_d, a_d):
-        out = super()._evaluate(t, x, q, v, q_d, v_d, a_d)
+    def continuous_law(self, t, x, q, v, q_d, v_d, a_d):
+        out = super().continuous_law(t, x, q, v, q_d, v_d, a_d)
         return out._replace(d_hat=None, gamma_hat=None)
 
 

@@ -41,6 +41,11 @@ def test_a_study_files_robot_path_is_relative_to_the_file(tmp_path, monkeypatch)
     assert Study.from_file(tmp_path / "studies" / "s.toml").robot == str((tmp_path / "tree.urdf").resolve())
 
 
+#: modules allowed to import pickle, and why: adsmc.testing pickles the objects it is given
+#: and reads the bytes back at once (a sweep's workers receive objects so), never a file
+PICKLES_IN_MEMORY = {"testing.py"}
+
+
 def test_the_package_never_evaluates_text_or_unpickles():
     calls = set()
     for path in PACKAGE.rglob("*.py"):
@@ -50,5 +55,14 @@ def test_the_package_never_evaluates_text_or_unpickles():
             if isinstance(node, (ast.Import, ast.ImportFrom)):
                 names = [alias.name for alias in node.names] + [getattr(node, "module", None) or ""]
                 if any(name.split(".")[0] in ("pickle", "marshal", "shelve", "dill") for name in names):
-                    calls.add(f"{path.name}: import {names}")
+                    if not (path.name in PICKLES_IN_MEMORY and names == ["pickle", ""]):
+                        calls.add(f"{path.name}: import {names}")
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "pickle":
+                if node.attr not in ("loads", "dumps"):  # pickle.load(file) and the like: reading a pickle
+                    calls.add(f"{path.name}: pickle.{node.attr}")
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "loads"
+                    and getattr(node.func.value, "id", None) == "pickle"):
+                inner = node.args[0] if node.args else None
+                if not (isinstance(inner, ast.Call) and getattr(inner.func, "attr", None) == "dumps"):
+                    calls.add(f"{path.name}: pickle.loads of anything but pickle.dumps(...)")
     assert not calls

@@ -115,7 +115,7 @@ def test_noise_quantization_and_delay_reach_the_controller(fixture_robot):
 class Unstable(adsmc.Controller):
     """Positive position feedback: the loop runs away."""
 
-    def _control(self, t, q, v, q_d, v_d, a_d):
+    def law(self, t, q, v, q_d, v_d, a_d):
         return 50.0 * (q - q_d) + self.dynamics.gravity(q)
 
 

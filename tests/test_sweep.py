@@ -254,7 +254,7 @@ def test_the_command_prints_the_summary_and_refuses_bad_values(tmp_path):
     assert "ADSMC below SMC on base_yaw: 100.0 % of 2 samples" in result.stdout
     assert out.read_text().startswith("sample,controller,error,") and json.loads(Path(f"{out}.json").read_text())["seed"] == 0
     for bad, message in ((["--samples", "0"], "argument --samples: expected an integer >= 1, got '0'"),
-                         (["--controllers", "adsmc,pid"], "study controllers must be distinct names among adsmc, smc, ctc")):
+                         (["--controllers", "adsmc,pid"], "argument --controllers: unknown controller 'pid'")):
         result = run_cli(*command, *bad)
         assert result.returncode == 2 and len(result.stderr.splitlines()) == 1 and message in result.stderr
 

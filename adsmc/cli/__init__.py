@@ -22,7 +22,7 @@ from ..errors import AdsmcError
 from ..interrupts import sigterm_as_exit
 from ..sim.scenario import PLANTS
 from . import commands
-from .arguments import gain, given, integer, locked, seconds
+from .arguments import controllers, gain, given, integer, locked, seconds
 
 __all__ = ["main"]
 
@@ -37,11 +37,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"adsmc: error: {one_line(message)}\n")
 
 
-GAIN_HELP = ("set a gain or bound, e.g. adsmc.delta=20, adsmc.K=1,1,1,1,1,1,5 (one per joint), adsmc.gamma_max=5, "
+GAIN_HELP = ("set a gain or bound of a controller as --controller names it, e.g. adsmc.delta=20, adsmc.K=1,1,1,1,1,1,5 (one per joint), adsmc.gamma_max=5, "
              "adsmc.torque_limit=urdf (repeatable; default: the robot file's [gains], else the paper's)")
 LOCKED_HELP = ("hold joints still, at home or at J=POSITION [rad, m]; a mimic joint locks with its leader (default: the "
                "robot file's)")
 STRICT_HELP = "make a run that leaves its joint limits or saturates its actuators a failure (default: a warning)"
+CONTROLLER_HELP = ("controllers separated by commas: short names (" + ", ".join(CONTROLLERS) + "), module:Class or "
+                   "file.py:Class (a subclass of adsmc.Controller), or all")
+TRAJECTORY_HELP = ("follow this reference: samples (.csv, .npz) or waypoints timed by ruckig (.toml); the run lasts as "
+                   "long unless --duration says otherwise (default: the robot file's)")
+FILE_FRICTION_HELP = "leave out the damping and friction the robot's file declares (default: they act on the plant)"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -63,8 +68,8 @@ def _parser() -> argparse.ArgumentParser:
     run = subcommands.add_parser("run", help="run a robot's default scenario with each controller")
     run.add_argument("robot", type=given("a robot"), metavar="ROBOT",
                      help="PaperTwoDof (the paper's scenario), a bundled name, .urdf, MJCF or robot file")
-    run.add_argument("--controller", choices=(*CONTROLLERS, "all"),
-                     help="the controller to run (default all; with --view, adsmc: it computes only the run it shows)")
+    run.add_argument("--controller", type=controllers, metavar="LIST", help=CONTROLLER_HELP
+                     + " (default all; with --view, adsmc: it computes only the run it shows)")
     run.add_argument("--plant", choices=tuple(PLANTS), default="pinocchio",
                      help="what steps the plant: pinocchio (RK4), or MuJoCo's RK4, Euler or implicitfast (default pinocchio)")
     run.add_argument("--duration", type=seconds(), metavar="S", help="run length [s] (default: the robot file's; PaperTwoDof 10)")
@@ -78,6 +83,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--gain", type=gain, action="append", metavar="CONTROLLER.NAME=VALUE", help=GAIN_HELP)
     run.add_argument("--locked-joints", type=locked, metavar="J1,J2", help=LOCKED_HELP)
     run.add_argument("--strict", action="store_true", help=STRICT_HELP)
+    run.add_argument("--trajectory", type=given("a trajectory file"), metavar="FILE", help=TRAJECTORY_HELP)
+    run.add_argument("--no-file-friction", action="store_true", help=FILE_FRICTION_HELP)
     run.set_defaults(run=commands.run)
     sweep = subcommands.add_parser("sweep", help="a Monte Carlo study over a robot's uncertainty, on processes or Dask")
     sweep.add_argument("robot", type=given("a robot"), metavar="ROBOT", help="PaperTwoDof, a bundled name, .urdf, MJCF or robot file")
@@ -86,7 +93,7 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", required=True, type=given("a file path"), metavar="PATH", help="the CSV table (required); rerunning with it resumes")
     sweep.add_argument("--dask", type=given("local or a scheduler address"), metavar="local|ADDRESS", help="run on a Dask LocalCluster or an existing scheduler (default: worker processes here)")
     sweep.add_argument("--workers", type=integer(1), metavar="K", help="worker processes (default: every core)")
-    sweep.add_argument("--controllers", type=given("a list of controllers"), metavar="LIST", help="comma-separated among adsmc, smc, ctc (default adsmc,smc)")
+    sweep.add_argument("--controllers", type=controllers, metavar="LIST", help=CONTROLLER_HELP + " (default adsmc,smc)")
     sweep.add_argument("--study", type=given("a study file"), metavar="FILE", help="a study file (TOML) instead of the robot's default study")
     sweep.add_argument("--duration", type=seconds(), metavar="S", help="run length [s] (default: the robot file's, else 10)")
     sweep.add_argument("--plant", choices=tuple(PLANTS),
@@ -94,6 +101,8 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--gain", type=gain, action="append", metavar="CONTROLLER.NAME=VALUE", help=GAIN_HELP)
     sweep.add_argument("--locked-joints", type=locked, metavar="J1,J2", help=LOCKED_HELP)
     sweep.add_argument("--strict", action="store_true", help=STRICT_HELP)
+    sweep.add_argument("--trajectory", type=given("a trajectory file"), metavar="FILE", help=TRAJECTORY_HELP)
+    sweep.add_argument("--no-file-friction", action="store_true", help=FILE_FRICTION_HELP)
     sweep.set_defaults(run=commands.sweep)
     robots = subcommands.add_parser("robots", help="load and describe robots (all bundled ones by default)")
     robots.add_argument("robots", nargs="*", type=given("a robot"), metavar="ROBOT",

@@ -8,10 +8,10 @@ import argparse
 
 from .. import checks
 from ..checks import shown
-from ..controllers import CONTROLLERS
+from ..controllers import CONTROLLERS, controller_class
 from ..errors import InputError
 
-__all__ = ["argument", "gain", "gains", "given", "integer", "locked", "plain", "seconds"]
+__all__ = ["argument", "controllers", "gain", "gains", "given", "integer", "locked", "plain", "seconds"]
 
 
 def argument(parse, check, expected: str):
@@ -50,31 +50,50 @@ def integer(minimum: int):
 
 
 def gain(text: str) -> tuple:
-    """An argparse type: ``CONTROLLER.NAME=VALUE``, VALUE a number, one per joint separated
-    by commas, or ``urdf`` (a torque limit from the robot's file); the controller checks
-    the name and the value."""
+    """An argparse type: ``CONTROLLER.NAME=VALUE``, CONTROLLER as ``--controller`` names it
+    (a short name, ``module:Class`` or ``file.py:Class``; the gain's name is after its last
+    dot), VALUE a number, one per joint separated by commas, or ``urdf`` (a torque limit
+    from the robot's file); the controller checks the name and the value. Returns
+    (controller, gain, value, the option as given)."""
     target, equals, value = text.partition("=")
-    controller, dot, name = target.partition(".")
-    if not equals or not dot or not name or controller not in CONTROLLERS:
-        raise argparse.ArgumentTypeError(f"expected CONTROLLER.NAME=VALUE with CONTROLLER one of {', '.join(CONTROLLERS)}, "
-                                         f"got {checks.shown(text)}")
+    controller, dot, name = target.rpartition(".")
+    if not equals or not dot or not controller or not name.isidentifier():
+        raise argparse.ArgumentTypeError(f"expected CONTROLLER.NAME=VALUE with CONTROLLER a short name ({', '.join(CONTROLLERS)}), "
+                                         f"module:Class or file.py:Class, got {checks.shown(text)}")
     if value == "urdf":
-        return controller, name, value
+        return controller, name, value, text
     try:
         numbers = [checks.number("value", plain(float)(part), checks.FINITE) for part in value.split(",")]
     except (ValueError, InputError) as why:
         beyond = f" ({why})" if "double" in str(why) else ""
         raise argparse.ArgumentTypeError(f"expected CONTROLLER.NAME=VALUE with VALUE a finite number, one per joint "
                                          f"separated by commas, or urdf, got {checks.shown(text)}{beyond}") from None
-    return controller, name, numbers[0] if len(numbers) == 1 and "," not in value else numbers
+    return controller, name, numbers[0] if len(numbers) == 1 and "," not in value else numbers, text
 
 
 def gains(given) -> dict:
     """The ``--gain`` options as {controller: {gain: value}} (a later one wins)."""
     gains = {}
-    for controller, name, value in given or ():
+    for controller, name, value, _ in given or ():
         gains.setdefault(controller, {})[name] = value
     return gains
+
+
+def controllers(text: str) -> tuple:
+    """An argparse type: controllers separated by commas, each a short name, ``module:Class``
+    or ``file.py:Class`` (:mod:`adsmc.controllers.registry`), each once; or ``all``, every
+    short name. The classes are found (a user's module imported) as the option is read."""
+    if text == "all":
+        return tuple(CONTROLLERS)
+    names = tuple(text.split(","))
+    if any(not name for name in names) or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"expected distinct controllers separated by commas, got {checks.shown(text)}")
+    for name in names:
+        try:
+            controller_class(name)
+        except InputError as error:
+            raise argparse.ArgumentTypeError(str(error)) from None
+    return names
 
 
 def locked(text: str) -> list | dict:
@@ -92,6 +111,9 @@ def locked(text: str) -> list | dict:
             except (ValueError, InputError):
                 raise argparse.ArgumentTypeError(f"expected NAME=POSITION with POSITION a finite number [rad, m], got "
                                                  f"{checks.shown(item)}") from None
+        if name in names:
+            raise argparse.ArgumentTypeError(f"expected each joint named once, got {checks.shown(name)} twice in "
+                                             f"{checks.shown(text)}")
         names.append(name)
     if positions and len(positions) != len(names):
         raise argparse.ArgumentTypeError(f"expected every joint with a position or none, got {checks.shown(text)}")

@@ -10,9 +10,9 @@ import os
 import sys
 from pathlib import Path
 
-from ..checks import one_line, shown
-from ..controllers import CONTROLLERS
-from ..errors import InputError, MissingDependencyError, SimulationError, StudyError, UnknownRobotError
+from ..checks import cut, one_line, shown
+from ..controllers import CONTROLLERS, is_short_name
+from ..errors import GainError, InputError, MissingDependencyError, SimulationError, StudyError, UnknownRobotError
 from ..io import check_file_name, check_outputs, json_ready, remove_outputs, write_atomic
 from ..paper import MODELS as PAPER_MODELS
 from ..paper import paper_model, paper_scenario
@@ -24,7 +24,7 @@ from ..sim.verdicts import flags_text
 from ..studies.robot_scenario import plant_text, robot_scenario, scenario_table
 from .arguments import gains
 
-__all__ = ["paper", "robots", "run", "sweep"]
+__all__ = ["paper", "robots", "run", "sweep", "with_gain_options"]
 
 
 def _paper_fixture_table(robot) -> tuple[str, list]:
@@ -96,6 +96,7 @@ def paper(args) -> int:
     """``adsmc paper``: the paper's study (Table 2) on both paper models."""
     from ..studies.paper_study import run_paper_study
 
+    with_gain_options(paper_scenario(paper_model("PaperTwoDof"), args.duration), args.gain, tuple(CONTROLLERS), None)
     if not args.no_figures:
         _figures_to_files()
     run_paper_study(args.out, json_path=args.json, figures=not args.no_figures, duration=args.duration, html=not args.no_html,
@@ -108,14 +109,18 @@ def paper(args) -> int:
 def run(args) -> int:
     """``adsmc run ROBOT``: a robot file's default scenario with each controller."""
     robot = _load(args.robot, args.package_dir, args.locked_joints)
-    if args.view and args.controller == "all":
-        raise InputError("--view plays one run: choose it with --controller adsmc, smc or ctc (default with --view: adsmc)")
-    controller = args.controller or ("adsmc" if args.view else "all")  # --view computes only the run it shows
-    names = tuple(CONTROLLERS) if controller == "all" else (controller,)
+    specs = args.controller or (("adsmc",) if args.view else tuple(CONTROLLERS))  # --view computes only the run it shows
+    if args.view and len(specs) > 1:
+        raise InputError("--view plays one run: choose it with --controller NAME (default with --view: adsmc)")
+    names = _shown_names(specs)
     drawn = paper_model("paper_2dof") if robot.name == "PaperTwoDof" else robot  # eq. (28) on the fixture's geometry
+    if args.trajectory and drawn is not robot:
+        raise InputError("--trajectory: PaperTwoDof runs the paper's study, whose reference is q_d = (sin t, sin t); its "
+                         "URDF fixture paper_2dof follows a trajectory (adsmc run paper_2dof --trajectory FILE)")
     pages = _pages(args.html, names) if args.html else {}
     outputs = {"--json": args.json, **{f"the page of {name}": page for name, page in pages.items()}}
     inputs = source_files(robot) + (source_files(drawn) if drawn is not robot else [])
+    inputs += [("--trajectory", args.trajectory)] if args.trajectory else []
     if pages:
         from ..viz.scene import mesh_files
 
@@ -124,10 +129,13 @@ def run(args) -> int:
     figures = {f"the figure of {name}": folder / f"{robot.name}_{name}.png" for name in names} if folder else {}
     comparison = {"the comparison figure": folder / f"{robot.name}_comparison.png"} if folder and len(names) > 1 else {}
     check_outputs({**outputs, **figures, **comparison}, inputs, folder)
-    scenario = (paper_scenario(robot, args.duration or DURATION) if drawn is not robot else robot_scenario(robot, args.duration))
-    given = gains(args.gain)
-    scenario = scenario.stepped_by(args.plant).with_gains(given).replace(strict=args.strict)
-    controllers = {name: scenario.controller(name) for name in names}  # bad gains fail before any run
+    if drawn is not robot:
+        scenario = paper_scenario(robot, args.duration or DURATION)
+    else:
+        scenario = robot_scenario(robot, args.duration, trajectory=args.trajectory)
+    scenario = scenario.stepped_by(args.plant).replace(strict=args.strict, file_friction=not args.no_file_friction)
+    scenario = with_gain_options(scenario, args.gain, specs)
+    controllers = {name: scenario.controller(spec) for name, spec in zip(names, specs)}  # bad gains fail before any run
     rows, failed = [], {}
     for name, built in controllers.items():
         try:
@@ -137,17 +145,19 @@ def run(args) -> int:
     said = "; ".join(f"{name}'s run failed: {why}" for name, why in failed.items())
     if not rows:
         raise SimulationError(said)
+    flags = {name: result.flags for name, result in rows}
     plant, engine = plant_text(scenario), rows[0][1].info["plant"]
     print(f"{robot.name}: {rows[0][1].t[-1]:g} s on {plant_in_words(engine)}; the plant has what the controllers' model does not: "
           f"{plant}")
     print(scenario_table(rows))
-    for name, result in rows:  # a run beyond its limits is no success, whatever its error
-        if result.flags:
-            print(one_line(f"adsmc: warning: {name}'s run is flagged: {flags_text(result.flags)} (--strict makes it a "
-                           "failure)"), file=sys.stderr)
+    for name, found in flags.items():  # a run beyond its limits is no success, whatever its error
+        if found:
+            print(one_line(cut(f"adsmc: warning: {name}'s run is flagged: {flags_text(found)}", 1200)
+                           + " (--strict makes it a failure)"), file=sys.stderr)
+    given = gains(args.gain)
     for name, values in getattr(robot, "gains", {}).items():  # the paper's gains are the default: say where others came from
         kept = {k: v for k, v in values.items() if k not in given.get(name, {})}  # --gain wins
-        if name in names and kept:
+        if name in specs and kept:
             print(one_line(f"{name}'s gains from {robot.robot_file}: " + ", ".join(f"{k} = {v}" for k, v in kept.items())))
     if folder:
         from ..plots import save_figure
@@ -166,13 +176,14 @@ def run(args) -> int:
         for name, result in rows:
             print(one_line(f"wrote {export_html(drawn, result, pages[name])}"))
     if args.json:
+        spec_of = dict(zip(names, specs))
         document = json_ready(
             {"robot": robot.name, "duration": rows[0][1].t[-1], "plant": plant, "engine": engine,
-             "file_terms": scenario.file_terms,
+             "file_terms": scenario.file_terms, "trajectory": args.trajectory and os.path.realpath(args.trajectory),
              "joints": list(robot.joint_names), "units": [{"position": p, "effort": f} for p, f in
                                                          zip(rows[0][1].units("position"), rows[0][1].units("effort"))],
-             "runs": [{"controller": name, "gains": result.info["gains"], **result.metrics(),
-                       "flags": [flag.as_data() for flag in result.flags]} for name, result in rows],
+             "runs": [{"controller": name, "spec": spec_of[name], "gains": result.info["gains"], **result.metrics(),
+                       "flags": [flag.as_data() for flag in flags[name]]} for name, result in rows],
              "failed": [{"controller": name, "error": why} for name, why in failed.items()]}
         )
         write_atomic(args.json, json.dumps(document, indent=2, allow_nan=False) + "\n")
@@ -191,6 +202,47 @@ def run(args) -> int:
     return 0
 
 
+def _shown_names(specs) -> tuple:
+    """How tables, figures and file names call each controller of ``specs``: a short name
+    as it is, ``module:Class`` or ``file.py:Class`` by its class's name.
+
+    Raises
+    ------
+    InputError
+        Two controllers would be called alike.
+    """
+    names = tuple(spec if is_short_name(spec) else spec.rpartition(":")[2] for spec in specs)
+    for name in names:
+        if names.count(name) > 1:
+            alike = [spec for spec, other in zip(specs, names) if other == name]
+            raise InputError(f"--controller: {' and '.join(shown(spec) for spec in alike)} would both be called "
+                             f"{shown(name)} in the tables and file names; run them apart")
+    return names
+
+
+def with_gain_options(scenario, options, specs=None, chooser: str = "--controller"):
+    """``scenario`` with the ``--gain`` ``options`` (:func:`adsmc.cli.arguments.gain`) set,
+    each tried alone first so that a value a controller refuses is named by the option
+    that gave it; ``specs``: the controllers the command runs (a gain for another is
+    refused), which the option ``chooser`` chooses.
+
+    Raises
+    ------
+    InputError
+        A gain for a controller the command does not run; GainError: one it has not, or
+        a value it refuses (the option appended as given).
+    """
+    for controller, name, value, text in options or ():
+        if specs is not None and controller not in specs:
+            raise InputError(f"--gain {text}: the command runs no controller {shown(controller)} (it runs "
+                             f"{', '.join(specs)}" + (f"; {chooser} chooses them)" if chooser else ")"))
+        try:
+            scenario.with_gains({controller: {name: value}}).controller(controller)
+        except GainError as error:
+            raise GainError(f"{error} (--gain {text})") from None
+    return scenario.with_gains(gains(options))
+
+
 def _pages(given: str, names) -> dict:
     """The offline HTML page of each controller's run: ``given`` itself for one
     controller, else ``<stem>_<controller><suffix>`` beside it."""
@@ -203,29 +255,32 @@ def _pages(given: str, names) -> dict:
 def sweep(args) -> int:
     """``adsmc sweep ROBOT``: a Monte Carlo study, on processes or Dask."""
     from ..studies.sweeps import Study, dask_executor, summary_table, sweep, sweep_outputs
+    from ..studies.sweeps.sampling import base_scenario
 
     _figures_to_files()
     if args.study:
         given = {"--duration": args.duration, "--controllers": args.controllers, "--plant": args.plant,
-                 "--gain": args.gain, "--locked-joints": args.locked_joints}
+                 "--gain": args.gain, "--locked-joints": args.locked_joints, "--trajectory": args.trajectory}
         if any(value is not None for value in given.values()):
-            raise StudyError("--study sets the duration, the controllers, the plant, the gains and the locked joints; drop "
-                             + ", ".join(name for name, value in given.items() if value is not None))
+            raise StudyError("--study sets the duration, the controllers, the plant, the gains, the locked joints and the "
+                             "trajectory; drop " + ", ".join(name for name, value in given.items() if value is not None))
         study = Study.from_file(args.study)
         if not _same_robot(study.robot, args.robot):
             raise StudyError(f"the study file is for robot {shown(study.robot)}, the command names {shown(args.robot)}")
-        if args.strict:
-            study = dataclasses.replace(study, strict=True)
+        study = dataclasses.replace(study, strict=study.strict or args.strict,
+                                    file_friction=study.file_friction and not args.no_file_friction)
     else:
-        options = {"controllers": tuple((args.controllers or "adsmc,smc").split(",")), "gains": gains(args.gain),
-                   "locked_joints": args.locked_joints or [], "strict": args.strict}
-        if args.duration is not None:
-            options["duration"] = args.duration
-        elif args.robot not in PAPER_MODELS:  # a robot file's default run length, as adsmc run has it
-            options["duration"] = _load(args.robot, locked=args.locked_joints).scenario.get("duration", 10.0)
+        options = {"controllers": args.controllers or ("adsmc", "smc"), "locked_joints": args.locked_joints or [],
+                   "strict": args.strict, "file_friction": not args.no_file_friction, "trajectory": args.trajectory,
+                   "duration": args.duration}  # None: the robot file's, or the trajectory's
         if args.plant is not None:
             options["plant"] = args.plant
+        if args.robot not in PAPER_MODELS:  # the robot, or a message that names the paper's models too
+            _load(args.robot, locked=args.locked_joints)
         study = Study.default(args.robot, **options)
+        if args.gain:  # each --gain tried on the base scenario, to name the one a controller refuses
+            with_gain_options(base_scenario(study), args.gain, study.controllers, "--controllers")
+            study = dataclasses.replace(study, gains=gains(args.gain))
     outputs = sweep_outputs(args.out)
     check_outputs(outputs, [("--study", args.study)] if args.study else [])
     if args.dask:

@@ -1,19 +1,17 @@
 """Controllers: the paper's ADSMC, its classic SMC baseline (30), computed torque; each a
-:class:`Controller` (:mod:`adsmc.controllers.base`), one module each."""
+:class:`Controller` (:mod:`adsmc.controllers.base`: how to write one), one module each;
+which one a name means (:mod:`adsmc.controllers.registry`)."""
 
 import inspect
 
 from .adsmc import ADSMC
 from .base import Controller, Evaluation
 from .computed_torque import ComputedTorque
+from .registry import CONTROLLERS, controller_class, gain_key, is_short_name, label_of, register
 from .smc import ClassicSMC
 
-__all__ = ["ADSMC", "CONTROLLERS", "ClassicSMC", "ComputedTorque", "Controller", "Evaluation", "default_gains", "gain_names",
-           "gains_of"]
-
-#: the controllers by their short names (the command line's and the studies'), each with
-#: the paper's gains by default
-CONTROLLERS = {"adsmc": ADSMC, "smc": ClassicSMC, "ctc": ComputedTorque}
+__all__ = ["ADSMC", "CONTROLLERS", "ClassicSMC", "ComputedTorque", "Controller", "Evaluation", "controller_class",
+           "default_gains", "gain_key", "gain_names", "gains_of", "is_short_name", "label_of", "register"]
 
 
 def default_gains(controller: type) -> dict:
@@ -26,12 +24,14 @@ def default_gains(controller: type) -> dict:
 def gain_names(controller: type) -> tuple:
     """The names of a controller class's gains: its constructor's keyword arguments that
     are gains or bounds (a number, or one per joint), as the class declares them in
-    ``gain_names``; for a class that declares none, those whose default is a number."""
+    ``gain_names`` (:class:`Controller`'s doc); for a class that declares none, those
+    whose default is a number, and ``torque_limit`` where it takes one."""
     declared = getattr(controller, "gain_names", None)
     if declared is not None:
         return tuple(declared)
     parameters = inspect.signature(controller).parameters.values()
-    return tuple(p.name for p in parameters if isinstance(p.default, (int, float)) and not isinstance(p.default, bool))
+    return tuple(p.name for p in parameters if p.name == "torque_limit" or isinstance(p.default, (int, float))
+                 and not isinstance(p.default, bool))
 
 
 def gains_of(controller: Controller) -> dict:

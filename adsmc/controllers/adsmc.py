@@ -52,12 +52,13 @@ from ..errors import GainError, InputError, SimulationError
 from .adsmc_hold import advance
 from .adsmc_state import State
 from .base import Controller, Evaluation
-from .limits import torque_limits
 from .switching import switch, switching_mode
 
 __all__ = ["ADSMC"]
 
 BACKENDS = ("auto", "numba", "numpy")
+#: the blocks of the state array the controller holds as attributes (``_beta``, ...)
+_VIEWS = ("beta", "y", "u", "alpha", "d_hat", "s", "sigma", "a_cmd")
 
 
 class _Law(NamedTuple):
@@ -119,6 +120,7 @@ class ADSMC(Controller):
     gain_names = ("delta", "epsilon", "h", "K", "c", "boundary", "beta0", "gamma0", "gamma_max", "leakage", "torque_limit")
 
     has_observer = True
+    signal_names = ("d_hat", "gamma_hat")
 
     def __init__(
         self,
@@ -137,7 +139,7 @@ class ADSMC(Controller):
         leakage=0.0,
         backend: str = "auto",
     ):
-        super().__init__(dynamics)
+        super().__init__(dynamics, torque_limit)
         n = dynamics.nv
         self.delta = per_joint("delta", delta, n, unit="1/s", error=GainError)
         self.epsilon = number("epsilon", epsilon, POSITIVE, "1/(rad^2 s)", GainError)
@@ -148,7 +150,6 @@ class ADSMC(Controller):
         self.beta0 = per_joint("beta0", beta0, n, FINITE, "rad", GainError)
         self.gamma0 = number("gamma0", gamma0, NONNEGATIVE, "1/s", GainError)
         self.switching = switching_mode(switching)
-        self.torque_limit = torque_limits(dynamics, torque_limit)
         self.gamma_max = None if gamma_max is None else number("gamma_max", gamma_max, POSITIVE, "1/s", GainError)
         if self.gamma_max is not None and self.gamma_max < self.gamma0:
             raise GainError(f"gamma_max must be >= gamma0 = {self.gamma0:g}, got {self.gamma_max:g}")
@@ -172,7 +173,6 @@ class ADSMC(Controller):
         """The state array (:mod:`adsmc.controllers.adsmc_state`) with the gains filled in;
         the state attributes are views into it. numba loads only for the compiled backend."""
         self._state = state = State(self.dynamics.nv, self.dynamics.nq)
-        self._work = state.work  # the array the compiled step reads, one lookup away
         state["epsilon"], state["leakage"] = self.epsilon, self.leakage
         state["gamma_max"] = math.inf if self.gamma_max is None else self.gamma_max
         state["sign"] = float(self.switching == "sign")
@@ -180,16 +180,27 @@ class ADSMC(Controller):
             state.block(name)[:] = getattr(self, name)
         if layout is not None:
             state.block("q_index")[:], state.block("kind")[:] = layout[:, 0], layout[:, 1]
-        self._beta, self._y, self._u = state.block("beta"), state.block("y"), state.block("u")
-        self._alpha, self._d_hat, self._s, self._sigma, self._a_cmd = (
-            state.block(name) for name in ("alpha", "d_hat", "s", "sigma", "a_cmd")
-        )
+        self._bind_views()
         self._kernel = self._clip = None
         if self.backend == "numba":
             from . import adsmc_kernel as kernel
 
             self._kernel, self._clip = kernel.step, kernel.clip
         self._inverse_dynamics = self.dynamics.inverse_dynamics_unchecked
+
+    def _bind_views(self) -> None:
+        """The state attributes, views into the state array."""
+        state = self._state
+        self._work = state.work  # the array the compiled step reads, one lookup away
+        self._beta, self._y, self._u, self._alpha, self._d_hat, self._s, self._sigma, self._a_cmd = (
+            state.block(name) for name in _VIEWS)
+
+    def __getstate__(self) -> dict:  # the views are not pickled: they are made again from the state array
+        return {name: value for name, value in vars(self).items() if name.lstrip("_") not in _VIEWS and name != "_work"}
+
+    def __setstate__(self, state: dict) -> None:
+        vars(self).update(state)
+        self._bind_views()
 
     # -- state ----------------------------------------------------------------------
     def reset(self) -> None:
@@ -260,7 +271,7 @@ class ADSMC(Controller):
                     self._hold_applied(q, v, v_d, a_d, tau)
                 return tau
             if status == 1:  # adsmc_kernel.CHECK_TORQUE: extreme values, check the torque
-                tau = self._saturate(self._inverse_dynamics(q, v, self._a_cmd))
+                tau = self.saturate(self._inverse_dynamics(q, v, self._a_cmd))
                 if not math.isfinite(sum(tau.tolist())):
                     raise self._not_finite(t, q, tau)
                 self._hold_applied(q, v, v_d, a_d, tau)
@@ -276,8 +287,9 @@ class ADSMC(Controller):
         return SimulationError(f"ADSMC computed a non-finite torque or acceleration {np.asarray(value).tolist()} at t = {t} "
                                f"for q = {np.asarray(q).tolist()}")
 
-    def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
-        """The numpy reference of one sampled step (the compiled step does the same)."""
+    def law(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
+        """The numpy reference of one sampled step (the compiled step does the same), the
+        applied torque [N·m]."""
         state = self._state
         if state["started"]:
             dt = t - state["last_t"]
@@ -306,7 +318,7 @@ class ADSMC(Controller):
         sigma = s - alpha
         a_cmd = a_d - v + v_d - d_hat - self.c * sigma - self.K * self._switch(sigma)
         tau = robot.inverse_dynamics_unchecked(q, v, a_cmd)
-        applied = self._saturate(tau)
+        applied = self.saturate(tau)
         if not math.isfinite(sum(applied.tolist())):
             raise self._not_finite(t, q, applied)
         # ABA only while saturation is active; otherwise M^-1 (tau - n) is a_cmd itself
@@ -324,7 +336,7 @@ class ADSMC(Controller):
         """(beta0, gamma0)."""
         return np.append(self.beta0, self.gamma0)
 
-    def _evaluate(self, t, x, q, v, q_d, v_d, a_d) -> Evaluation:
+    def continuous_law(self, t, x, q, v, q_d, v_d, a_d) -> Evaluation:
         n = self.dynamics.nv
         beta, gamma = x[:n], float(x[n])
         law = self._law(t, q, v, q_d, v_d, a_d, beta, gamma)

@@ -37,9 +37,16 @@ class State:
     (``state.block("beta")``) and its scalars by name (``state["gamma"]``)."""
 
     def __init__(self, n: int, nq: int):
-        self.work = np.zeros(len(SCALARS) + len(BLOCKS) * n)
-        self._blocks = {name: self.work[block_start(name, n): block_start(name, n) + n] for name in BLOCKS}
+        self.__setstate__(np.zeros(len(SCALARS) + len(BLOCKS) * n))
         self["n"], self["nq"] = n, nq
+
+    def __getstate__(self) -> np.ndarray:  # pickled as the array: the views are made again from it
+        return self.work
+
+    def __setstate__(self, work: np.ndarray) -> None:
+        n = (len(work) - len(SCALARS)) // len(BLOCKS)
+        self.work = work
+        self._blocks = {name: work[block_start(name, n): block_start(name, n) + n] for name in BLOCKS}
 
     def block(self, name: str) -> np.ndarray:
         return self._blocks[name]

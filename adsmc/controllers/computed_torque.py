@@ -10,7 +10,6 @@ import numpy as np
 from ..checks import per_joint
 from ..errors import GainError
 from .base import Controller
-from .limits import torque_limits
 
 __all__ = ["ComputedTorque"]
 
@@ -38,12 +37,10 @@ class ComputedTorque(Controller):
     gain_names = ("kp", "kd", "torque_limit")
 
     def __init__(self, dynamics, kp=100.0, kd=20.0, torque_limit=None):
-        super().__init__(dynamics)
+        super().__init__(dynamics, torque_limit)
         self.kp = per_joint("kp", kp, dynamics.nv, unit="1/s^2", error=GainError)
         self.kd = per_joint("kd", kd, dynamics.nv, unit="1/s", error=GainError)
-        self.torque_limit = torque_limits(dynamics, torque_limit)
 
-    def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
+    def law(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
         e = self.dynamics.difference_unchecked(q, q_d)
-        tau = self.dynamics.inverse_dynamics_unchecked(q, v, a_d + self.kd * (v_d - v) + self.kp * e)
-        return self._saturate(tau)
+        return self.dynamics.inverse_dynamics_unchecked(q, v, a_d + self.kd * (v_d - v) + self.kp * e)

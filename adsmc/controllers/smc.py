@@ -18,7 +18,6 @@ import numpy as np
 from ..checks import FINITE, NONNEGATIVE, per_joint
 from ..errors import GainError
 from .base import Controller
-from .limits import torque_limits
 from .switching import switch, switching_mode
 
 __all__ = ["ClassicSMC"]
@@ -67,7 +66,7 @@ class ClassicSMC(Controller):
         boundary=0.01,
         torque_limit=None,
     ):
-        super().__init__(dynamics)
+        super().__init__(dynamics, torque_limit)
         n = dynamics.nv
         self.c = per_joint("c", c, n, unit="1/s", error=GainError)
         self.kappa = per_joint("kappa", kappa, n, unit="1/s", error=GainError)
@@ -76,13 +75,11 @@ class ClassicSMC(Controller):
         self.f_half = per_joint("f_half", f_half, n, NONNEGATIVE, "rad/s^2", GainError)
         self.switching = switching_mode(switching)
         self.boundary = per_joint("boundary", boundary, n, unit="rad/s", error=GainError)
-        self.torque_limit = torque_limits(dynamics, torque_limit)
 
-    def _control(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
+    def law(self, t, q, v, q_d, v_d, a_d) -> np.ndarray:
         e = self.dynamics.difference_unchecked(q, q_d)
         de = v_d - v
         s = self.c * e + de
         sgn = switch(s, self.switching, self.boundary)
         a_cmd = self.c * de + a_d + self.phi * sgn + self.kappa * s - self.f_mid + self.f_half * sgn
-        tau = self.dynamics.inverse_dynamics_unchecked(q, v, a_cmd)
-        return self._saturate(tau)
+        return self.dynamics.inverse_dynamics_unchecked(q, v, a_cmd)

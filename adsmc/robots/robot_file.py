@@ -28,7 +28,13 @@ The schema (documented for users in ``robots/README.md``):
     reference about ``home`` (a number or one per joint); and what the plant has that the
     controllers' model does not know: ``payload_mass`` [kg] at ``payload_frame`` (a frame
     name), ``viscous`` [N·m·s/rad] and ``coulomb`` [N·m] friction (a number or one per
-    joint), ``torque_limit`` (``"urdf"`` or one number per joint [N·m]).
+    joint), ``torque_limit`` (``"urdf"`` or one number per joint [N·m]); ``trajectory``
+    (a path, relative to the robot file, of a trajectory file the run follows instead of
+    the sinusoid: :meth:`adsmc.Trajectory.from_file`).
+``[limits]`` (table, optional): what the model file does not say of the joints' motion:
+    ``acceleration`` [rad/s², m/s²] and ``jerk`` [rad/s³, m/s³] (a number or one per
+    joint, > 0), which :class:`adsmc.Waypoints` times a path under (the velocity limits
+    are the model file's).
 ``[mujoco]`` (table, optional): what a MuJoCo plant has beyond the model (the
     controllers do not know it): ``armature`` [kg·m², kg], ``damping`` [N·m·s/rad,
     N·s/m] and ``frictionloss`` [N·m, N] (a number or one per joint, >= 0), and
@@ -139,6 +145,12 @@ _SCHEMA = {
         "viscous": (_per_joint(NONNEGATIVE, "N m s/rad"), False),
         "coulomb": (_per_joint(NONNEGATIVE, "N m"), False),
         "torque_limit": (_torque_limit, False),
+        "trajectory": (_text, False),
+        "file_friction": (lambda name, value: flag(name, value, RobotFileError), False),
+    },
+    "limits": {
+        "acceleration": (_per_joint(POSITIVE, "rad/s^2, m/s^2"), False),
+        "jerk": (_per_joint(POSITIVE, "rad/s^3, m/s^3"), False),
     },
     "mujoco": {
         "armature": (_per_joint(NONNEGATIVE, "kg m^2"), False),
@@ -168,6 +180,7 @@ class RobotFile:
     locked_joints: list | dict | None = None
     home: tuple[float, ...] | None = None
     scenario: dict = field(default_factory=dict)
+    limits: dict = field(default_factory=dict)
     mujoco: dict = field(default_factory=dict)
     gains: dict = field(default_factory=dict)
     eq28: dict = field(default_factory=dict)
@@ -219,6 +232,9 @@ def read_robot_file(path: str | Path) -> RobotFile:
         return Path(os.path.realpath(here / check_path(f"{path}: key '{key}'", value, RobotFileError)))
 
     home = table.get("defaults", {}).get("home")
+    scenario = dict(table.get("scenario", {}))
+    if "trajectory" in scenario:  # a file, relative to the robot file
+        scenario["trajectory"] = str(relative("scenario.trajectory", scenario["trajectory"]))
     if "example_robot_data" in model:
         check_path(f"{path}: key 'model.example_robot_data'", model["example_robot_data"], RobotFileError)
     return RobotFile(
@@ -232,7 +248,8 @@ def read_robot_file(path: str | Path) -> RobotFile:
                            for p in model.get("package_dirs", [])),
         locked_joints=model.get("locked_joints"),
         home=tuple(float(x) for x in home) if home is not None else None,
-        scenario=dict(table.get("scenario", {})),
+        scenario=scenario,
+        limits=dict(table.get("limits", {})),
         mujoco=dict(table.get("mujoco", {})),
         gains={controller: dict(values) for controller, values in table.get("gains", {}).items()},
         eq28={key: value for key, value in table.get("eq28", {}).items()},

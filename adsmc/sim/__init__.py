@@ -10,13 +10,21 @@ from .result import Result, load_result
 from .scenario import Scenario
 from .sensors import Sensor
 from .simulate import simulate
-from .trajectories import MultiSine, Quintic, Reference, Sinusoid, Spline
+from .reference import FunctionReference, OffsetReference, Reference
+from .trajectories import MultiSine, Quintic, Sinusoid, Spline
+from .sampled import Trajectory
+from .waypoints import Waypoints
+from .cartesian import CartesianReference, frame_error
+from .trajectory_file import read_trajectory
 
 __all__ = [
+    "CartesianReference",
     "Disturbance",
     "Friction",
+    "FunctionReference",
     "MuJoCoPlant",
     "MultiSine",
+    "OffsetReference",
     "Plant",
     "Quintic",
     "Reference",
@@ -26,8 +34,12 @@ __all__ = [
     "Sensor",
     "Sinusoid",
     "Spline",
+    "Trajectory",
+    "Waypoints",
+    "frame_error",
     "load_result",
     "metrics",
+    "read_trajectory",
     "settling_time",
     "simulate",
 ]

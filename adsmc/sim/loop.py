@@ -15,9 +15,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..controllers.limits import saturate
+from ..checks import shown
 from ..errors import AdsmcError, InputError, SimulationError
 
-__all__ = ["DIVERGED", "bytes_per_sample", "continuous", "differences", "sampled"]
+__all__ = ["DIVERGED", "bytes_per_sample", "continuous", "differences", "extra_signals", "sampled"]
 
 #: a velocity beyond this [rad/s] is taken as divergence
 DIVERGED = 1e6
@@ -53,9 +54,22 @@ class _Record:
         self.v, self.v_d, self.e, self.tau = (np.empty((n, nv)) for _ in range(4))
         self.d_hat, self.d_true = (np.full((n, nv), np.nan) for _ in range(2))
         self.gamma_hat = np.full(n, np.nan)
+        self.extras = {}  # a controller's signals, by name, each made at its first sample
+
+    def store(self, name: str, i: int, value) -> None:
+        """Record the signal ``name`` (a number or an array of fixed shape) at row ``i``."""
+        column = self.extras.get(name)
+        if column is None:
+            shape = np.shape(value)
+            column = self.extras[name] = np.full((self.t.size, *shape), np.nan)
+        try:
+            column[i] = value
+        except (TypeError, ValueError):
+            raise InputError(f"the controller's signal {name!r} must be a number or an array of shape "
+                             f"{column.shape[1:]} at every sample, got {shown(value)}") from None
 
     def columns(self) -> dict:
-        return {name: getattr(self, name) for name in COLUMNS}
+        return {**{name: getattr(self, name) for name in COLUMNS}, "extras": self.extras}
 
 
 def _check(kernel, t, q, v) -> None:
@@ -77,6 +91,7 @@ def sampled(scenario, controller, plant) -> dict:
     model, sensor, reference, dt = controller.dynamics, scenario.sensor, scenario.reference, scenario.dt
     limit, compute, step = scenario.actuator_limits, controller.compute, plant.step
     steps, observer = scenario.steps, controller.has_observer
+    signals = extra_signals(controller)
     exact = sensor.ideal and sensor.velocity == "state"  # the controller sees (q, v) itself
     record = _Record(steps, scenario.record_every, plant.dynamics.nq, plant.dynamics.nv)
     every = record.every
@@ -115,6 +130,8 @@ def sampled(scenario, controller, plant) -> dict:
                 if not estimate_zero:
                     measured = None if q_m is q and v_m is v else (q_m, v_m)
                     record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, measured)
+            for name in signals:
+                record.store(name, i, getattr(controller, name))
         if last:
             break
         _check(kernel, times[c + 1], plant.q, plant.v)
@@ -188,5 +205,17 @@ def continuous(scenario, controller, plant) -> dict:
                                  "gives no d_hat and gamma_hat")
             record.d_hat[i], record.gamma_hat[i] = out.d_hat, out.gamma_hat
             record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, None if v_m is v else (q, v_m))
+        for name in extra_signals(controller):
+            if out.signals is None or name not in out.signals:
+                raise InputError(f"{type(controller).__name__} declares the signal {name!r} (signal_names) but its "
+                                 "continuous_law's Evaluation gives none")
+            record.store(name, i, out.signals[name])
     record.e[:] = differences(dynamics, record.q_d, record.q)
     return record.columns()
+
+
+def extra_signals(controller) -> list:
+    """The signals of ``controller`` (its ``signal_names``) a Result holds in ``extras``:
+    all but an observer's ``d_hat`` and ``gamma_hat``, which it holds as fields."""
+    kept = ("d_hat", "gamma_hat") if controller.has_observer else ()
+    return [name for name in controller.signal_names if name not in kept]

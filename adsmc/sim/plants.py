@@ -9,7 +9,29 @@ and friction of plant (2):
 where M_p, n_p are the plant's own dynamics (which may differ from the controller's
 model: parameter error, a payload). :class:`RigidBodyPlant` integrates these equations
 by classic RK4 on any :class:`adsmc.Dynamics` (Pinocchio's ABA for a URDF); another
-physics engine is another subclass.
+physics engine is another subclass (:class:`adsmc.MuJoCoPlant`).
+
+How to write a plant (``examples/euler_plant.py`` is one):
+
+1. **Subclass** :class:`Plant` and set ``self.dynamics``, an :class:`adsmc.Dynamics`: its
+   names (``name``, ``joint_names``) and configuration space (``nq``, ``nv``,
+   ``integrate``, ``difference``) are the run's, and the record's.
+2. **Start**: :meth:`Plant.start` ``(q0, v0, disturbance, friction)`` holds the state in
+   ``self.q``, ``self.v`` and what acts on the plant; override it to reset an engine of
+   your own, calling ``super().start(...)`` first.
+3. **Accelerate**: ``acceleration_at(t, q, v, tau) -> v'`` [rad/s², m/s²], shape (nv,),
+   under the applied torque ``tau``: plant (2) with its friction
+   (``self.friction.torque(v)`` where there is one) and d2 (:meth:`Plant.d2`); the
+   record measures the lumped disturbance from it.
+4. **Step**: ``step(t, tau, dt) -> v'(t)``: advance from t to t + ``dt`` [s] with ``tau``
+   held, ``self.q``, ``self.v`` then *new* arrays (the record keeps the old ones, which
+   must not change), returning the acceleration at the state it started from.
+5. **Optionally**: ``continuous = True`` where ``velocity_at`` and ``acceleration_at`` may
+   be integrated as one ODE with the controller (``mode="continuous"``); ``describe()``,
+   plain JSON data naming its ``engine`` (recorded with every run); ``moves_as(model)``.
+6. **Pickle**: a sweep's worker processes receive plants pickled.
+
+:func:`adsmc.testing.check_plant` runs this contract on a plant of your own.
 """
 
 from __future__ import annotations
@@ -59,8 +81,9 @@ def stable_substeps(rate: float, dt: float) -> int:
     steps = max(1, math.ceil(dt * rate / RK4_STABLE))
     if steps > MAX_SUBSTEPS:
         raise InputError(f"the plant's viscous friction decays at {rate:.3g} 1/s, which RK4 steps only {MAX_SUBSTEPS} per "
-                         f"period of {dt:g} s cannot follow stably; lower the damping (file_friction=False turns the "
-                         "file's off) or dt")
+                         f"period of {dt:g} s cannot follow stably; lower the damping (file_friction=False, or "
+                         "--no-file-friction, turns the file's off) or dt, or step the plant with MuJoCo's implicit "
+                         "integrator, which takes damping as it is (--plant mujoco-implicitfast)")
     return steps
 
 
@@ -171,7 +194,7 @@ class RigidBodyPlant(Plant):
         self.substeps = integer("substeps", substeps, 1, MAX_SUBSTEPS)
         from . import rk4_kernel  # numba loads only when a simulation runs
 
-        self._kernel = rk4_kernel
+        self._slopes = rk4_kernel.slopes  # numba's functions pickle, a module does not
         nq, nv = dynamics.nq, dynamics.nv
         self._q_stage, self._v_stage = np.empty((3, nq)), np.empty((3, nv))  # RK4's stages 2, 3, 4
         self._dq_mean, self._a_mean = np.empty(nv), np.empty(nv)
@@ -246,7 +269,7 @@ class RigidBodyPlant(Plant):
         dq3, a3 = velocity(mid, q3, v3), acceleration(mid, q3, v3, tau)
         advance(q, v, dq3, a3, h, q4, v4)
         dq4, a4 = velocity(t + h, q4, v4), acceleration(t + h, q4, v4, tau)
-        self._kernel.slopes(dq1, dq2, dq3, dq4, a1, a2, a3, a4, self._dq_mean, self._a_mean)
+        self._slopes(dq1, dq2, dq3, dq4, a1, a2, a3, a4, self._dq_mean, self._a_mean)
         q_next, v_next = np.empty_like(q), np.empty_like(v)
         advance(q, v, self._dq_mean, self._a_mean, h, q_next, v_next)
         return q_next, v_next

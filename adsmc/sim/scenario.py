@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, flag, instance, integer, number, shown, text
-from ..controllers import CONTROLLERS, gain_names, gains_of
+from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, cut, flag, instance, integer, number, shown, text
+from ..controllers import CONTROLLERS, controller_class, gain_names, gains_of, label_of
 from ..controllers.base import Controller
 from ..controllers.limits import torque_limits
 from ..dynamics.base import Dynamics
@@ -25,7 +25,7 @@ from .disturbances import Disturbance, Friction, plant_friction
 from .plants import MAX_SUBSTEPS, Plant, RigidBodyPlant
 from .result import Result
 from .sensors import Sensor
-from .trajectories import Reference
+from .reference import Reference, as_reference
 from .verdicts import flags_text, judged_by
 
 __all__ = ["MAX_PERIODS", "MODES", "PLANTS", "Scenario"]
@@ -47,9 +47,10 @@ class Scenario:
     ----------
     robot : Dynamics
         The robot: the controllers' model, and the plant unless ``plant`` is given.
-    reference : Reference
-        What to track, ``reference(t) -> (q_d, v_d, a_d)``; it must stay within the
-        robot's joint limits over the run.
+    reference : Reference or callable
+        What to track: any :class:`adsmc.Reference` (:mod:`adsmc.sim.reference`: how
+        to write one), or any callable ``reference(t) -> (q_d, v_d, a_d)``; it must stay
+        within the robot's joint limits over the run.
     duration : number
         Run length [s], > 0.
     q0, v0 : vectors, optional
@@ -69,11 +70,9 @@ class Scenario:
     friction : None, "urdf" or Friction
         Joint friction of the plant beyond the file's ("urdf": the file's alone).
     file_friction : bool
-        The joint damping and friction the robot's file declares (a URDF's ``<dynamics
-        damping friction>``, an MJCF's ``damping`` and ``frictionloss``) act on the plant,
-        on either engine, as friction the controllers' model does not know (False: they
-        do not). :attr:`file_terms` says which acted; so do the run's ``info`` and the
-        command line.
+        The joint damping and friction the robot's file declares (a URDF's ``<dynamics>``,
+        an MJCF's ``damping``, ``frictionloss``) act on the plant, on either engine, as
+        friction the controllers' model does not know; :attr:`file_terms` says which.
     torque_limit : None, "urdf" or one per joint
         The plant's actuator saturation [N·m].
     substeps : int
@@ -134,12 +133,7 @@ class Scenario:
         plant = robot if self.plant is None else self._plant_dynamics("plant", self.plant)
         if (plant.nq, plant.nv) != (robot.nq, robot.nv):
             raise InputError(f"plant has nq = {plant.nq}, nv = {plant.nv} but the robot has nq = {robot.nq}, nv = {robot.nv}")
-        reference = instance("reference", self.reference, Reference, "an adsmc Reference (e.g. adsmc.Sinusoid)")
-        if reference.nv != plant.nv or reference.origin.size != plant.nq:
-            unbound = reference.robot is None and plant.nq != plant.nv and reference.nv == reference.origin.size == plant.nq
-            raise InputError(f"the reference has {reference.origin.size} coordinates and {reference.nv} velocities, "
-                             f"the robot nq = {plant.nq}, nv = {plant.nv}"
-                             + ("; a robot with continuous joints needs its reference built with robot=" if unbound else ""))
+        set_("reference", reference := as_reference(self.reference, plant))
         set_("duration", number("duration", self.duration, POSITIVE, "s"))
         set_("dt", number("dt", self.dt, POSITIVE, "s"))
         if self.dt > self.duration:
@@ -176,9 +170,10 @@ class Scenario:
         for name, size in (("q0", plant.nq), ("v0", plant.nv)):
             if getattr(self, name) is not None:
                 set_(name, as_vector(name, getattr(self, name), size).copy())  # the caller keeps its array
-        if not isinstance(self.gains, dict) or any(name not in CONTROLLERS or not isinstance(values, dict)
+        if not isinstance(self.gains, dict) or any(not isinstance(name, str) or not isinstance(values, dict)
                                                    for name, values in self.gains.items()):
-            raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}) to dicts of gains, got {shown(self.gains)}")
+            raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}, module:Class, file.py:Class) to dicts "
+                             f"of gains, got {shown(self.gains)}")
         for name, values in self.gains.items():
             self._check_gain_names(name, values)
         text("description", self.description)
@@ -312,9 +307,12 @@ class Scenario:
             changes["plant_change"] = (self.plant_change[0], on_mujoco(self.plant_change[1]))
         return self.replace(**changes)
 
-    def controller(self, name: str, **gains) -> Controller:
-        """The controller ``name`` (``"adsmc"``, ``"smc"``, ``"ctc"``) on this scenario's
-        robot, with the paper's gains, then the scenario's (:attr:`gains`), then ``gains``.
+    def controller(self, name, **gains) -> Controller:
+        """The controller ``name`` on this scenario's robot: a short name (``"adsmc"``,
+        ``"smc"``, ``"ctc"``, any a user registered), ``"module:Class"``,
+        ``"file.py:Class"`` or a Controller class (:mod:`adsmc.controllers.registry`),
+        with its defaults, then the scenario's gains for it (:attr:`gains`, by its name),
+        then ``gains``.
 
         Returns
         -------
@@ -323,17 +321,18 @@ class Scenario:
         Raises
         ------
         InputError
-            Unknown controller name; GainError for a bad gain.
+            A controller there is not (the message says why); GainError for a gain it
+            has not, or a value it refuses.
         """
-        choice("controller", name, tuple(CONTROLLERS))
         self._check_gain_names(name, gains)
-        return CONTROLLERS[name](self.robot, **{**self.gains.get(name, {}), **gains})
+        return controller_class(name)(self.robot, **{**self.gains.get(label_of(name), {}), **gains})
 
     @staticmethod
-    def _check_gain_names(name: str, gains: dict) -> None:
-        unknown = sorted(set(gains) - set(gain_names(CONTROLLERS[name])), key=str)
+    def _check_gain_names(name, gains: dict) -> None:
+        known = gain_names(controller_class(name))
+        unknown = sorted(set(gains) - set(known), key=str)
         if unknown:
-            raise GainError(f"{name} has no gain {shown(unknown[0])} (gains: {', '.join(gain_names(CONTROLLERS[name]))})")
+            raise GainError(f"{cut(label_of(name))} has no gain {shown(unknown[0])} (gains: {', '.join(known)})")
 
     def new_plant(self, plant=None) -> Plant:
         """The Plant a run steps: ``plant`` (default :attr:`plant`, else the robot) as
@@ -367,8 +366,8 @@ class Scenario:
         controller = instance("controller", controller, Controller, "an adsmc Controller")
         model, robot = controller.dynamics, self.robot
         if (model.nq, model.nv) != (robot.nq, robot.nv):
-            raise InputError(f"the controller's model has nq = {model.nq}, nv = {model.nv} but the robot has "
-                             f"nq = {robot.nq}, nv = {robot.nv}")
+            raise InputError(f"the controller's model has nq = {model.nq}, nv = {model.nv} but the robot has nq = {robot.nq}, "
+                             f"nv = {robot.nv}")
         controller.reset()
         plant = self.new_plant()
         q_ref, v_ref, _ = self.reference(0.0)
@@ -379,7 +378,7 @@ class Scenario:
         columns = run(self, controller, plant)
         if not controller.has_observer:
             columns.update(d_hat=None, d_true=None, gamma_hat=None)
-        described = plant.describe()
+        described, extras = plant.describe(), {**columns.pop("extras"), **self.reference.extras(columns["t"], columns["q"])}
         result = Result(
             **columns,
             q_d_offset=loop.differences(dynamics, dynamics.neutral(), columns["q_d"]),
@@ -392,6 +391,7 @@ class Scenario:
             info={"steps": self.steps, "substeps": described.get("substeps", self.substeps), "record_every": self.record_every,
                   "plant": described, "gains": gains_of(controller), "file_terms": self.file_terms},
             **judged_by(dynamics, self.actuator_limits),
+            extras=extras,
         )
         if self.strict and result.flags:
             raise LimitError(f"{result.controller}'s run on {result.robot} is flagged: {flags_text(result.flags)}",

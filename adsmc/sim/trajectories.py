@@ -1,7 +1,9 @@
-"""Reference trajectories ``ref(t) -> (q_d, v_d, a_d)`` with exact derivatives.
+"""The bundled analytic references ``ref(t) -> (q_d, v_d, a_d)``, with exact derivatives:
+sinusoids, sums of them, a minimum-jerk point-to-point and a cubic spline.
 
-Each reference is a tangent-space offset ``dq(t)`` (length nv) from an origin
-configuration (length nq): ``q_d = origin (+) dq(t)``, ``v_d = dq'(t)``, ``a_d = dq''(t)``.
+Each is an :class:`~adsmc.sim.reference.OffsetReference`, a tangent-space offset
+``dq(t)`` (length nv) from an origin configuration (length nq): ``q_d = origin (+) dq(t)``,
+``v_d = dq'(t)``, ``a_d = dq''(t)``.
 For robots with nq == nv that is plain addition; for continuous joints pass ``robot=`` so
 the offset is applied with the robot's ``integrate`` (on the circle), and a centre,
 start, goal or waypoint may then be given as one position per joint (length nv), a
@@ -9,17 +11,17 @@ continuous joint's as its angle [rad], instead of a configuration with its (cos,
 prismatic joints), rad/s, rad/s^2; frequencies in Hz.
 
 ``sample(times)`` evaluates many instants at once (one numpy call per quantity);
-``check_limits(robot, times)`` refuses a reference that leaves a joint's position limits.
+``check_limits(robot, times)`` refuses a reference that leaves a joint's position limits
+(:mod:`adsmc.sim.reference`: the contract every reference keeps).
 """
 
 from __future__ import annotations
-
-from abc import ABC, abstractmethod
 
 import numpy as np
 
 from ..checks import FINITE, NONNEGATIVE, POSITIVE, as_vector, number, numbers, per_joint, shown
 from ..errors import TrajectoryError
+from .reference import OffsetReference, Reference
 
 __all__ = ["MultiSine", "Quintic", "Reference", "Sinusoid", "Spline"]
 
@@ -55,88 +57,10 @@ def _per_joint(name: str, value, size: int, bound, unit: str, robot) -> np.ndarr
             raise
         raise TrajectoryError(f"{error} -- without robot= each of the centre's {size} coordinates is a joint; a robot "
                               f"with continuous joints, whose centre holds each one's (cos, sin), needs robot= to count "
-                              f"its {len(value)} joints") from None
+                              "its joints") from None
 
 
-class Reference(ABC):
-    """A joint-space reference: ``origin`` (+) ``dq(t)``; subclasses give ``_offset``."""
-
-    origin: np.ndarray
-    nv: int
-    robot = None
-
-    def _bind(self, robot) -> None:
-        """Check ``origin`` against ``robot``; without one, origin and offset are plain
-        vectors of the same length (each subclass builds them so)."""
-        self.robot = robot
-        if robot is not None:
-            self.origin = as_vector("configuration", self.origin, robot.nq)
-            if self.nv != robot.nv:
-                raise TrajectoryError(f"the reference moves {self.nv} joints, {shown(robot.name)} has {robot.nv}")
-            layout = robot.tangent_layout()
-            for i, name in enumerate(robot.joint_names):
-                if layout is not None and layout[i, 1] == 1:  # a continuous joint: (cos, sin) on the unit circle
-                    pair = self.origin[layout[i, 0]: layout[i, 0] + 2]
-                    if abs(np.hypot(*pair) - 1.0) > 1e-6:
-                        raise TrajectoryError(f"the configuration's (cos, sin) of continuous joint {shown(name)} must be on the "
-                                              f"unit circle, got ({pair[0]:g}, {pair[1]:g})")
-
-    def highest_frequency(self) -> float | None:
-        """The highest frequency the reference moves at [Hz], None for one without a
-        frequency to state (the scenario checks it against its control period)."""
-        return None
-
-    @abstractmethod
-    def _offset(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(dq, dq', dq'') at times ``t`` (shape (N,)), each of shape (N, nv)."""
-
-    def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q_d, v_d, a_d) at every time in ``times`` [s].
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-            Shapes (N, nq), (N, nv), (N, nv) [rad, rad/s, rad/s^2].
-        """
-        times = np.atleast_1d(np.asarray(times, dtype=float))
-        dq, v, a = self._offset(times)
-        if self.robot is None or self.robot.nq == self.robot.nv:  # a vector space
-            q = self.origin + dq
-        else:
-            q = np.array([self.robot.integrate(self.origin, row) for row in dq])
-        return q, v, a
-
-    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        q, v, a = self.sample([t])
-        return q[0], v[0], a[0]
-
-    def check_limits(self, robot, times) -> None:
-        """Refuse the reference if q_d leaves a joint's position limits at any of ``times``
-        (continuous joints have none).
-
-        Raises
-        ------
-        TrajectoryError
-            Naming the joint, its limits, the time and q_d there.
-        """
-        layout = robot.tangent_layout()
-        q_d = self.sample(times)[0]
-        times = np.atleast_1d(times)
-        for i, name in enumerate(robot.joint_names):
-            if layout is not None and layout[i, 1] == 1:
-                continue
-            index = i if layout is None else layout[i, 0]
-            low, high = robot.lower_position_limit[index], robot.upper_position_limit[index]
-            outside = np.flatnonzero((q_d[:, index] < low) | (q_d[:, index] > high))
-            if outside.size:
-                k = outside[0]
-                raise TrajectoryError(
-                    f"the reference leaves the limits [{low:g}, {high:g}] of joint {shown(name)} at t = {times[k]:g} s: "
-                    f"q_d = {q_d[k, index]:.6g}"
-                )
-
-
-class Sinusoid(Reference):
+class Sinusoid(OffsetReference):
     """``q_d(t) = center (+) amplitude sin(2 pi frequency t + phase)``.
 
     Parameters
@@ -157,25 +81,24 @@ class Sinusoid(Reference):
     """
 
     def __init__(self, center, amplitude, frequency, phase=0.0, robot=None):
-        self.origin = _configuration("center", center, robot)
-        nv = robot.nv if robot is not None else self.origin.size
+        origin = _configuration("center", center, robot)
+        nv = robot.nv if robot is not None else origin.size
         self.amplitude = _per_joint("amplitude", amplitude, nv, FINITE, "rad", robot)
         self.frequency = _per_joint("frequency", frequency, nv, NONNEGATIVE, "Hz", robot)
         self.phase = _per_joint("phase", phase, nv, FINITE, "rad", robot)
-        self.nv = nv
-        self._bind(robot)
+        super().__init__(origin, nv, robot)
 
     def highest_frequency(self) -> float:
         moving = self.frequency[self.amplitude != 0]
         return float(moving.max()) if moving.size else 0.0
 
-    def _offset(self, t):
+    def offset(self, t):
         omega = 2 * np.pi * self.frequency
         angle = np.outer(t, omega) + self.phase
         return self.amplitude * np.sin(angle), self.amplitude * omega * np.cos(angle), -self.amplitude * omega**2 * np.sin(angle)
 
 
-class MultiSine(Reference):
+class MultiSine(OffsetReference):
     """A sum of sinusoids about ``center``: ``components`` is a list of
     ``(amplitude, frequency, phase)`` triples, each entry a number or one per joint.
 
@@ -188,22 +111,21 @@ class MultiSine(Reference):
     """
 
     def __init__(self, center, components, robot=None):
-        self.origin = _configuration("center", center, robot)
+        origin = _configuration("center", center, robot)
         if not components:
             raise TrajectoryError("MultiSine needs at least one (amplitude, frequency, phase) component")
-        self.parts = [Sinusoid(np.zeros(robot.nv if robot is not None else self.origin.size), *part) for part in components]
-        self.nv = self.parts[0].nv
-        self._bind(robot)
+        self.parts = [Sinusoid(np.zeros(robot.nv if robot is not None else origin.size), *part) for part in components]
+        super().__init__(origin, self.parts[0].nv, robot)
 
     def highest_frequency(self) -> float:
         return max(part.highest_frequency() for part in self.parts)
 
-    def _offset(self, t):
-        offsets = [part._offset(t) for part in self.parts]
+    def offset(self, t):
+        offsets = [part.offset(t) for part in self.parts]
         return tuple(sum(values) for values in zip(*offsets))
 
 
-class Quintic(Reference):
+class Quintic(OffsetReference):
     """Point to point from ``start`` to ``goal`` (configurations) in ``duration`` [s] with
     zero velocity and acceleration at both ends (the minimum-jerk quintic); holds ``goal``
     afterwards and ``start`` before t = 0.
@@ -217,14 +139,13 @@ class Quintic(Reference):
     """
 
     def __init__(self, start, goal, duration, robot=None):
-        self.origin = _configuration("start", start, robot)
-        goal = as_vector("goal", _configuration("goal", goal, robot), self.origin.size)
+        origin = _configuration("start", start, robot)
+        goal = as_vector("goal", _configuration("goal", goal, robot), origin.size)
         self.duration = number("duration", duration, POSITIVE, "s", TrajectoryError)
-        self.distance = goal - self.origin if robot is None else robot.difference(self.origin, goal)
-        self.nv = self.distance.size
-        self._bind(robot)
+        self.distance = goal - origin if robot is None else robot.difference(origin, goal)
+        super().__init__(origin, self.distance.size, robot)
 
-    def _offset(self, t):
+    def offset(self, t):
         T = self.duration
         x = np.clip(t / T, 0.0, 1.0)[:, None]
         moving = ((t > 0) & (t < T))[:, None]
@@ -234,7 +155,7 @@ class Quintic(Reference):
         return s * self.distance, ds * self.distance, dds * self.distance
 
 
-class Spline(Reference):
+class Spline(OffsetReference):
     """A C2 cubic spline (scipy ``CubicSpline``, clamped: zero velocity at both ends)
     through ``waypoints`` (configurations, one row each) at increasing ``times`` [s];
     holds the end points outside [times[0], times[-1]].
@@ -259,15 +180,14 @@ class Spline(Reference):
             )
         if not np.all(np.diff(times) > 0):
             raise TrajectoryError(f"Spline times must be strictly increasing, got {times.tolist()}")
-        self.origin = waypoints[0].copy()
-        offsets = waypoints - self.origin if robot is None else np.array([robot.difference(self.origin, w) for w in waypoints])
-        self.nv = offsets.shape[1]
+        origin = waypoints[0].copy()
+        offsets = waypoints - origin if robot is None else np.array([robot.difference(origin, w) for w in waypoints])
         self.start, self.end = times[0], times[-1]
         from scipy.interpolate import CubicSpline  # here: scipy.interpolate takes 0.3 s to load
         self._spline = CubicSpline(times, offsets, bc_type="clamped")
-        self._bind(robot)
+        super().__init__(origin, offsets.shape[1], robot)
 
-    def _offset(self, t):
+    def offset(self, t):
         inside = ((t > self.start) & (t < self.end))[:, None]
         clamped = np.clip(t, self.start, self.end)
         return self._spline(clamped), np.where(inside, self._spline(clamped, 1), 0.0), np.where(inside, self._spline(clamped, 2), 0.0)

@@ -14,8 +14,10 @@ from ..sim.disturbances import Friction
 from ..sim.metrics import settling_text
 from ..sim.scenario import Scenario
 from ..sim.trajectories import Sinusoid
+from ..sim.trajectory_file import read_trajectory
 
-__all__ = ["AMPLITUDE", "FREQUENCY", "default_amplitude", "home_sinusoid", "plant_text", "robot_scenario", "scenario_table"]
+__all__ = ["AMPLITUDE", "FREQUENCY", "default_amplitude", "friction_unit", "home_sinusoid", "plant_text", "robot_scenario",
+           "scenario_table"]
 
 AMPLITUDE, FREQUENCY = 0.3, 0.25  # [rad], [Hz]: the sinusoid when the robot file gives none
 DURATION = 10.0  # [s]
@@ -38,9 +40,13 @@ def default_amplitude(robot) -> np.ndarray:
     return np.minimum(AMPLITUDE, 0.5 * np.maximum(room, 0.0))
 
 
-def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Scenario:
+def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3, trajectory=None) -> Scenario:
     """The Scenario of ``robot``'s robot file (its ``[scenario]`` table; defaults where it
-    has none): ``duration`` [s] overrides the file's.
+    has none): ``duration`` [s] overrides the file's. The reference is the trajectory file
+    ``trajectory`` (:func:`adsmc.read_trajectory`), followed for its whole length unless
+    ``duration`` says otherwise; else the table's ``trajectory`` (for the table's
+    ``duration``, else its own); else the sinusoid about home (``amplitude``,
+    ``frequency``).
 
     Returns
     -------
@@ -57,7 +63,15 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Sc
         value the controller refuses.
     """
     table = getattr(robot, "scenario", {})
-    reference = home_sinusoid(robot, table.get("amplitude"), table.get("frequency", FREQUENCY))
+    if trajectory is not None:  # given for this run: its length, not the table's default run
+        reference = read_trajectory(trajectory, robot)
+        default_duration = reference.duration
+    elif "trajectory" in table:
+        reference = read_trajectory(table["trajectory"], robot)
+        default_duration = table.get("duration", reference.duration)
+    else:
+        reference = home_sinusoid(robot, table.get("amplitude"), table.get("frequency", FREQUENCY))
+        default_duration = table.get("duration", DURATION)
     plant, notes = robot, []
     if "payload_mass" in table:
         plant = robot.with_payload(table["payload_mass"], table.get("payload_frame"))
@@ -65,24 +79,38 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3) -> Sc
     friction = None
     if "viscous" in table or "coulomb" in table:
         friction = Friction.of(plant, table.get("viscous", 0.0), table.get("coulomb", 0.0))
-        notes.append(f"friction viscous {table.get('viscous', 0.0)} N·m·s/rad, Coulomb {table.get('coulomb', 0.0)} N·m")
+        notes.append(f"friction viscous {table.get('viscous', 0.0)} {friction_unit(robot, 'damping')}, Coulomb "
+                     f"{table.get('coulomb', 0.0)} {friction_unit(robot, 'friction')}")
     torque_limit = table.get("torque_limit")
     if torque_limit is not None:
         notes.append("torque limits " + (f"from the {_kind(robot)}" if torque_limit == "urdf" else str(torque_limit)))
-    scenario = Scenario(robot, reference, table.get("duration", DURATION) if duration is None else duration, plant=plant,
-                        friction=friction, torque_limit=torque_limit, dt=dt, description="; ".join(notes) or "nominal plant")
+    scenario = Scenario(robot, reference, default_duration if duration is None else duration, plant=plant,
+                        friction=friction, torque_limit=torque_limit, dt=dt, description="; ".join(notes) or "nominal plant",
+                        file_friction=table.get("file_friction", True))
     return _with_file_gains(scenario, robot)
 
 
 def plant_text(scenario: Scenario) -> str:
     """What the plant of ``scenario`` has that the controllers' model does not, in words:
     its description, and what of the robot's file acts on it (:attr:`Scenario.file_terms`)."""
-    units = {"damping": "N·m·s/rad", "friction": "N·m"}
-    terms = [f"joint {name} {values} {units[name]}" for name, values in scenario.file_terms.items()]
+    terms = [f"joint {name} {values} {friction_unit(scenario.robot, name)}" for name, values in scenario.file_terms.items()]
     if not terms:
         return scenario.description
     from_file = f"the {_kind(scenario.robot)}'s " + " and ".join(terms)
     return from_file if scenario.description in ("", "nominal plant") else f"{scenario.description}; {from_file}"
+
+
+#: the unit of a joint's damping and friction, by the unit of its position
+FRICTION_UNITS = {"rad": {"damping": "N·m·s/rad", "friction": "N·m"}, "m": {"damping": "N·s/m", "friction": "N"}}
+
+
+def friction_unit(robot, term: str) -> str:
+    """The unit of ``term`` ("damping" or "friction") on ``robot``'s joints: a revolute
+    joint's, a prismatic one's, or both where it has both kinds."""
+    kinds = sorted(set(getattr(robot, "joint_units", ("rad",))), reverse=True)  # "rad" first
+    if len(kinds) == 1:
+        return FRICTION_UNITS[kinds[0]][term]
+    return f"{FRICTION_UNITS['rad'][term]} on revolute joints, {FRICTION_UNITS['m'][term]} on prismatic ones"
 
 
 def _kind(robot) -> str:

@@ -96,14 +96,16 @@ def export_html(robot, result, path, fps: float = 30.0, ghost: bool = True, end_
     ghost : draw the reference as a translucent robot.
     ghost_color, ghost_opacity : its colour (RGB, each in [0, 1]) and opacity (in (0, 1]).
     end_effector_path : draw the paths of ``frame`` (default: the model's last frame) on
-        the run (red) and on the reference (blue).
+        the run (red) and on the reference (blue), and, where the run tracked a
+        task-space reference (``result.extras`` has ``frame_target``,
+        :mod:`adsmc.sim.cartesian`), its target path (green).
     autoplay : start playing on load (then two renders may differ); default paused at t = 0.
     loop : repeat the animation.
     title : the page's title (default "<controller> on <robot>").
 
-    The camera is fitted to the robot, the ghost and the paths over the whole run
-    (:func:`adsmc.viz.scene.framing`); a legend in the page's corner names what is drawn,
-    in its colours, with the controller and the time.
+    The camera is fitted to the robot, the ghost and the paths (the target's too) over the
+    whole run (:func:`adsmc.viz.scene.framing`); a legend in the page's corner names what
+    is drawn, in its colours, with the controller and the time.
 
     Returns
     -------

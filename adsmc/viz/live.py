@@ -186,10 +186,11 @@ def show(robot, result, speed: float = 1.0, loop: bool = False, ghost: bool = Tr
     it), sends the robot's visual geometry (white background, a camera fitted to the
     motion, a legend in the page's corner; the reference as a translucent ghost of
     ``ghost_color`` (RGB in [0, 1]) and ``ghost_opacity`` (in (0, 1]) and the end-effector
-    paths unless turned off), waits for a browser to connect (``wait``), then replays the
-    motion at ``speed`` times real time, ``fps`` frames per second, once or (``loop``)
-    until Ctrl-C. The server stops on return, Ctrl-C and SIGTERM; Ctrl-C then returns
-    normally, SIGTERM raises ``SystemExit(128 + SIGTERM)``.
+    paths, with a task-space reference's target path where ``result.extras`` has
+    ``frame_target``, unless turned off), waits for a browser to connect (``wait``), then
+    replays the motion at ``speed`` times real time, ``fps`` frames per second, once or
+    (``loop``) until Ctrl-C. The server stops on return, Ctrl-C and SIGTERM; Ctrl-C then
+    returns normally, SIGTERM raises ``SystemExit(128 + SIGTERM)``.
 
     Raises
     ------

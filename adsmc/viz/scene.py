@@ -1,7 +1,9 @@
 """The Meshcat scene of a recorded run, as meshcat commands: the robot's visual geometry,
 a white background, a camera fitted to the motion (:func:`framing`), a legend for the
 page's overlay (:data:`adsmc.viz.server.OVERLAY_JS`), optionally the reference as a
-translucent ghost robot and the end-effector paths as lines, and the motion itself.
+translucent ghost robot and the end-effector paths as lines -- and the target path of a
+task-space reference (:mod:`adsmc.sim.cartesian`) where the run recorded one -- and the
+motion itself.
 
 One scene serves both outputs: :mod:`adsmc.viz.live` sends the commands to a meshcat
 server, :mod:`adsmc.viz.html` writes them into an offline page. Geometry comes from the
@@ -78,6 +80,7 @@ GHOST_COLOR, GHOST_OPACITY = (0.2, 0.5, 1.0), 0.3
 GHOST_MATERIAL = {"polygonOffset": True, "polygonOffsetFactor": 1.0, "polygonOffsetUnits": 4.0}
 PATH_COLOR = 0xD62728  # the end effector's path
 REFERENCE_PATH_COLOR = 0x3366CC  # the same point on the reference
+TARGET_PATH_COLOR = 0x2CA02C  # a task-space reference's target (the run's extras' frame_target)
 ROBOT, GHOST = "robot", "reference"
 UNIT = Bound(0.0, 1.0)  # a colour's channel
 OPACITY = Bound(0.0, 1.0, low_open=True)  # a ghost's opacity (0 would be no ghost: ghost=False)
@@ -224,14 +227,19 @@ class _Styled:
 
 class Frames:
     """The samples of a run shown on screen: times [s] from 0 at ``fps`` frames per second
-    (decimated from the recorded rate), q, q_d at those times, and the controller's name."""
+    (decimated from the recorded rate), q, q_d at those times, the controller's name and
+    ``target``, a task-space reference's target position at those times ((N, 3) [m],
+    world), or None."""
 
-    def __init__(self, t: np.ndarray, q: np.ndarray, q_d: np.ndarray, fps: float, controller: str):
-        self.t, self.q, self.q_d, self.fps, self.controller = t, q, q_d, fps, controller
+    def __init__(self, t: np.ndarray, q: np.ndarray, q_d: np.ndarray, fps: float, controller: str,
+                 target: np.ndarray | None = None):
+        self.t, self.q, self.q_d, self.fps, self.controller, self.target = t, q, q_d, fps, controller, target
 
 
 def frames_of(robot: RobotDynamics, result, fps: float = 30.0) -> Frames:
-    """The run ``result`` of ``robot``, one sample per display frame (the nearest recorded one)."""
+    """The run ``result`` of ``robot``, one sample per display frame (the nearest recorded
+    one), with the target of a task-space reference where ``result.extras`` has
+    ``frame_target``."""
     instance("robot", robot, RobotDynamics, "an adsmc RobotDynamics (adsmc.load_robot)")
     if robot.urdf_path is None and robot.mjcf_path is None:
         raise InputError(f"robot {shown(robot.name)} has no URDF or MJCF, so no geometry to show")
@@ -244,7 +252,12 @@ def frames_of(robot: RobotDynamics, result, fps: float = 30.0) -> Frames:
     t = result.t - result.t[0]
     on_screen = np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)
     index = np.rint(np.interp(on_screen, t, np.arange(t.size))).astype(int)  # the nearest recorded sample
-    return Frames(on_screen, result.q[index], result.q_d[index], fps, str(result.controller))
+    target = getattr(result, "extras", {}).get("frame_target")
+    if target is not None and (not isinstance(target, np.ndarray) or target.shape != (t.size, 3)):
+        raise InputError(f"the result's extra 'frame_target' must have shape ({t.size}, 3) (one position per sample), got "
+                         f"{f'shape {target.shape}' if isinstance(target, np.ndarray) else type(target).__name__}")
+    return Frames(on_screen, result.q[index], result.q_d[index], fps, str(result.controller),
+                  None if target is None else target[index])
 
 
 class RobotScene:
@@ -286,9 +299,9 @@ class RobotScene:
 
     def stage(self, frames: Frames, path: bool = True) -> None:
         """White background (meshcat's world axes hidden, its grid kept), the first pose,
-        the end-effector paths (run and reference) when ``path``, the legend of what is
-        drawn, and a camera fitted to all of it over every frame of ``frames``
-        (:meth:`sweep`, :meth:`aim`)."""
+        the end-effector paths (run and reference) and the target path where ``frames``
+        have one when ``path``, the legend of what is drawn, and a camera fitted to all
+        of it over every frame of ``frames`` (:meth:`sweep`, :meth:`aim`)."""
         viewer = self.viewer
         for side in ("top_color", "bottom_color"):
             viewer["/Background"].set_property(side, [1.0, 1.0, 1.0])
@@ -298,6 +311,8 @@ class RobotScene:
         lines = {"end_effector": ("actual path", run, PATH_COLOR)} if path else {}
         if path and GHOST in self.bodies:
             lines["reference"] = ("reference path", reference, REFERENCE_PATH_COLOR)
+        if path and frames.target is not None:
+            lines["target"] = ("target path", frames.target, TARGET_PATH_COLOR)
         for name, (_, points, color) in lines.items():
             line = mg.Line(mg.PointsGeometry(points.T.astype(np.float32)), mg.LineBasicMaterial(color=color, linewidth=2))
             viewer["paths"][name].set_object(line)

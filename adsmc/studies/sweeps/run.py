@@ -5,6 +5,7 @@ reported through tqdm."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import multiprocessing
 import os
@@ -19,6 +20,7 @@ from tqdm import tqdm
 
 from ...checks import NONNEGATIVE, flag, instance, integer, number, shown, text
 from ...checks import path as check_path
+from ...controllers import gain_key
 from ...errors import GainError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
 from ...io import check_file_name, check_outputs, exclusive, lock_path
@@ -206,6 +208,8 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
         another process is writing ``out``.
     """
     instance("study", study, Study, "an adsmc.Study")
+    if study.duration is None:  # the base scenario's, which the table records
+        study = dataclasses.replace(study, duration=base_scenario(study).duration)
     if executor is not None:
         instance("executor", executor, Executor, "a concurrent.futures.Executor (e.g. from dask_executor) or None")
     samples, seed = integer("samples", samples, 1), integer("seed", seed, 0)
@@ -247,8 +251,8 @@ def _check_gain_ranges(study: Study) -> None:
     failures are rows.)"""
     base = base_scenario(study)
     for name, spec in study.parameters.items():
-        controller, _, gain = name.partition(".")
-        if not gain:
+        controller, gain = gain_key(name)
+        if not controller:
             continue
         refused = []
         for value in spec:
@@ -262,8 +266,13 @@ def _check_gain_ranges(study: Study) -> None:
 
 
 def _inputs(study: Study) -> list:
-    """The files a study is read from, as (label, path): none may be an output."""
-    return source_files(base_scenario(study).robot)
+    """The files a study is read from, as (label, path): none may be an output, and the
+    table records what each holds (a resumed sweep refuses changed ones): the robot's,
+    the trajectory and the Python files of the controllers named ``file.py:Class``."""
+    files = source_files(base_scenario(study).robot) + ([("the trajectory", study.trajectory)] if study.trajectory else [])
+    files += [(f"the controller {name}", os.path.realpath(os.path.expanduser(name.rpartition(":")[0])))
+              for name in study.controllers if name.rpartition(":")[0].endswith(".py")]
+    return files
 
 
 def _run(study, samples, seed, layout, metadata, by_sample, out, before, executor, workers, progress,

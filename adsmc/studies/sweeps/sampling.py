@@ -13,10 +13,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from ...controllers import gains_of
+from ...controllers import gain_key, gains_of
 from ...errors import LimitError, MissingDependencyError, StudyError
 from ...paper import MODELS as PAPER_MODELS
 from ...paper import PaperTwoDof, paper_disturbance, paper_model, paper_scenario, table1
+from ...paper.scenario import DURATION as PAPER_DURATION
 from ...robots import load_robot
 from ...sim.scenario import Scenario
 from ...sim.sensors import Sensor
@@ -36,23 +37,26 @@ def _base(definition: str) -> Scenario:
     """The base scenario of the study whose :func:`_key` is ``definition``."""
     study = json.loads(definition)
     if study["robot"] in PAPER_MODELS:
-        base = paper_scenario(paper_model(study["robot"]), study["duration"], dt=study["dt"])
+        base = paper_scenario(paper_model(study["robot"]), study["duration"] or PAPER_DURATION, dt=study["dt"])
     else:
-        base = robot_scenario(load_robot(study["robot"], locked_joints=study["locked_joints"]), study["duration"], study["dt"])
+        base = robot_scenario(load_robot(study["robot"], locked_joints=study["locked_joints"]), study["duration"],
+                              study["dt"], trajectory=study["trajectory"])
     base = base.with_gains(study["gains"]) if study["gains"] else base
-    return base.replace(strict=True) if study["strict"] else base
+    changes = {name: study[name] for name in ("strict", "file_friction") if getattr(base, name) != study[name]}
+    return base.replace(**changes) if changes else base
 
 
 def _key(study: Study) -> str:
     """What the base scenario of ``study`` is built from, as text (a cache key)."""
-    return json.dumps({name: getattr(study, name) for name in ("robot", "duration", "dt", "gains", "locked_joints", "strict")},
-                      sort_keys=True)
+    names = ("robot", "duration", "dt", "gains", "locked_joints", "strict", "file_friction", "trajectory")
+    return json.dumps({name: getattr(study, name) for name in names}, sort_keys=True)
 
 
 def base_scenario(study: Study) -> Scenario:
     """The study's base scenario (cached per process): the paper's for the paper models,
-    the robot file's ``[scenario]`` otherwise (its robot with the study's locked joints),
-    with the study's duration, dt, gains and strictness."""
+    the robot file's ``[scenario]`` otherwise (its robot with the study's locked joints,
+    following the study's trajectory file where it has one), with the study's duration
+    (where it gives one), dt, gains, strictness and file friction."""
     return _base(_key(study))
 
 
@@ -66,7 +70,7 @@ def draw(study: Study, rng: np.random.Generator, base: Scenario) -> dict:
     values = {}
     for name, spec in study.parameters.items():
         if name == "table1":
-            values.update(_draw_table1(spec, rng, base.reference, study.duration))
+            values.update(_draw_table1(spec, rng, base.reference, base.duration))
         elif name in ("mass", "inertia"):
             for body in base.robot.body_names:
                 values[f"{name}_{body}"] = float(rng.uniform(1 - spec, 1 + spec))
@@ -139,7 +143,7 @@ def run_sample(study: Study, seed: int, index: int) -> list:
         return [table.row(index, name, values, None, f"{type(error).__name__}: {error}") for name in study.controllers]
     rows = []
     for name in study.controllers:
-        gains = {key.partition(".")[2]: value for key, value in values.items() if key.partition(".")[0] == name}
+        gains = {gain_key(key)[1]: value for key, value in values.items() if gain_key(key)[0] == name}
         try:
             rows.append(table.row(index, name, values, scenario.run(scenario.controller(name, **gains)), ""))
         except LimitError as error:  # strict: a flagged run fails, its metrics kept
@@ -151,8 +155,8 @@ def run_sample(study: Study, seed: int, index: int) -> list:
 
 def constant_gains(study: Study, controller: str) -> dict:
     """The gains of ``controller`` the study fixes (a range [x, x]), by name."""
-    return {name.partition(".")[2]: spec[0] for name, spec in study.parameters.items()
-            if name.partition(".")[0] == controller and spec[0] == spec[1]}
+    return {gain_key(name)[1]: spec[0] for name, spec in study.parameters.items()
+            if gain_key(name)[0] == controller and spec[0] == spec[1]}
 
 
 def _centre(study: Study) -> dict:
@@ -187,7 +191,7 @@ def base_record(study: Study) -> tuple[dict, dict]:
         gains = {}
         for name in study.controllers:
             constant = constant_gains(study, name)
-            sampled = {key.partition(".")[2] for key in study.parameters if key.partition(".")[0] == name} - set(constant)
+            sampled = {gain_key(key)[1] for key in study.parameters if gain_key(key)[0] == name} - set(constant)
             kept = gains_of(scenario.controller(name, **constant))
             gains[name] = {key: value for key, value in kept.items() if key not in sampled}
         return scenario.new_plant().describe(), gains

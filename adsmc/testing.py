@@ -1,0 +1,235 @@
+"""Contract checks: the properties every bundled controller, reference and plant has, run
+on a user's, in a test, a notebook or before a long study. Each check raises
+:class:`~adsmc.errors.ContractError` (an AssertionError too, so that pytest shows it as a
+failed assertion) naming the property and what broke it, and returns None when all hold.
+
+- :func:`check_controller`: the contract of :class:`adsmc.Controller` (its doc, "how to
+  write a controller"): torques of shape (nv,), finite, within ``torque_limit``; the same
+  torques after :meth:`~adsmc.Controller.reset` (a run starts from nothing of the one
+  before); no state shared between two instances; the same torques from a pickled copy
+  (a sweep's worker processes receive controllers pickled); its gains read back by
+  :func:`adsmc.controllers.gains_of` and a controller built from them acting alike; its
+  signals of fixed size; its continuous-time form of the declared sizes.
+- :func:`check_reference`: the contract of :class:`adsmc.Reference`: shapes, finite
+  values, one instant as the chunk gives it, v_d and a_d the derivatives of q_d and v_d
+  (central differences on the configuration manifold), the same samples twice and from a
+  pickled copy.
+- :func:`check_plant`: the contract of :class:`adsmc.Plant` (:mod:`adsmc.sim.plants`):
+  a step that returns the start's acceleration and leaves new state arrays (the old ones
+  unchanged), finite states of the right shapes, the same motion from the same start and
+  from a pickled copy, and a record (``describe``) of plain data that names its engine.
+
+The pickled copies are made here, of the objects given, and read back at once: nothing
+is read from a file.
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import numpy as np
+
+from .controllers import Controller, controller_class, gains_of
+from .errors import ContractError
+from .sim.disturbances import Disturbance
+from .sim.plants import Plant
+from .sim.reference import Reference
+
+__all__ = ["check_controller", "check_plant", "check_reference"]
+
+#: control period [s] and number of instants the checks drive a controller or plant over
+DT, STEPS = 1e-3, 20
+
+
+def _states(robot, rng, count):
+    """``count`` (q, v) pairs: q near the robot's home (or neutral), v of order 0.5."""
+    home = getattr(robot, "home", None)
+    centre = robot.neutral() if home is None else home
+    return [(robot.integrate(centre, 0.1 * rng.standard_normal(robot.nv)), 0.5 * rng.standard_normal(robot.nv))
+            for _ in range(count)]
+
+
+def _torques(controller, inputs) -> np.ndarray:
+    """The torques ``controller`` computes, reset first, over ``inputs`` (t, q, v, q_d, v_d, a_d)."""
+    controller.reset()
+    return np.array([controller.compute(*instant) for instant in inputs])
+
+
+def _inputs(robot, seed: int) -> list:
+    rng = np.random.default_rng(seed)
+    measured, desired = _states(robot, rng, STEPS), _states(robot, rng, STEPS)
+    return [(k * DT, q, v, q_d, v_d, 0.3 * rng.standard_normal(robot.nv))
+            for k, ((q, v), (q_d, v_d)) in enumerate(zip(measured, desired))]
+
+
+def check_controller(controller, robot=None, seed: int = 0) -> None:
+    """Check ``controller`` against the contract of :class:`adsmc.Controller` (module doc).
+
+    Parameters
+    ----------
+    controller : Controller, or a class or name (:func:`adsmc.controllers.controller_class`)
+        An instance, or what names one: then built on ``robot`` with its defaults.
+    robot : Dynamics, optional
+        The model to build it on (default: the instance's own).
+    seed : int
+        The random states it is driven through.
+
+    Raises
+    ------
+    ContractError
+        A property does not hold (the message names it).
+    """
+    if not isinstance(controller, Controller):
+        if robot is None:
+            raise ContractError("check_controller needs robot= to build a controller given by its class or name")
+        controller = controller_class(controller)(robot)
+    name, robot = type(controller).__name__, controller.dynamics
+    inputs = _inputs(robot, seed)
+    first = _torques(controller, inputs)
+    if first.shape != (STEPS, robot.nv) or not np.all(np.isfinite(first)):
+        raise ContractError(f"{name}.compute must return nv = {robot.nv} finite torques, got shape {first.shape[1:]}"
+                            + ("" if np.all(np.isfinite(first)) else " with non-finite values"))
+    if controller.torque_limit is not None and np.any(np.abs(first) > controller.torque_limit + 1e-12):
+        raise ContractError(f"{name}.compute must stay within torque_limit {controller.torque_limit.tolist()}")
+    _same(first, _torques(controller, inputs), f"{name} after reset() must compute the torques of its first run: "
+                                               "reset() must forget every state")
+    other = type(controller)(robot, **_gains(controller))
+    _same(first, _torques(other, inputs), f"{name} built from gains_of(controller) must act alike: each gain of "
+                                          "gain_names must be kept under its name", 1e-12)
+    controller.reset(), other.reset()
+    alone = []
+    for instant, shifted in zip(inputs, reversed(inputs)):  # another instance driven elsewhere in between
+        alone.append(controller.compute(*instant))
+        other.compute(instant[0], *shifted[1:])
+    _same(first, np.array(alone), f"two {name} instances must share no state: driving one changed the other's torques")
+    _same(first, _torques(pickle.loads(pickle.dumps(controller)), inputs),
+          f"a pickled {name} must compute the torques of the original (a sweep's workers receive it pickled)")
+    _check_signals(controller, name)
+    _check_continuous(controller, name, inputs[0])
+
+
+def _gains(controller) -> dict:
+    gains = gains_of(controller)
+    missing = [gain for gain in (getattr(type(controller), "gain_names", None) or ()) if gain not in gains]
+    if missing:
+        raise ContractError(f"{type(controller).__name__} declares the gain {missing[0]!r} (gain_names) but keeps no "
+                            "attribute of that name")
+    return gains
+
+
+def _check_signals(controller, name: str) -> None:
+    for signal in controller.signal_names:
+        value = np.asarray(getattr(controller, signal, None), dtype=object)
+        if value.ndim > 1 or not all(isinstance(x, (int, float, np.number)) and np.isfinite(x) for x in value.ravel()):
+            raise ContractError(f"{name}.{signal} (signal_names) must be a finite number or a 1-D array of them after "
+                                f"compute, got {getattr(controller, signal, None)!r}")
+
+
+def _check_continuous(controller, name: str, instant) -> None:
+    controller.reset()
+    x = controller.initial_state()
+    out = controller.evaluate(instant[0], x, *instant[1:])
+    if np.shape(x) != (controller.state_size,) or np.shape(out.dx) != (controller.state_size,):
+        raise ContractError(f"{name}'s continuous form must have state_size = {controller.state_size} values in "
+                            f"initial_state() and dx, got {np.shape(x)} and {np.shape(out.dx)}")
+    if np.shape(out.tau) != (controller.dynamics.nv,) or not np.all(np.isfinite(out.tau)):
+        raise ContractError(f"{name}.evaluate must return nv = {controller.dynamics.nv} finite torques")
+
+
+def _same(expected: np.ndarray, got: np.ndarray, message: str, rtol: float = 0.0) -> None:
+    """``got`` is ``expected``: the same values (within ``rtol`` of their largest), else
+    a ContractError."""
+    if expected.shape != got.shape or not np.allclose(expected, got, rtol=0.0, atol=rtol * np.abs(expected).max()):
+        gap = np.abs(expected - got).max() if expected.shape == got.shape else "shapes differ"
+        raise ContractError(f"{message} (largest difference {gap})")
+
+
+def check_reference(reference, robot, duration: float, tolerance: float = 1e-4) -> None:
+    """Check ``reference`` against the contract of :class:`adsmc.Reference` over
+    [0, ``duration``] [s] on ``robot``: v_d and a_d within ``tolerance`` (relative to
+    their size, at least 1) of the central differences of q_d and v_d.
+
+    Raises
+    ------
+    ContractError
+        A property does not hold (the message names it and the time).
+    """
+    if not isinstance(reference, Reference):
+        raise ContractError(f"a reference must be an adsmc.Reference, got {type(reference).__name__}")
+    name, h = type(reference).__name__, 1e-5
+    times = np.linspace(h, duration - h, 200)
+    q, v, a = (np.asarray(x) for x in reference.sample(times))
+    shapes = ((len(times), robot.nq), (len(times), robot.nv), (len(times), robot.nv))
+    if (q.shape, v.shape, a.shape) != shapes:
+        raise ContractError(f"{name}.sample must return shapes {shapes}, got {(q.shape, v.shape, a.shape)}")
+    if not all(np.all(np.isfinite(x)) for x in (q, v, a)):
+        raise ContractError(f"{name}.sample must return finite values")
+    one = reference(times[7])
+    if not all(np.allclose(x, y[7], rtol=1e-12, atol=1e-12) for x, y in zip(one, (q, v, a))):
+        raise ContractError(f"{name} at one instant (t = {times[7]:g} s) must be what sample gives there")
+    (q_minus, v_minus, _), (q_plus, v_plus, _) = reference.sample(times - h), reference.sample(times + h)
+    rate = np.array([robot.difference(q0, q1) for q0, q1 in zip(q_minus, q_plus)]) / (2 * h)
+    for what, derivative, given in (("v_d", rate, v), ("a_d", (v_plus - v_minus) / (2 * h), a)):
+        gap = np.abs(derivative - given) / np.maximum(1.0, np.abs(given))
+        if gap.max() > tolerance:
+            k = int(np.argmax(gap.max(axis=1)))
+            raise ContractError(f"{name}'s {what} must be the derivative of {'q_d' if what == 'v_d' else 'v_d'}: at t = "
+                                f"{times[k]:.6g} s it is off by {gap.max():.3g} (relative)")
+    again = reference.sample(times)
+    copy = pickle.loads(pickle.dumps(reference)).sample(times)
+    for label, other in (("twice", again), ("from a pickled copy", copy)):
+        if not all(np.array_equal(x, y) for x, y in zip((q, v, a), other)):
+            raise ContractError(f"{name}.sample must give the same samples {label}")
+
+
+def check_plant(plant, seed: int = 0) -> None:
+    """Check ``plant`` against the contract of :class:`adsmc.Plant` (module doc), stepped
+    from a state near its robot's home under random torques.
+
+    Raises
+    ------
+    ContractError
+        A property does not hold (the message names it).
+    """
+    if not isinstance(plant, Plant):
+        raise ContractError(f"a plant must be an adsmc.Plant, got {type(plant).__name__}")
+    name, robot = type(plant).__name__, plant.dynamics
+    rng = np.random.default_rng(seed)
+    (q0, v0), = _states(robot, rng, 1)
+    torques = [0.1 * rng.standard_normal(robot.nv) for _ in range(STEPS)]
+    first = _motion(plant, q0, v0, torques, name)
+    _same(first, _motion(plant, q0, v0, torques, name), f"{name} started again from the same state must move alike")
+    _same(first, _motion(pickle.loads(pickle.dumps(plant)), q0, v0, torques, name),
+          f"a pickled {name} must move as the original (a sweep's workers receive it pickled)")
+    described = plant.describe()
+    if not isinstance(described, dict) or not isinstance(described.get("engine"), str):
+        raise ContractError(f"{name}.describe() must return a dict naming its 'engine', got {described!r}")
+    try:
+        json.dumps(described, allow_nan=False)
+    except (TypeError, ValueError) as error:
+        raise ContractError(f"{name}.describe() must be plain JSON data (it is recorded with every run): {error}") from None
+
+
+def _motion(plant, q0, v0, torques, name: str) -> np.ndarray:
+    """The states ``plant`` passes through from (q0, v0) under ``torques``, one per period."""
+    robot = plant.dynamics
+    plant.start(q0.copy(), v0.copy(), Disturbance(), None)
+    states = []
+    for k, tau in enumerate(torques):
+        q, v = plant.q, plant.v
+        before, expected = (q.copy(), v.copy()), plant.acceleration(k * DT, tau)
+        returned = plant.step(k * DT, tau, DT)
+        if np.shape(returned) != (robot.nv,) or not np.allclose(returned, expected, rtol=1e-9, atol=1e-9):
+            raise ContractError(f"{name}.step must return the acceleration at the state it started from "
+                                f"(acceleration_at there), got {np.asarray(returned)!r}, expected {expected!r}")
+        if plant.q is q or plant.v is v or not (np.array_equal(q, before[0]) and np.array_equal(v, before[1])):
+            raise ContractError(f"{name}.step must leave new q and v arrays and the previous ones unchanged (a run's "
+                                "record holds them)")
+        if np.shape(plant.q) != (robot.nq,) or np.shape(plant.v) != (robot.nv,):
+            raise ContractError(f"{name}.step must leave q of nq = {robot.nq} and v of nv = {robot.nv} values, got "
+                                f"{np.shape(plant.q)} and {np.shape(plant.v)}")
+        if not (np.all(np.isfinite(plant.q)) and np.all(np.isfinite(plant.v))):
+            raise ContractError(f"{name}.step must leave a finite state, got q = {plant.q!r}, v = {plant.v!r}")
+        states.append(np.concatenate([plant.q, plant.v]))
+    return np.array(states)

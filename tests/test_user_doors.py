@@ -1,0 +1,183 @@
+"""A user's controller and trajectory go in through the doors the bundled ones use: the
+command line (--controller file.py:Class, --gain on it, --trajectory), a robot file's
+[scenario] trajectory, a study's trajectory and controllers, each recorded in what the
+run writes; and the file's friction can be switched off everywhere it can be switched on."""
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import adsmc
+from adsmc.studies.sweeps import Study, sweep
+from adsmc.studies.sweeps.sampling import base_scenario
+
+from conftest import run_cli
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+PD = f"{EXAMPLES / 'pd_gravity.py'}:PDGravity"
+
+
+def csv_trajectory(path: Path, robot, duration=0.4, rate=50.0) -> Path:
+    """Samples of a slow sinusoid about home, one column per joint, at ``rate`` [Hz]."""
+    t = np.arange(0.0, duration + 1e-12, 1.0 / rate)
+    q = robot.home[None, :] + 0.1 * np.sin(2 * np.pi * 0.5 * t)[:, None]
+    lines = [",".join(["t", *robot.joint_names])] + [",".join(f"{x:.17g}" for x in (ti, *qi)) for ti, qi in zip(t, q)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_controller_of_a_python_file_runs_with_its_gains_beside_a_bundled_one(tmp_path):
+    out = tmp_path / "r.json"
+    done = run_cli("run", "paper_2dof", "--duration", 0.3, "--controller", f"{PD},adsmc", "--gain", f"{PD}.omega=30",
+                   "--json", out, "--out", tmp_path / "figures")
+    assert done.returncode == 0, done.stderr
+    assert "PDGravity" in done.stdout and "adsmc " in done.stdout
+    runs = {run["controller"]: run for run in json.loads(out.read_text())["runs"]}
+    assert runs["PDGravity"]["spec"] == PD and runs["PDGravity"]["gains"]["omega"] == [30.0, 30.0]
+    assert runs["adsmc"]["spec"] == "adsmc"
+    assert max(runs["PDGravity"]["rmse"]) < 0.05  # it tracks: a real controller ran
+    assert (tmp_path / "figures" / "paper_2dof_PDGravity.png").stat().st_size > 0
+    assert (tmp_path / "figures" / "paper_2dof_comparison.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("option, message", [
+    (f"{PD}.omega=-1", f"omega must be a number > 0 [rad/s] or 2 of them (one per joint), got -1.0 (--gain {PD}.omega=-1)"),
+    (f"{PD}.kp=1", f"{PD} has no gain 'kp' (gains: omega, zeta, torque_limit) (--gain {PD}.kp=1)"),
+    ("smc.c=4", "--gain smc.c=4: the command runs no controller 'smc' (it runs "),
+])
+def test_a_gain_of_a_users_controller_is_checked_as_a_bundled_ones(option, message):
+    done = run_cli("run", "paper_2dof", "--duration", 0.1, "--controller", PD, "--gain", option)
+    assert done.returncode == 2 and done.stderr.startswith(f"adsmc: error: {message}"), done.stderr
+
+
+def test_two_controllers_of_one_class_name_are_refused_before_any_run(tmp_path):
+    copy = tmp_path / "pd_gravity.py"
+    shutil.copy(EXAMPLES / "pd_gravity.py", copy)
+    done = run_cli("run", "paper_2dof", "--duration", 0.1, "--controller", f"{PD},{copy}:PDGravity")
+    assert done.returncode == 2
+    assert done.stderr == (f"adsmc: error: --controller: '{PD}' and '{copy}:PDGravity' would both be called 'PDGravity' "
+                           "in the tables and file names; run them apart\n")
+
+
+def test_run_follows_a_trajectory_file_for_its_length(tmp_path, fixture_robot):
+    path = csv_trajectory(tmp_path / "q.csv", fixture_robot)
+    out = tmp_path / "r.json"
+    done = run_cli("run", "paper_2dof", "--controller", "ctc", "--trajectory", path, "--json", out)
+    assert done.returncode == 0, done.stderr
+    written = json.loads(out.read_text())
+    assert written["duration"] == pytest.approx(0.4) and written["trajectory"] == str(path.resolve())
+    assert max(written["runs"][0]["rmse"]) < 1e-3
+    shorter = run_cli("run", "paper_2dof", "--controller", "ctc", "--trajectory", path, "--duration", 0.2, "--json", out)
+    assert shorter.returncode == 0 and json.loads(out.read_text())["duration"] == pytest.approx(0.2)
+
+
+def test_a_waypoints_file_is_timed_under_the_robots_limits(tmp_path):
+    path = tmp_path / "w.toml"
+    path.write_text("waypoints = [[0.0, 0.0], [0.3, -0.2], [0.1, 0.1]]\nmax_velocity = 1.0\nmax_acceleration = 4.0\n"
+                    "max_jerk = 40.0\n")
+    robot = adsmc.load_robot("paper_2dof")
+    reference = adsmc.read_trajectory(path, robot)
+    assert isinstance(reference, adsmc.Waypoints) and reference.max_velocity.tolist() == [1.0, 1.0]
+    t = np.linspace(0.0, reference.duration, 2001)
+    _, v, _ = reference.sample(t)
+    assert np.abs(v).max() <= 1.0 + 1e-9
+    assert np.allclose(reference.sample(np.array([reference.duration]))[0][0], [0.1, 0.1])
+
+
+@pytest.mark.parametrize("text, message", [
+    ("waypoints = [[0.0, 0.0], [0.3, 0.2]]\nspeed = 1\n", "unknown key 'speed' (expected: waypoints, max_velocity, "),
+    ("max_velocity = 1\n", "missing key 'waypoints' (one configuration per row)"),
+    ("waypoints = [[0.0, 0.0], [0.3, 0.2]]\nmax_velocity = -1\nmax_acceleration = 1\nmax_jerk = 1\n", "max_velocity must be"),
+    ("waypoints = [[0.0, 0.0], [0.3, 0.2]]\nmax_velocity = 1e999\n", "line 2: 1e999 is beyond the largest number a double holds"),
+])
+def test_a_bad_waypoints_file_is_refused_naming_the_file(tmp_path, text, message):
+    path = tmp_path / "w.toml"
+    path.write_text(text)
+    with pytest.raises(adsmc.TrajectoryError) as caught:
+        adsmc.read_trajectory(path, adsmc.load_robot("paper_2dof"))
+    assert str(caught.value).startswith(f"trajectory file {path}: ") and message in str(caught.value), str(caught.value)
+
+
+def test_a_trajectory_file_of_another_kind_is_refused(tmp_path):
+    with pytest.raises(adsmc.TrajectoryError) as caught:
+        adsmc.read_trajectory(tmp_path / "q.json", adsmc.load_robot("paper_2dof"))
+    assert str(caught.value) == f"trajectory file {tmp_path / 'q.json'}: expected a name ending in .csv, .npz, .toml, got '.json'"
+
+
+def robot_file(tmp_path, scenario: str) -> Path:
+    path = tmp_path / "arm.toml"
+    urdf = adsmc.robots.bundled_dir("urdf") / "paper_2dof.urdf"
+    path.write_text(f'name = "arm"\ndescription = "d"\n[model]\nurdf = "{urdf}"\n[scenario]\n{scenario}')
+    return path
+
+
+def test_a_robot_files_trajectory_is_its_scenarios_reference_relative_to_the_file(tmp_path, fixture_robot):
+    (tmp_path / "paths").mkdir()
+    csv_trajectory(tmp_path / "paths" / "q.csv", fixture_robot, duration=0.3)
+    scenario = adsmc.robot_scenario(adsmc.load_robot(robot_file(tmp_path, 'trajectory = "paths/q.csv"\n')))
+    assert isinstance(scenario.reference, adsmc.Trajectory) and scenario.duration == pytest.approx(0.3)
+    timed = adsmc.robot_scenario(adsmc.load_robot(robot_file(tmp_path, 'trajectory = "paths/q.csv"\nduration = 0.5\n')))
+    assert timed.duration == 0.5  # the file's duration wins: the reference holds its last sample
+    with pytest.raises(adsmc.TrajectoryError, match="trajectory file not found: "):
+        adsmc.robot_scenario(adsmc.load_robot(robot_file(tmp_path, 'trajectory = "paths/none.csv"\n')))
+
+
+def test_a_sweep_follows_a_trajectory_and_a_users_controller_and_a_changed_file_stops_its_resume(tmp_path, fixture_robot):
+    path = csv_trajectory(tmp_path / "q.csv", fixture_robot, duration=0.2)
+    controller = tmp_path / "pd.py"
+    shutil.copy(EXAMPLES / "pd_gravity.py", controller)
+    study_file = tmp_path / "study.toml"
+    study_file.write_text('robot = "arm.toml"\ntrajectory = "q.csv"\ncontrollers = ["adsmc"]\n[parameters]\nmass = 0.1\n')
+    robot_file(tmp_path, "")
+    study = Study.from_file(study_file)
+    assert study.trajectory == str(path.resolve()) and study.duration == 10.0  # the file gave none: the default
+    study = Study(study.robot, {"mass": 0.1}, controllers=(f"{controller}:PDGravity", "adsmc"), duration=None,
+                  trajectory=str(path))
+    assert base_scenario(study).duration == pytest.approx(0.2)
+    out = tmp_path / "s.csv"
+    table = sweep(study, 2, out=out, workers=1, progress=False, plot=False)
+    assert not table.failures() and {row["controller"] for row in table.rows} == {f"{controller}:PDGravity", "adsmc"}
+    recorded = json.loads((tmp_path / "s.csv.json").read_text())
+    assert recorded["study"]["duration"] == pytest.approx(0.2)
+    assert set(recorded["sources"]) >= {"the trajectory", f"the controller {controller}:PDGravity"}
+    path.write_text(path.read_text().replace("0.1", "0.1000001", 1))
+    with pytest.raises(adsmc.StudyError, match="the trajectory"):
+        sweep(study, 3, out=out, workers=1, progress=False, plot=False)
+
+
+@pytest.mark.parametrize("robot, message", [
+    ("PaperTwoDof", "study trajectory: PaperTwoDof's study is the paper's, whose reference is q_d = (sin t, sin t)"),
+    ("paper_2dof", "study trajectory: paper_2dof's study is the paper's"),
+])
+def test_the_papers_studies_keep_the_papers_reference(tmp_path, robot, message):
+    with pytest.raises(adsmc.StudyError) as caught:
+        Study(robot, trajectory=str(tmp_path / "q.csv"))
+    assert str(caught.value).startswith(message)
+
+
+def damped_robot(tmp_path) -> Path:
+    text = (adsmc.robots.bundled_dir("urdf") / "paper_2dof.urdf").read_text()
+    urdf = tmp_path / "damped.urdf"
+    urdf.write_text(text.replace('<dynamics damping="0.0" friction="0.0"/>', '<dynamics damping="0.5" friction="0.1"/>'))
+    return urdf
+
+
+def test_the_files_friction_is_switched_off_by_the_command_line_a_robot_file_and_a_study(tmp_path):
+    urdf = damped_robot(tmp_path)
+    on = run_cli("run", urdf, "--duration", 0.1, "--controller", "ctc", "--json", tmp_path / "on.json")
+    off = run_cli("run", urdf, "--duration", 0.1, "--controller", "ctc", "--json", tmp_path / "off.json",
+                  "--no-file-friction")
+    assert on.returncode == off.returncode == 0, on.stderr + off.stderr
+    assert json.loads((tmp_path / "on.json").read_text())["file_terms"] == {"damping": [0.5, 0.5], "friction": [0.1, 0.1]}
+    assert json.loads((tmp_path / "off.json").read_text())["file_terms"] == {}
+    path = tmp_path / "arm.toml"
+    path.write_text(f'name = "arm"\ndescription = "d"\n[model]\nurdf = "{urdf}"\n[scenario]\nfile_friction = false\n')
+    assert adsmc.robot_scenario(adsmc.load_robot(path)).file_terms == {}
+    assert base_scenario(Study(str(urdf), {"mass": 0.1}, duration=0.1, file_friction=False)).file_terms == {}
+    assert base_scenario(Study(str(urdf), {"mass": 0.1}, duration=0.1)).file_terms["damping"] == [0.5, 0.5]
+    path.write_text(path.read_text().replace("false", '"no"'))
+    with pytest.raises(adsmc.RobotFileError, match="key 'scenario.file_friction' must be True or False, got 'no'"):
+        adsmc.load_robot(path)
