@@ -1,7 +1,7 @@
 """Contract checks: the properties every bundled controller, reference and plant has, run
 on a user's, in a test, a notebook or before a long study. Each check raises
 :class:`~adsmc.errors.ContractError` (an AssertionError too, so that pytest shows it as a
-failed assertion) naming the property and what broke it, and returns None when all hold.
+failed assertion) naming the property and what broke it.
 
 - :func:`check_controller`: the contract of :class:`adsmc.Controller` (its doc, "how to
   write a controller"): torques of shape (nv,), finite, within ``torque_limit``; the same
@@ -19,6 +19,12 @@ failed assertion) naming the property and what broke it, and returns None when a
   unchanged), finite states of the right shapes, the same motion from the same start and
   from a pickled copy, and a record (``describe``) of plain data that names its engine.
 
+Each check returns a :class:`Speed` report: what one call costs (a controller's
+``compute``, a reference's ``sample`` per control period on chunks of :data:`CHUNK`, a
+plant's ``step``) in seconds and in calls of ``pin.rnea`` on the same robot measured in
+the same process (the unit of the project's speed targets), where the robot is a
+Pinocchio one.
+
 The pickled copies are made here, of the objects given, and read back at once: nothing
 is read from a file.
 """
@@ -27,6 +33,8 @@ from __future__ import annotations
 
 import json
 import pickle
+import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,10 +44,45 @@ from .sim.disturbances import Disturbance
 from .sim.plants import Plant
 from .sim.reference import Reference
 
-__all__ = ["check_controller", "check_plant", "check_reference"]
+__all__ = ["Speed", "check_controller", "check_plant", "check_reference"]
 
 #: control period [s] and number of instants the checks drive a controller or plant over
 DT, STEPS = 1e-3, 20
+#: the control periods a reference is sampled for at a time, as the closed loop does
+CHUNK = 4096
+
+
+class Speed(NamedTuple):
+    """What one call costs: ``seconds``, and ``rnea``, the same in calls of ``pin.rnea`` on
+    the robot (None for a robot that is not Pinocchio's)."""
+
+    seconds: float
+    rnea: float | None
+
+    def __str__(self) -> str:
+        return f"{self.seconds * 1e6:.3g} µs" + ("" if self.rnea is None else f" ({self.rnea:.3g} × pin.rnea)")
+
+
+def _speed(call, robot, repeats: int, per: int = 1) -> Speed:
+    """The least time of ``call()`` over 5 rounds of ``repeats`` calls, divided by ``per``,
+    and against one ``pin.rnea`` call on ``robot``'s model where it has one."""
+    def least(function, count):
+        best = np.inf
+        for _ in range(5):
+            start = time.perf_counter()
+            for _ in range(count):
+                function()
+            best = min(best, (time.perf_counter() - start) / count)
+        return best
+
+    seconds = least(call, repeats) / per
+    model = getattr(robot, "model", None)
+    if model is None or not hasattr(robot, "data"):
+        return Speed(seconds, None)
+    import pinocchio
+
+    q, zero = robot.neutral(), np.zeros(robot.nv)
+    return Speed(seconds, seconds / least(lambda: pinocchio.rnea(model, robot.data, q, zero, zero), 1000))
 
 
 def _states(robot, rng, count):
@@ -63,7 +106,7 @@ def _inputs(robot, seed: int) -> list:
             for k, ((q, v), (q_d, v_d)) in enumerate(zip(measured, desired))]
 
 
-def check_controller(controller, robot=None, seed: int = 0) -> None:
+def check_controller(controller, robot=None, seed: int = 0) -> Speed:
     """Check ``controller`` against the contract of :class:`adsmc.Controller` (module doc).
 
     Parameters
@@ -74,6 +117,11 @@ def check_controller(controller, robot=None, seed: int = 0) -> None:
         The model to build it on (default: the instance's own).
     seed : int
         The random states it is driven through.
+
+    Returns
+    -------
+    Speed
+        What one ``compute`` costs.
 
     Raises
     ------
@@ -107,6 +155,9 @@ def check_controller(controller, robot=None, seed: int = 0) -> None:
           f"a pickled {name} must compute the torques of the original (a sweep's workers receive it pickled)")
     _check_signals(controller, name)
     _check_continuous(controller, name, inputs[0])
+    controller.reset()
+    calls = iter(range(10**9))
+    return _speed(lambda: controller.compute(next(calls) * DT, *inputs[0][1:]), robot, 200)
 
 
 def _gains(controller) -> dict:
@@ -145,10 +196,16 @@ def _same(expected: np.ndarray, got: np.ndarray, message: str, rtol: float = 0.0
         raise ContractError(f"{message} (largest difference {gap})")
 
 
-def check_reference(reference, robot, duration: float, tolerance: float = 1e-4) -> None:
+def check_reference(reference, robot, duration: float | None = None, tolerance: float = 1e-4) -> Speed:
     """Check ``reference`` against the contract of :class:`adsmc.Reference` over
-    [0, ``duration``] [s] on ``robot``: v_d and a_d within ``tolerance`` (relative to
-    their size, at least 1) of the central differences of q_d and v_d.
+    [0, ``duration``] [s] (default: its own duration, else 2 s) on ``robot``: v_d and a_d
+    within ``tolerance`` (relative to their size, at least 1) of the central differences
+    of q_d and v_d.
+
+    Returns
+    -------
+    Speed
+        What ``sample`` costs per control period, on chunks of :data:`CHUNK`.
 
     Raises
     ------
@@ -158,6 +215,7 @@ def check_reference(reference, robot, duration: float, tolerance: float = 1e-4) 
     if not isinstance(reference, Reference):
         raise ContractError(f"a reference must be an adsmc.Reference, got {type(reference).__name__}")
     name, h = type(reference).__name__, 1e-5
+    duration = duration or getattr(reference, "duration", None) or 2.0
     times = np.linspace(h, duration - h, 200)
     q, v, a = (np.asarray(x) for x in reference.sample(times))
     shapes = ((len(times), robot.nq), (len(times), robot.nv), (len(times), robot.nv))
@@ -181,11 +239,19 @@ def check_reference(reference, robot, duration: float, tolerance: float = 1e-4) 
     for label, other in (("twice", again), ("from a pickled copy", copy)):
         if not all(np.array_equal(x, y) for x, y in zip((q, v, a), other)):
             raise ContractError(f"{name}.sample must give the same samples {label}")
+    chunk = np.arange(CHUNK) * DT
+    return _speed(lambda: reference.sample(chunk), robot, 3, CHUNK)
 
 
-def check_plant(plant, seed: int = 0) -> None:
+def check_plant(plant, robot=None, seed: int = 0) -> Speed:
     """Check ``plant`` against the contract of :class:`adsmc.Plant` (module doc), stepped
-    from a state near its robot's home under random torques.
+    from a state near its robot's home under random torques; with ``robot`` (the
+    controllers' model), that the plant moves a robot of its sizes.
+
+    Returns
+    -------
+    Speed
+        What one ``step`` of a control period costs.
 
     Raises
     ------
@@ -194,7 +260,10 @@ def check_plant(plant, seed: int = 0) -> None:
     """
     if not isinstance(plant, Plant):
         raise ContractError(f"a plant must be an adsmc.Plant, got {type(plant).__name__}")
-    name, robot = type(plant).__name__, plant.dynamics
+    name, model, robot = type(plant).__name__, robot, plant.dynamics
+    if model is not None and (model.nq, model.nv) != (robot.nq, robot.nv):
+        raise ContractError(f"{name} moves a robot of nq = {robot.nq}, nv = {robot.nv}; the model has nq = {model.nq}, "
+                            f"nv = {model.nv}")
     rng = np.random.default_rng(seed)
     (q0, v0), = _states(robot, rng, 1)
     torques = [0.1 * rng.standard_normal(robot.nv) for _ in range(STEPS)]
@@ -209,6 +278,8 @@ def check_plant(plant, seed: int = 0) -> None:
         json.dumps(described, allow_nan=False)
     except (TypeError, ValueError) as error:
         raise ContractError(f"{name}.describe() must be plain JSON data (it is recorded with every run): {error}") from None
+    plant.start(q0.copy(), v0.copy(), Disturbance(), None)
+    return _speed(lambda: plant.step(0.0, torques[0], DT), robot, 50)
 
 
 def _motion(plant, q0, v0, torques, name: str) -> np.ndarray:

@@ -4,11 +4,10 @@ vertical x-z plane, centred on its position at home, keeping its orientation, in
 rest at both ends); ADSMC tracks it for 5 s on the robot file's plant (a 2 kg payload,
 friction and the URDF's torque limits its model does not know).
 
-Run: python examples/cartesian_circle.py [FIGURE.png]  (default: in a temporary folder)
+Run: python examples/cartesian_circle.py [FOLDER]   (the figure goes there; default .)
 """
 
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,7 @@ import pinocchio as pin
 
 import adsmc
 from adsmc.plots import save_figure
-from adsmc.sim.cartesian import CartesianReference, frame_error
+from adsmc.sim import CartesianReference, frame_error
 
 ur5 = adsmc.load_robot("ur5")
 pin.framesForwardKinematics(ur5.model, ur5.data, ur5.home)
@@ -34,5 +33,5 @@ error = frame_error(result)
 print(f"ADSMC, tool0 on the circle ({scenario.description}): position error RMS {1e3 * error['position_rms']:.3f} mm, "
       f"max {1e3 * error['position_max']:.3f} mm; rotation RMS {1e3 * error['rotation_rms']:.3f} mrad, "
       f"max {1e3 * error['rotation_max']:.3f} mrad")
-path = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp()) / "cartesian_circle.png"
-print(f"figure: {save_figure(result.plot(), path)}")
+folder = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(".")
+print(f"wrote {save_figure(result.plot(), folder / 'cartesian_circle.png')}")

@@ -24,7 +24,8 @@ def robot(request):
 
 @pytest.mark.parametrize("controller", ["adsmc", "smc", "ctc", PD])
 def test_every_bundled_controller_and_the_examples_keep_the_contract(robot, controller):
-    check_controller(controller, robot)
+    speed = check_controller(controller, robot)
+    assert speed.seconds > 0 and speed.rnea > 0 and str(speed).endswith(" × pin.rnea)")  # the report, in rnea calls
 
 
 def test_adsmc_keeps_it_on_either_backend_and_on_eq28(robot):
@@ -56,7 +57,7 @@ def test_every_bundled_reference_keeps_the_contract(robot, tmp_path):
 
 
 def test_the_plants_keep_the_contract(robot):
-    check_plant(adsmc.RigidBodyPlant(robot))
+    check_plant(adsmc.RigidBodyPlant(robot), robot)
     check_plant(adsmc.MuJoCoPlant(robot))
     check_plant(EULER(robot, 3))
 
@@ -153,6 +154,11 @@ class Late(adsmc.RigidBodyPlant):
 class Opaque(adsmc.RigidBodyPlant):
     def describe(self):
         return {"engine": "opaque", "model": object()}
+
+
+def test_a_plant_of_another_robot_is_refused():
+    with pytest.raises(adsmc.ContractError, match="RigidBodyPlant moves a robot of nq = 2, nv = 2; the model has nq = 6"):
+        check_plant(adsmc.RigidBodyPlant(adsmc.load_robot("paper_2dof")), adsmc.load_robot("ur5"))
 
 
 @pytest.mark.parametrize("plant, message", [

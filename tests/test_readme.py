@@ -26,6 +26,15 @@ def test_snippet_prints_what_the_readme_shows(tmp_path):
 
 
 @pytest.mark.slow
+def test_the_snippet_of_each_way_in_runs_and_tracks(tmp_path):
+    result = subprocess.run([sys.executable, "-c", block_after("doors-snippet")], cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert [line.split(":")[0] for line in lines] == ["samples", "waypoints", "function"]
+    assert all(float(line.split("RMSE ")[1].split()[0]) < 0.05 for line in lines)
+
+
+@pytest.mark.slow
 def test_ci_runs_the_readme_commands():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     function = re.search(r"^readme_command\(\) \{.*?^\}", ci, flags=re.S | re.M).group(0)

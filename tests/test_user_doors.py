@@ -21,9 +21,9 @@ PD = f"{EXAMPLES / 'pd_gravity.py'}:PDGravity"
 
 
 def csv_trajectory(path: Path, robot, duration=0.4, rate=50.0) -> Path:
-    """Samples of a slow sinusoid about home, one column per joint, at ``rate`` [Hz]."""
+    """Samples of a slow move from rest at home, one column per joint, at ``rate`` [Hz]."""
     t = np.arange(0.0, duration + 1e-12, 1.0 / rate)
-    q = robot.home[None, :] + 0.1 * np.sin(2 * np.pi * 0.5 * t)[:, None]
+    q = robot.home[None, :] + 0.05 * (1 - np.cos(2 * np.pi * 0.5 * t))[:, None]
     lines = [",".join(["t", *robot.joint_names])] + [",".join(f"{x:.17g}" for x in (ti, *qi)) for ti, qi in zip(t, q)]
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -85,6 +85,10 @@ def test_a_waypoints_file_is_timed_under_the_robots_limits(tmp_path):
     _, v, _ = reference.sample(t)
     assert np.abs(v).max() <= 1.0 + 1e-9
     assert np.allclose(reference.sample(np.array([reference.duration]))[0][0], [0.1, 0.1])
+    done = run_cli("run", "paper_2dof", "--trajectory", path, "--controller", "ctc", "--json", tmp_path / "r.json")
+    assert done.returncode == 0, done.stderr
+    ran = json.loads((tmp_path / "r.json").read_text())["duration"]  # the waypoints' length, to a whole period
+    assert reference.duration <= ran < reference.duration + 1e-3 and ran == pytest.approx(round(ran / 1e-3) * 1e-3)
 
 
 @pytest.mark.parametrize("text, message", [

@@ -131,7 +131,7 @@ def sampled(scenario, controller, plant) -> dict:
                     measured = None if q_m is q and v_m is v else (q_m, v_m)
                     record.d_true[i] = plant.lumped_disturbance(model, t, q, v, tau, a, measured)
             for name in signals:
-                record.store(name, i, getattr(controller, name))
+                record.store(name, i, _signal(controller, name))
         if last:
             break
         _check(kernel, times[c + 1], plant.q, plant.v)
@@ -212,6 +212,15 @@ def continuous(scenario, controller, plant) -> dict:
             record.store(name, i, out.signals[name])
     record.e[:] = differences(dynamics, record.q_d, record.q)
     return record.columns()
+
+
+def _signal(controller, name: str):
+    """The controller's signal ``name`` after a compute (its attribute of that name)."""
+    try:
+        return getattr(controller, name)
+    except AttributeError:
+        raise InputError(f"{type(controller).__name__} declares the signal {name!r} (signal_names) but has no attribute "
+                         f"{name!r} after compute") from None
 
 
 def extra_signals(controller) -> list:

@@ -153,7 +153,7 @@ def checked_sample(reference: Reference, times: np.ndarray, robot) -> tuple:
             k, j = bad[0]
             joint = _joint_of(robot, j, name)
             raise TrajectoryError(f"the reference's {name} is not finite at t = {times[k]:g} s on {joint}: "
-                                  f"{values[k, j]!r}")
+                                  f"{shown(values[k, j])}")
         checked.append(values)
     return tuple(checked)
 
@@ -261,8 +261,12 @@ class FunctionReference(Reference):
                                       f"{shown(str(error))}") from error
             if not isinstance(value, (tuple, list)) or len(value) != 3:
                 raise TrajectoryError(f"the reference function must return (q_d, v_d, a_d), at t = {t:g} s got {shown(value)}")
-            rows.append([as_vector(f"the reference's {name}(t = {t:g} s)", x, size)
-                         for name, x, size in zip(("q_d", "v_d", "a_d"), value, (self.nq, self.nv, self.nv))])
+            row = [np.asarray(x, dtype=float) if _numeric(x) else None for x in value]
+            for name, x, size in zip(("q_d", "v_d", "a_d"), row, (self.nq, self.nv, self.nv)):
+                if x is None or x.shape != (size,):
+                    raise TrajectoryError(f"the reference function's {name} at t = {t:g} s must have {size} values, got "
+                                          + (f"shape {x.shape}" if x is not None else shown(value[("q_d", "v_d", "a_d").index(name)])))
+            rows.append(row)
         return tuple(np.array([row[k] for row in rows]).reshape(times.size, -1) for k in range(3))
 
 

@@ -5,6 +5,8 @@ it with each controller."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..checks import shown
@@ -17,7 +19,7 @@ from ..sim.trajectories import Sinusoid
 from ..sim.trajectory_file import read_trajectory
 
 __all__ = ["AMPLITUDE", "FREQUENCY", "default_amplitude", "friction_unit", "home_sinusoid", "plant_text", "robot_scenario",
-           "scenario_table"]
+           "scenario_table", "whole_periods"]
 
 AMPLITUDE, FREQUENCY = 0.3, 0.25  # [rad], [Hz]: the sinusoid when the robot file gives none
 DURATION = 10.0  # [s]
@@ -65,10 +67,10 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3, traje
     table = getattr(robot, "scenario", {})
     if trajectory is not None:  # given for this run: its length, not the table's default run
         reference = read_trajectory(trajectory, robot)
-        default_duration = reference.duration
+        default_duration = whole_periods(reference.duration, dt)
     elif "trajectory" in table:
         reference = read_trajectory(table["trajectory"], robot)
-        default_duration = table.get("duration", reference.duration)
+        default_duration = table.get("duration", whole_periods(reference.duration, dt))
     else:
         reference = home_sinusoid(robot, table.get("amplitude"), table.get("frequency", FREQUENCY))
         default_duration = table.get("duration", DURATION)
@@ -88,6 +90,12 @@ def robot_scenario(robot, duration: float | None = None, dt: float = 1e-3, traje
                         friction=friction, torque_limit=torque_limit, dt=dt, description="; ".join(notes) or "nominal plant",
                         file_friction=table.get("file_friction", True))
     return _with_file_gains(scenario, robot)
+
+
+def whole_periods(duration: float, dt: float) -> float:
+    """``duration`` [s] (a trajectory's) rounded up to a whole number of control periods
+    ``dt`` [s], at least one: a run's length (the reference holds its end after it)."""
+    return max(1, math.ceil(duration / dt - 1e-9)) * dt
 
 
 def plant_text(scenario: Scenario) -> str:
