@@ -3,6 +3,7 @@ command line (--controller file.py:Class, --gain on it, --trajectory), a robot f
 [scenario] trajectory, a study's trajectory and controllers, each recorded in what the
 run writes; and the file's friction can be switched off everywhere it can be switched on."""
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -51,6 +52,15 @@ def test_a_controller_of_a_python_file_runs_with_its_gains_beside_a_bundled_one(
 def test_a_gain_of_a_users_controller_is_checked_as_a_bundled_ones(option, message):
     done = run_cli("run", "paper_2dof", "--duration", 0.1, "--controller", PD, "--gain", option)
     assert done.returncode == 2 and done.stderr.startswith(f"adsmc: error: {message}"), done.stderr
+
+
+def test_no_output_overwrites_the_controllers_file(tmp_path):
+    copy = tmp_path / "pd.py"
+    shutil.copy(EXAMPLES / "pd_gravity.py", copy)
+    done = run_cli("run", "paper_2dof", "--duration", 0.1, "--controller", f"{copy}:PDGravity", "--json", copy)
+    assert done.returncode == 2 and done.stderr == (f"adsmc: error: --json {copy} would overwrite --controller's file {copy}; "
+                                                    "choose another output path\n")
+    assert copy.read_text() == (EXAMPLES / "pd_gravity.py").read_text()
 
 
 def test_two_controllers_of_one_class_name_are_refused_before_any_run(tmp_path):
@@ -137,9 +147,8 @@ def test_a_sweep_follows_a_trajectory_and_a_users_controller_and_a_changed_file_
     study_file.write_text('robot = "arm.toml"\ntrajectory = "q.csv"\ncontrollers = ["adsmc"]\n[parameters]\nmass = 0.1\n')
     robot_file(tmp_path, "")
     study = Study.from_file(study_file)
-    assert study.trajectory == str(path.resolve()) and study.duration == 10.0  # the file gave none: the default
-    study = Study(study.robot, {"mass": 0.1}, controllers=(f"{controller}:PDGravity", "adsmc"), duration=None,
-                  trajectory=str(path))
+    assert study.trajectory == str(path.resolve()) and study.duration is None  # the file gave none: the trajectory's
+    study = dataclasses.replace(study, controllers=(f"{controller}:PDGravity", "adsmc"))
     assert base_scenario(study).duration == pytest.approx(0.2)
     out = tmp_path / "s.csv"
     table = sweep(study, 2, out=out, workers=1, progress=False, plot=False)

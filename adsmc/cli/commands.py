@@ -121,6 +121,7 @@ def run(args) -> int:
     outputs = {"--json": args.json, **{f"the page of {name}": page for name, page in pages.items()}}
     inputs = source_files(robot) + (source_files(drawn) if drawn is not robot else [])
     inputs += [("--trajectory", args.trajectory)] if args.trajectory else []
+    inputs += [("--controller's file", spec.rpartition(":")[0]) for spec in specs if spec.rpartition(":")[0].endswith(".py")]
     if pages:
         from ..viz.scene import mesh_files
 

@@ -171,7 +171,8 @@ class Study:
         """A study from a TOML file (data only): ``robot``, and optionally every other
         field of :class:`Study` by its name (``[parameters]``, ``[gains.<controller>]``
         and ``[locked_joints]`` as tables; controllers by short name); the paths of
-        ``robot`` and ``trajectory`` are relative to the file.
+        ``robot`` and ``trajectory`` are relative to the file, and a study with a
+        trajectory and no ``duration`` runs for the trajectory's length.
 
         Returns
         -------
@@ -200,6 +201,7 @@ class Study:
         if "trajectory" in data:
             data["trajectory"] = str(path.parent / check_path(f"study file {path}: key 'trajectory'", data["trajectory"],
                                                             StudyError))
+            data.setdefault("duration", None)  # the trajectory's length
         return cls(robot, **data)
 
     def with_parameters(self, parameters: dict) -> "Study":
