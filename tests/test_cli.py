@@ -222,7 +222,7 @@ def test_one_robot_naming_across_the_commands(tmp_path):
 def test_view_plays_one_run_and_computes_only_that_one(tmp_path):
     refused = run_cli("run", "paper_2dof", "--view", "--controller", "all")
     assert refused.returncode == 2 and refused.stderr == (
-        "adsmc: error: --view plays one run: choose it with --controller adsmc, smc or ctc (default with --view: adsmc)\n")
+        "adsmc: error: --view plays one run: choose it with --controller NAME (default with --view: adsmc)\n")
     process = subprocess.Popen([str(Path(sys.executable).with_name("adsmc")), "run", "paper_2dof", "--view", "--duration", "0.2"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
