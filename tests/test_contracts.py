@@ -92,6 +92,35 @@ class Wide(adsmc.ComputedTorque):
         return np.zeros(self.dynamics.nv + 1)
 
 
+class Mutates(adsmc.ComputedTorque):
+    """A law that changes the state it is given (in a run, the plant's own)."""
+
+    def law(self, t, q, v, q_d, v_d, a_d):
+        q += 0.01
+        return super().law(t, q, v, q_d, v_d, a_d)
+
+
+class LateFailure(adsmc.ComputedTorque):
+    def law(self, t, q, v, q_d, v_d, a_d):
+        if t > 0.05:
+            raise KeyError("gain schedule")
+        return super().law(t, q, v, q_d, v_d, a_d)
+
+
+class Unpicklable(adsmc.ComputedTorque):
+    def __init__(self, dynamics, **gains):
+        super().__init__(dynamics, **gains)
+        self.schedule = lambda t: 1.0
+
+
+class Growing(adsmc.ComputedTorque):
+    signal_names = ("history",)
+
+    def law(self, t, q, v, q_d, v_d, a_d):
+        self.history = np.zeros(1 + int(round(t / 1e-3)) % 3)
+        return super().law(t, q, v, q_d, v_d, a_d)
+
+
 class Unkept(adsmc.ComputedTorque):
     gain_names = ("kp", "kd", "ki", "torque_limit")
 
@@ -115,7 +144,14 @@ class Loud(adsmc.ComputedTorque):
 @pytest.mark.parametrize("controller, message", [
     (Shared, "two Shared instances must share no state: driving one changed the other's torques"),
     (Remembers, "Remembers after reset() must compute the torques of its first run: reset() must forget every state"),
-    (Wide, "Wide.compute must return nv = 2 finite torques, got shape (3,)"),
+    (Wide, "Wide.compute over 100 control periods failed: SimulationError: Wide.law must return nv = 2 real torques "
+           "[N·m], at t = 0 s it returned shape (3,) of float64"),
+    (Mutates, "Mutates.compute over 100 control periods failed: SimulationError: Mutates.law raised ValueError at t = 0 s: "
+              "'output array is read-only' (a law must not change its arguments: they are the run's own)"),
+    (LateFailure, "LateFailure.compute over 100 control periods failed: SimulationError: LateFailure.law raised KeyError "
+                  "at t = 0.051 s"),
+    (Unpicklable, "pickling Unpicklable (a sweep's workers receive it pickled) failed: "),
+    (Growing, "Growing's signals (signal_names) must keep their shapes, got [(1,)] then [(2,)] at t = 0.001 s"),
     (Unkept, "Unkept declares the gain 'ki' (gain_names) but keeps no attribute of that name"),
     (Loud, "Loud.loudness (signal_names) must be a finite number or a 1-D array of them after compute"),
 ])
@@ -126,10 +162,59 @@ def test_a_controller_that_breaks_the_contract_is_named_with_the_property(contro
     assert isinstance(caught.value, AssertionError)
 
 
+class Reusing(adsmc.Sinusoid):
+    """A correct reference that hands out the same arrays each call (as a buffer would)."""
+
+    def sample(self, times):
+        fresh = super().sample(times)
+        if getattr(self, "_buffers", None) is None or self._buffers[0].shape != fresh[0].shape:
+            self._buffers = tuple(np.empty_like(x) for x in fresh)
+        for buffer, x in zip(self._buffers, fresh):
+            buffer[:] = x
+        return self._buffers
+
+
+def swing(t):
+    return np.array([np.sin(t), 0.0]), np.array([np.cos(t), 0.0]), np.array([-np.sin(t), 0.0])
+
+
+class OffCircle(adsmc.Reference):
+    def __init__(self, robot):
+        super().__init__(robot=robot)
+
+    def sample(self, times):
+        n = len(times)
+        return np.full((n, self.nq), 0.5), np.zeros((n, self.nv)), np.zeros((n, self.nv))
+
+
 def test_a_reference_whose_derivatives_are_not_its_own_is_refused():
     robot = adsmc.load_robot("paper_2dof")
     with pytest.raises(adsmc.ContractError, match="Drifting's a_d must be the derivative of v_d: at t = "):
         check_reference(Drifting(robot.home, 0.1, 0.5, robot=robot), robot, 1.0)
+
+
+def test_the_reference_check_takes_a_buffered_reference_and_a_callable_and_refuses_a_point_off_the_circle(tree_robot):
+    robot = adsmc.load_robot("paper_2dof")
+    check_reference(Reusing(robot.home, 0.1, 0.5, robot=robot), robot, 1.0)
+    check_reference(swing, robot, 1.0)  # a function of a module: it pickles (a lambda does not, and is refused so)
+    with pytest.raises(adsmc.ContractError, match="pickling FunctionReference .* failed: "):
+        check_reference(lambda t: swing(t), robot, 1.0)
+    with pytest.raises(adsmc.ContractError, match="OffCircle's q_d of continuous joint '.*' must be a \\(cos, sin\\) on "
+                                                  "the unit circle, at t = 1e-05 s it is not"):
+        check_reference(OffCircle(tree_robot), tree_robot, 1.0)
+    with pytest.raises(adsmc.InputError, match="duration must be a number > 0"):
+        check_reference(adsmc.Sinusoid(robot.home, 0.1, 0.5, robot=robot), robot, -1.0)
+
+
+def test_a_bundled_cartesian_reference_on_a_short_fast_line_keeps_the_contract(ur5):
+    import pinocchio as pin
+
+    pin.framesForwardKinematics(ur5.model, ur5.data, ur5.home)
+    start = ur5.data.oMf[ur5.model.getFrameId("tool0")].translation
+    times = np.linspace(0.0, 0.3, 31)
+    s = times / 0.3
+    line = start + np.outer(s**3 * (10 - 15 * s + 6 * s**2), [0.02, 0.0, 0.0])
+    check_reference(adsmc.CartesianReference(ur5, "tool0", times, line), ur5)
 
 
 class InPlace(adsmc.RigidBodyPlant):
@@ -151,6 +236,34 @@ class Late(adsmc.RigidBodyPlant):
         return self.acceleration(t + dt, tau)
 
 
+class Still(adsmc.RigidBodyPlant):
+    """A plant that never moves."""
+
+    def step(self, t, tau, dt):
+        first = self.acceleration(t, tau)
+        self.q, self.v = self.q.copy(), self.v.copy()
+        return first
+
+
+class Backwards(adsmc.RigidBodyPlant):
+    """A plant stepped the wrong way round."""
+
+    def step(self, t, tau, dt):
+        return super().step(t, tau, -dt)
+
+
+class Undisturbed(adsmc.RigidBodyPlant):
+    """A plant that leaves d2 out of its acceleration."""
+
+    def acceleration_at(self, t, q, v, tau):
+        return self.dynamics.forward_dynamics(q, v, tau + (0 if self.friction is None else self.friction.torque(v)))
+
+
+class Frictionless(adsmc.RigidBodyPlant):
+    def start(self, q0, v0, disturbance, friction):
+        super().start(q0, v0, disturbance, None)
+
+
 class Opaque(adsmc.RigidBodyPlant):
     def describe(self):
         return {"engine": "opaque", "model": object()}
@@ -165,6 +278,10 @@ def test_a_plant_of_another_robot_is_refused():
     (InPlace, "InPlace.step must leave new q and v arrays and the previous ones unchanged"),
     (Late, "Late.step must return the acceleration at the state it started from"),
     (Opaque, "Opaque.describe() must be plain JSON data (it is recorded with every run)"),
+    (Still, "Still.step must move q by v dt over a short step"),
+    (Backwards, "Backwards.step must move q by v dt over a short step"),
+    (Undisturbed, "Undisturbed.acceleration_at must add the matched disturbance d2 (plant (2))"),
+    (Frictionless, "Frictionless.acceleration_at must add the friction's torque"),
 ])
 def test_a_plant_that_breaks_the_contract_is_named_with_the_property(plant, message):
     with pytest.raises(adsmc.ContractError) as caught:

@@ -361,3 +361,20 @@ def test_panda_tracks_planned_samples(panda):
     trajectory = Trajectory.from_samples(t, q, v, a, robot=panda)
     rmse = adsmc.simulate(panda, adsmc.ADSMC(panda), trajectory, 3.0).metrics()["rmse"]
     assert panda.nv == 7 and rmse.max() < 2.5e-4, f"RMSE {rmse}"
+
+
+def test_an_npz_archive_is_judged_by_its_headers_before_its_arrays_are_read(tmp_path, fixture_robot):
+    """A compressed archive may hold a huge array in a small file, or Python objects that
+    only unpickling reads: both are refused before any array is loaded."""
+    huge = tmp_path / "huge.npz"
+    np.savez_compressed(huge, t=np.array([0.0, 1.0]), q=np.zeros((100_000, 2)))
+    assert huge.stat().st_size < 10_000
+    with pytest.raises(adsmc.TrajectoryError) as caught:
+        Trajectory.from_npz(huge, fixture_robot)
+    assert str(caught.value) == f"{huge}: array 'q' must have one row per sample (2) of 2 joints, got shape (100000, 2)"
+    objects = tmp_path / "objects.npz"
+    np.savez(objects, t=np.array([0.0, 1.0]), q=np.array([[0.0, 0.0], [0.1, None]], dtype=object))
+    with pytest.raises(adsmc.TrajectoryError) as caught:
+        Trajectory.from_npz(objects, fixture_robot)
+    assert str(caught.value).endswith("got an array 'q.npy' of Python objects, which only unpickling reads (adsmc never "
+                                      "unpickles a file)")

@@ -161,6 +161,22 @@ def test_a_sweep_follows_a_trajectory_and_a_users_controller_and_a_changed_file_
         sweep(study, 3, out=out, workers=1, progress=False, plot=False)
 
 
+def test_a_sweep_records_the_robot_files_trajectory_and_a_modules_controller(tmp_path, fixture_robot, monkeypatch):
+    (tmp_path / "pkg_doors").mkdir()
+    (tmp_path / "pkg_doors" / "__init__.py").write_text("")
+    shutil.copy(EXAMPLES / "pd_gravity.py", tmp_path / "pkg_doors" / "pd.py")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    csv_trajectory(tmp_path / "q.csv", fixture_robot, duration=0.1)
+    path = robot_file(tmp_path, 'trajectory = "q.csv"\n')
+    study = Study(str(path), {"mass": 0.1}, controllers=("pkg_doors.pd:PDGravity",), duration=None)
+    sweep(study, 1, out=tmp_path / "s.csv", workers=1, progress=False, plot=False)
+    sources = json.loads((tmp_path / "s.csv.json").read_text())["sources"]
+    assert {"the trajectory", "the controller pkg_doors.pd:PDGravity"} <= set(sources)
+    (tmp_path / "q.csv").write_text((tmp_path / "q.csv").read_text() + "\n")
+    with pytest.raises(adsmc.StudyError, match="the trajectory"):
+        sweep(study, 2, out=tmp_path / "s.csv", workers=1, progress=False, plot=False)
+
+
 @pytest.mark.parametrize("robot, message", [
     ("PaperTwoDof", "study trajectory: PaperTwoDof's study is the paper's, whose reference is q_d = (sin t, sin t)"),
     ("paper_2dof", "study trajectory: paper_2dof's study is the paper's"),
@@ -194,3 +210,88 @@ def test_the_files_friction_is_switched_off_by_the_command_line_a_robot_file_and
     path.write_text(path.read_text().replace("false", '"no"'))
     with pytest.raises(adsmc.RobotFileError, match="key 'scenario.file_friction' must be True or False, got 'no'"):
         adsmc.load_robot(path)
+
+
+BROKEN = '''
+import sys
+import numpy as np
+import adsmc
+
+
+class Raises(adsmc.ComputedTorque):
+    def law(self, t, q, v, q_d, v_d, a_d):
+        if t > 0.05:
+            raise ZeroDivisionError("a schedule ran out")
+        return super().law(t, q, v, q_d, v_d, a_d)
+
+
+class Exits(adsmc.ComputedTorque):
+    def law(self, t, q, v, q_d, v_d, a_d):
+        sys.exit(3)
+
+
+class BadInit(adsmc.ComputedTorque):
+    def __init__(self, dynamics, **gains):
+        raise RuntimeError("no calibration file")
+
+
+class NoLaw(adsmc.Controller):
+    pass
+'''
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("Raises,ctc", "Raises's run failed: Raises.law raised ZeroDivisionError at t = 0.051 s: 'a schedule ran out' (the "
+                   "results of ctc are above)"),
+    ("Exits,ctc", "Exits's run failed: Exits.law raised SystemExit at t = 0 s: '3' (the results of ctc are above)"),
+])
+def test_a_users_law_that_fails_mid_run_fails_its_own_run_and_hides_no_other(tmp_path, spec, message):
+    (tmp_path / "broken.py").write_text(BROKEN)
+    named = ",".join(f"broken.py:{name}" if name != "ctc" else name for name in spec.split(","))
+    done = run_cli("run", "paper_2dof", "--duration", 0.1, "--controller", named, cwd=tmp_path)
+    assert done.returncode == 2 and done.stderr == f"adsmc: error: {message}\n", done.stderr
+    assert "\nctc " in done.stdout  # the other run's table
+
+
+@pytest.mark.parametrize("source, name, message", [
+    (BROKEN, "BadInit", "building broken.py:BadInit raised RuntimeError: 'no calibration file'"),
+    (BROKEN, "NoLaw", "argument --controller: controller 'broken.py:NoLaw' implements no law(t, q, v, q_d, v_d, a_d) -> tau"),
+    ("import sys\nsys.exit(0)\n", "X", "argument --controller: controller 'broken.py:X': running 'broken.py' raised "
+                                       "SystemExit: '0'"),
+])
+def test_a_users_class_that_cannot_be_built_is_one_line(tmp_path, source, name, message):
+    (tmp_path / "broken.py").write_text(source)
+    done = run_cli("run", "paper_2dof", "--duration", 0.1, "--controller", f"broken.py:{name}", cwd=tmp_path)
+    assert done.returncode == 2 and done.stderr.startswith(f"adsmc: error: {message}"), done.stderr
+    assert done.stderr.count("\n") == 1
+
+
+def test_a_gain_names_a_file_by_any_path_to_it(tmp_path):
+    shutil.copy(EXAMPLES / "pd_gravity.py", tmp_path / "pd.py")
+    out = tmp_path / "r.json"
+    done = run_cli("run", "paper_2dof", "--duration", 0.1, "--controller", "pd.py:PDGravity", "--gain",
+                   f"{tmp_path / 'pd.py'}:PDGravity.omega=25", "--json", out, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(out.read_text())["runs"][0]["gains"]["omega"] == [25.0, 25.0]
+
+
+class Integrating(adsmc.ComputedTorque):
+    """A stateful law (an integral) with no continuous form of its own."""
+
+    def __init__(self, dynamics, **gains):
+        super().__init__(dynamics, **gains)
+        self.integral = np.zeros(dynamics.nv)
+
+    def law(self, t, q, v, q_d, v_d, a_d):
+        self.integral += 1e-3 * self.dynamics.difference_unchecked(q, q_d)
+        return super().law(t, q, v, q_d, v_d, a_d) + self.integral
+
+    def reset(self):
+        self.integral[:] = 0.0
+
+
+def test_a_stateful_controller_without_a_continuous_form_is_refused_in_continuous_mode(fixture_robot):
+    with pytest.raises(adsmc.InputError) as caught:
+        adsmc.simulate(fixture_robot, Integrating(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.1, mode="continuous")
+    assert str(caught.value).startswith("Integrating keeps state (it has a reset) but no continuous form (continuous_law)")
+    adsmc.simulate(fixture_robot, Integrating(fixture_robot), adsmc.Sinusoid([0, 0], 0.1, 0.5), 0.1)  # sampled: runs

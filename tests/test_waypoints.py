@@ -161,11 +161,13 @@ REFUSALS = {  # the arguments for UR5's home, and the message
     "limits of another length": (lambda home: dict(waypoints=broken(home, 1, 0, 1.0), max_velocity=[1.0, 2.0]),
                                  "max_velocity must be a number > 0 [rad/s, m/s] or 6 of them (one per joint), got [1.0, 2.0]"),
     "no acceleration limit": (lambda home: dict(waypoints=broken(home, 1, 0, 1.0), max_acceleration=None),
-                              "Waypoints needs max_acceleration [rad/s^2, m/s^2]: the robot file of 'ur5' gives none; pass "
-                              "max_acceleration= (a number or one per joint) or add `[limits] acceleration = ...` to its robot file"),
+                              "Waypoints needs max_acceleration [rad/s^2, m/s^2]: the robot file of 'ur5' gives none; give it "
+                              "(a number or one per joint: Waypoints(..., max_acceleration=...), or `max_acceleration = ...` "
+                              "in a waypoints file) or add `[limits] acceleration = ...` to the robot file"),
     "no jerk limit": (lambda home: dict(waypoints=broken(home, 1, 0, 1.0), max_jerk=None),
-                      "Waypoints needs max_jerk [rad/s^3, m/s^3]: the robot file of 'ur5' gives none; pass max_jerk= (a number "
-                      "or one per joint) or add `[limits] jerk = ...` to its robot file"),
+                      "Waypoints needs max_jerk [rad/s^3, m/s^3]: the robot file of 'ur5' gives none; give it (a number "
+                      "or one per joint: Waypoints(..., max_jerk=...), or `max_jerk = ...` in a waypoints file) or add "
+                      "`[limits] jerk = ...` to the robot file"),
     "limits ruckig cannot time": (lambda home: dict(waypoints=broken(home, 1, 0, 1.0), max_acceleration=1e-300),
                                   "ruckig cannot time segment 0 (waypoint 0 to 1): it answers 'error in step 1, dof: 0'"),
 }
@@ -187,7 +189,8 @@ def test_a_joint_without_a_velocity_limit_needs_one_given(ur5):
     with pytest.raises(adsmc.TrajectoryError) as caught:
         Waypoints(unlimited, stops, max_acceleration=3.0, max_jerk=30.0)
     assert str(caught.value) == ("Waypoints needs max_velocity [rad/s, m/s]: the model file gives joint 'wrist_1_joint' no velocity "
-                                 "limit (0); pass max_velocity= (a number or one per joint)")
+                                 "limit (0); give it (a number or one per joint: Waypoints(..., max_velocity=...), or "
+                                 "`max_velocity = ...` in a waypoints file)")
     assert Waypoints(unlimited, stops, 2.0, 3.0, 30.0).duration > 0
     with pytest.raises(adsmc.TrajectoryError) as caught:
         Waypoints("ur5", stops)

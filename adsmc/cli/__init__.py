@@ -119,8 +119,8 @@ def _warning_line(message, category, filename, lineno, file=None, line=None) -> 
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
     try:
+        args = _parser().parse_args(argv)  # --controller imports a user's module: a Ctrl-C there is an interruption too
         with sigterm_as_exit(), warnings.catch_warnings():  # SIGTERM, like Ctrl-C, lets outputs be written and servers stop
             warnings.showwarning = _warning_line
             return args.run(args)

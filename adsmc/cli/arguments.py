@@ -55,7 +55,7 @@ def gain(text: str) -> tuple:
     dot), VALUE a number, one per joint separated by commas, or ``urdf`` (a torque limit
     from the robot's file); the controller checks the name and the value. Returns
     (controller, gain, value, the option as given)."""
-    target, equals, value = text.partition("=")
+    target, equals, value = text.rpartition("=")  # a value has no "=", a path may
     controller, dot, name = target.rpartition(".")
     if not equals or not dot or not controller or not name.isidentifier():
         raise argparse.ArgumentTypeError(f"expected CONTROLLER.NAME=VALUE with CONTROLLER a short name ({', '.join(CONTROLLERS)}), "

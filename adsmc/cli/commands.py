@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ..checks import cut, one_line, shown
 from ..controllers import CONTROLLERS, is_short_name
-from ..errors import GainError, InputError, MissingDependencyError, SimulationError, StudyError, UnknownRobotError
+from ..errors import AdsmcError, GainError, InputError, MissingDependencyError, SimulationError, StudyError, UnknownRobotError
 from ..io import check_file_name, check_outputs, json_ready, remove_outputs, write_atomic
 from ..paper import MODELS as PAPER_MODELS
 from ..paper import paper_model, paper_scenario
@@ -24,7 +24,7 @@ from ..sim.verdicts import flags_text
 from ..studies.robot_scenario import plant_text, robot_scenario, scenario_table
 from .arguments import gains
 
-__all__ = ["paper", "robots", "run", "sweep", "with_gain_options"]
+__all__ = ["named_gains", "paper", "robots", "run", "sweep", "with_gain_options"]
 
 
 def _paper_fixture_table(robot) -> tuple[str, list]:
@@ -120,7 +120,8 @@ def run(args) -> int:
     pages = _pages(args.html, names) if args.html else {}
     outputs = {"--json": args.json, **{f"the page of {name}": page for name, page in pages.items()}}
     inputs = source_files(robot) + (source_files(drawn) if drawn is not robot else [])
-    inputs += [("--trajectory", args.trajectory)] if args.trajectory else []
+    trajectory = args.trajectory or getattr(robot, "scenario", {}).get("trajectory")  # the run's, or its robot file's
+    inputs += [("--trajectory" if args.trajectory else "the robot file's trajectory", trajectory)] if trajectory else []
     inputs += [("--controller's file", spec.rpartition(":")[0]) for spec in specs if spec.rpartition(":")[0].endswith(".py")]
     if pages:
         from ..viz.scene import mesh_files
@@ -141,7 +142,7 @@ def run(args) -> int:
     for name, built in controllers.items():
         try:
             rows.append((name, scenario.run(built)))
-        except SimulationError as error:  # a run that fails does not hide the others'
+        except AdsmcError as error:  # a run that fails (a diverging loop, a user's law that raised) hides no other
             failed[name] = str(error)
     said = "; ".join(f"{name}'s run failed: {why}" for name, why in failed.items())
     if not rows:
@@ -180,7 +181,7 @@ def run(args) -> int:
         spec_of = dict(zip(names, specs))
         document = json_ready(
             {"robot": robot.name, "duration": rows[0][1].t[-1], "plant": plant, "engine": engine,
-             "file_terms": scenario.file_terms, "trajectory": args.trajectory and os.path.realpath(args.trajectory),
+             "file_terms": scenario.file_terms, "trajectory": trajectory and os.path.realpath(trajectory),
              "joints": list(robot.joint_names), "units": [{"position": p, "effort": f} for p, f in
                                                          zip(rows[0][1].units("position"), rows[0][1].units("effort"))],
              "runs": [{"controller": name, "spec": spec_of[name], "gains": result.info["gains"], **result.metrics(),
@@ -221,7 +222,7 @@ def _shown_names(specs) -> tuple:
     return names
 
 
-def with_gain_options(scenario, options, specs=None, chooser: str = "--controller"):
+def with_gain_options(scenario, options, specs, chooser: str | None = "--controller"):
     """``scenario`` with the ``--gain`` ``options`` (:func:`adsmc.cli.arguments.gain`) set,
     each tried alone first so that a value a controller refuses is named by the option
     that gave it; ``specs``: the controllers the command runs (a gain for another is
@@ -233,15 +234,40 @@ def with_gain_options(scenario, options, specs=None, chooser: str = "--controlle
         A gain for a controller the command does not run; GainError: one it has not, or
         a value it refuses (the option appended as given).
     """
-    for controller, name, value, text in options or ():
-        if specs is not None and controller not in specs:
-            raise InputError(f"--gain {text}: the command runs no controller {shown(controller)} (it runs "
-                             f"{', '.join(specs)}" + (f"; {chooser} chooses them)" if chooser else ")"))
+    named = named_gains(options, specs, chooser)
+    for controller, name, value, text in named:
         try:
             scenario.with_gains({controller: {name: value}}).controller(controller)
         except GainError as error:
             raise GainError(f"{error} (--gain {text})") from None
-    return scenario.with_gains(gains(options))
+    return scenario.with_gains(gains(named))
+
+
+def named_gains(options, specs, chooser: str | None = "--controller") -> list:
+    """The ``--gain`` ``options``, each for the controller of ``specs`` it names (a
+    ``file.py:Class`` by any path to the file).
+
+    Raises
+    ------
+    InputError
+        An option for a controller the command does not run.
+    """
+    same = {_canonical(spec): spec for spec in specs}
+    named = []
+    for controller, name, value, text in options or ():
+        controller = same.get(_canonical(controller), controller)
+        if controller not in specs:
+            raise InputError(f"--gain {text}: the command runs no controller {shown(controller)} (it runs "
+                             f"{', '.join(specs)}" + (f"; {chooser} chooses them)" if chooser else ")"))
+        named.append((controller, name, value, text))
+    return named
+
+
+def _canonical(spec: str) -> str:
+    """``spec`` with the path of a ``file.py:Class`` resolved (``./pd.py`` and its absolute
+    path name one controller)."""
+    where, colon, name = spec.rpartition(":")
+    return f"{os.path.realpath(os.path.expanduser(where))}:{name}" if colon and where.endswith(".py") else spec
 
 
 def _pages(given: str, names) -> dict:
@@ -281,7 +307,7 @@ def sweep(args) -> int:
         study = Study.default(args.robot, **options)
         if args.gain:  # each --gain tried on the base scenario, to name the one a controller refuses
             with_gain_options(base_scenario(study), args.gain, study.controllers, "--controllers")
-            study = dataclasses.replace(study, gains=gains(args.gain))
+            study = dataclasses.replace(study, gains=gains(named_gains(args.gain, study.controllers, "--controllers")))
     outputs = sweep_outputs(args.out)
     check_outputs(outputs, [("--study", args.study)] if args.study else [])
     if args.dask:
@@ -289,7 +315,8 @@ def sweep(args) -> int:
             result = sweep(study, args.samples, args.seed, out=args.out, executor=executor)
     else:
         result = sweep(study, args.samples, args.seed, out=args.out, workers=args.workers)
-    print(one_line(f"{study.robot}: {args.samples} samples of {', '.join(f'{k} = {v}' for k, v in study.parameters.items())}, "
+    sampled = ", ".join(f"{k} = {v}" for k, v in study.parameters.items()) or "nothing (no parameters: every sample alike)"
+    print(one_line(f"{study.robot}: {args.samples} samples of {sampled}, "
                     f"seed {args.seed}, plant stepped by {study.plant}"))
     print(summary_table(result))
     written = [str(path) for label, path in outputs.items() if label != "its lock"]

@@ -1,7 +1,7 @@
 """The controller interface: what every controller offers, bundled or a user's, and how
 to write one.
 
-How to write a controller (``examples/pd_gravity.py`` is one, in 40 lines):
+How to write a controller (``examples/pd_gravity.py`` is one, its class in 20 lines):
 
 1. **Subclass** :class:`Controller`. Its ``__init__(self, dynamics, ...)`` takes the
    controller's model of the robot first (an :class:`adsmc.Dynamics`: ``dynamics.nq``,
@@ -10,14 +10,16 @@ How to write a controller (``examples/pd_gravity.py`` is one, in 40 lines):
    torque_limit)``.
 2. **Declare the gains** in the class attribute ``gain_names`` (the keyword arguments that
    are gains or bounds, each a number or one per joint): ``adsmc run --gain NAME=...``,
-   a robot file's ``[gains.<name>]``, a study's and :meth:`adsmc.Scenario.controller` set
-   them by these names, and :func:`adsmc.controllers.gains_of` records them in every
+   a study's gains (and a robot file's ``[gains.<name>]`` for the bundled controllers)
+   and :meth:`adsmc.Scenario.controller` set them by these names, and :func:`adsmc.controllers.gains_of` records them in every
    Result; keep each under its own name as an attribute. Check each value in
    ``__init__`` with :mod:`adsmc.checks` (``per_joint``, ``number``), raising
    :class:`adsmc.GainError`.
 3. **Implement the law**: ``law(t, q, v, q_d, v_d, a_d) -> tau``. It receives the time
    [s], the measured configuration (nq) and velocity (nv) and the reference (q_d: nq,
-   v_d, a_d: nv), already checked (float64 arrays of those shapes, finite), and returns
+   v_d, a_d: nv), already checked (float64 arrays of those shapes, finite; the law must
+   not change them: in a run they are the plant's own state and the reference's
+   samples, and :func:`adsmc.testing.check_controller` refuses a law that does), and returns
    the joint torque [N·m; N on a prismatic joint], an array of nv. :meth:`compute` calls
    it and clips the result to ``torque_limit``. ``dynamics.difference_unchecked(q, q_d)``
    is the tracking error q_d (-) q, a continuous joint's on the circle.
@@ -49,8 +51,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..checks import FINITE, as_vector, instance, number
+from ..checks import FINITE, as_vector, instance, number, shown
 from ..dynamics.base import Dynamics
+from ..errors import AdsmcError, SimulationError
 from .limits import saturate, torque_limits
 
 __all__ = ["Controller", "Evaluation"]
@@ -99,7 +102,7 @@ class Controller(ABC):
         super().__init_subclass__(**kwargs)
         if "_control" in vars(cls) and "law" not in vars(cls):  # the protocol of release 0.1
             warnings.warn(f"{cls.__name__}._control is the old name of Controller.law: rename it law", DeprecationWarning,
-                          stacklevel=2)
+                          stacklevel=3)  # the class statement (past ABCMeta.__new__)
             cls.law = vars(cls)["_control"]
 
     def __init__(self, dynamics: Dynamics, torque_limit=None):
@@ -147,8 +150,35 @@ class Controller(ABC):
         ------
         InputError
             An argument has the wrong shape or is not finite.
+        SimulationError
+            The law raised, or returned something other than nv real numbers (the
+            message names the controller and the time).
         """
-        return self.saturate(self.law(*self._checked(t, q, v, q_d, v_d, a_d)))
+        args = self._checked(t, q, v, q_d, v_d, a_d)
+        try:
+            tau = self.law(*args)
+        except AdsmcError:
+            raise
+        except (Exception, SystemExit) as error:  # the user's law: say whose, when and how it failed
+            hint = " (a law must not change its arguments: they are the run's own)" if "read-only" in str(error) else ""
+            raise SimulationError(f"{type(self).__name__}.law raised {type(error).__name__} at t = {args[0]:g} s: "
+                                  f"{shown(str(error))}{hint}") from error
+        if type(tau) is not np.ndarray or tau.shape != (self.dynamics.nv,) or tau.dtype != np.float64:
+            tau = self._torque_of(tau, args[0])
+        return self.saturate(tau)
+
+    def _torque_of(self, tau, t: float) -> np.ndarray:
+        """What the law returned as nv float64 torques, or a SimulationError saying what it
+        was."""
+        try:
+            array = np.asarray(tau)
+            if array.dtype.kind in "iuf" and array.shape == (self.dynamics.nv,):
+                return array.astype(np.float64)
+        except (TypeError, ValueError):
+            pass
+        got = f"shape {array.shape} of {array.dtype}" if isinstance(tau, np.ndarray) else shown(tau)
+        raise SimulationError(f"{type(self).__name__}.law must return nv = {self.dynamics.nv} real torques [N·m], at t = "
+                              f"{t:g} s it returned {got}")
 
     def reset(self) -> None:
         """Forget all internal state (stateless controllers have none)."""

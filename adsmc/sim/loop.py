@@ -72,8 +72,13 @@ class _Record:
         return {**{name: getattr(self, name) for name in COLUMNS}, "extras": self.extras}
 
 
-def _check(kernel, t, q, v) -> None:
+def _check(kernel, t, q, v, controller=None, tau=None, t_tau=None) -> None:
+    """Refuse a state at ``t`` beyond :data:`DIVERGED` or not finite, naming ``controller``
+    where the torque ``tau`` it computed at ``t_tau`` was not finite."""
     if not kernel.bounded(q, v, DIVERGED):
+        if tau is not None and not np.all(np.isfinite(tau)):
+            raise SimulationError(f"{type(controller).__name__} computed a non-finite torque {shown(tau)} at t = "
+                                  f"{t_tau:.6g} s")
         raise SimulationError(
             f"the closed loop diverged at t = {t:.6g} s: q = {np.round(q, 6).tolist()}, v = {np.round(v, 6).tolist()}"
         )
@@ -117,7 +122,7 @@ def sampled(scenario, controller, plant) -> dict:
         if change is not None and t >= change[0]:
             plant = scenario.changed_plant(plant)
             step, change = plant.step, None
-        q, v = plant.q, plant.v
+        q, v = plant.q, plant.v  # the plant's own state: a law must not change it (adsmc.testing.check_controller)
         q_m, v_m = (q, v) if exact else _measure(sensor, plant, t, rng, delayed)
         tau = saturate(compute(t, q_m, v_m, Q_d[c], V_d[c], A_d[c]), limit)
         last = k == steps
@@ -134,7 +139,7 @@ def sampled(scenario, controller, plant) -> dict:
                 record.store(name, i, _signal(controller, name))
         if last:
             break
-        _check(kernel, times[c + 1], plant.q, plant.v)
+        _check(kernel, times[c + 1], plant.q, plant.v, controller, tau, t)
     record.e[:] = differences(plant.dynamics, record.q_d, record.q)
     return record.columns()
 

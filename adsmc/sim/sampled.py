@@ -20,8 +20,10 @@ q           the C2 cubic spline through the positions (``CubicSpline``, clamped:
 
 It is an :class:`~adsmc.sim.reference.OffsetReference`, the offset from the first
 sample, in which a continuous joint's angle is unwrapped sample to sample (each step the
-shortest way round, ``robot.difference``: a joint turning past ±pi moves on, and a step
-between two samples must be below pi); it holds the first sample before t[0] and the
+shortest way round, ``robot.difference``: a joint whose angles a planner wrapped into
+(-pi, pi] moves on through ±pi; the samples cannot tell a turn of pi or more from the
+shorter one the other way, so such a turn needs samples in between); it holds the first
+sample before t[0] and the
 last after t[-1], with v_d = a_d = 0. The pieces are one scipy ``PPoly`` holding every
 joint (:class:`~adsmc.sim.waypoints.PiecewiseReference`, which :class:`~adsmc.Waypoints`
 are too), so ``offset(times)`` is three vectorised evaluations; each piece starts from
@@ -42,6 +44,7 @@ from ..checks import float_text, numbers, shown
 from ..checks import path as check_path
 from ..errors import TrajectoryError
 from ..io import read_input
+from ..resources import check_fits
 from .waypoints import PiecewiseReference, _configurations, _robot, _table, _unwrapped
 
 __all__ = ["Samples", "Trajectory"]
@@ -308,10 +311,45 @@ def _decimal(text: str) -> float:
     return float_text(stripped)
 
 
+def _check_npz_headers(path: Path, data: bytes, robot) -> None:
+    """Refuse, from the headers alone, an npz archive that is no zip of ``.npy`` arrays,
+    holds Python objects (read only by unpickling, which adsmc never does), has an array
+    q, v or a many times larger than one row of ``robot``'s per time of t, or whose arrays would not
+    fit in memory (an archive compresses them: a small file may hold a huge array)."""
+    import zipfile
+
+    expected = f"{path}: expected an npz archive (numpy.savez) of arrays t, q and optionally v, a, joint_names"
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            needed, shapes = 0.0, {}
+            for member in archive.infolist():
+                with archive.open(member) as stream:
+                    version = np.lib.format.read_magic(stream)
+                    header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+                    shape, _, dtype = header(stream)
+                if dtype.hasobject:
+                    raise TrajectoryError(f"{expected}, got an array {shown(member.filename)} of Python objects, which "
+                                          "only unpickling reads (adsmc never unpickles a file)")
+                needed += float(np.prod(shape, dtype=float)) * dtype.itemsize
+                shapes[member.filename.removesuffix(".npy")] = shape
+    except TrajectoryError:
+        raise
+    except Exception as failure:  # not a zip, or a member that is no .npy array
+        raise TrajectoryError(f"{expected}, got a file numpy cannot read as one: {shown(' '.join(str(failure).split()))}"
+                              ) from None
+    rows = shapes.get("t", (0,))[0] if len(shapes.get("t", ())) == 1 else None
+    for name in ("q", "v", "a"):
+        if rows is not None and name in shapes and np.prod(shapes[name], dtype=float) > 16 * max(rows, 1) * robot.nq:
+            raise TrajectoryError(f"{path}: array {name!r} must have one row per sample ({rows}) of {robot.nv} joints, got "
+                                  f"shape {shapes[name]}")
+    check_fits(2 * needed, f"reading the trajectory file {path}", "give a smaller file")
+
+
 def _read_npz(path: Path, robot) -> tuple:
     """(t, q, v, a) of the npz archive ``path`` (:meth:`Trajectory.from_npz`), v and a None
     where it has no such arrays."""
     data = read_input(path, "trajectory file", TrajectoryError)
+    _check_npz_headers(path, data, robot)
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in archive.files}

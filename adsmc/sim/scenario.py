@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, cut, flag, instance, integer, number, shown, text
-from ..controllers import CONTROLLERS, controller_class, gain_names, gains_of, label_of
+from ..checks import NONNEGATIVE, POSITIVE, as_vector, choice, flag, instance, integer, number, shown, text
+from ..controllers import CONTROLLERS, gains_of, label_of
+from ..controllers.registry import build, check_gain_names
 from ..controllers.base import Controller
 from ..controllers.limits import torque_limits
 from ..dynamics.base import Dynamics
-from ..errors import GainError, InputError, LimitError, TrajectoryError
+from ..errors import InputError, LimitError, TrajectoryError
 from ..resources import check_fits
 from . import loop
 from .disturbances import Disturbance, Friction, plant_friction
@@ -175,7 +176,7 @@ class Scenario:
             raise InputError(f"gains must map controller names ({', '.join(CONTROLLERS)}, module:Class, file.py:Class) to dicts "
                              f"of gains, got {shown(self.gains)}")
         for name, values in self.gains.items():
-            self._check_gain_names(name, values)
+            check_gain_names(name, values)
         text("description", self.description)
         set_("strict", flag("strict", self.strict))
 
@@ -324,15 +325,7 @@ class Scenario:
             A controller there is not (the message says why); GainError for a gain it
             has not, or a value it refuses.
         """
-        self._check_gain_names(name, gains)
-        return controller_class(name)(self.robot, **{**self.gains.get(label_of(name), {}), **gains})
-
-    @staticmethod
-    def _check_gain_names(name, gains: dict) -> None:
-        known = gain_names(controller_class(name))
-        unknown = sorted(set(gains) - set(known), key=str)
-        if unknown:
-            raise GainError(f"{cut(label_of(name))} has no gain {shown(unknown[0])} (gains: {', '.join(known)})")
+        return build(name, self.robot, {**self.gains.get(label_of(name), {}), **gains})
 
     def new_plant(self, plant=None) -> Plant:
         """The Plant a run steps: ``plant`` (default :attr:`plant`, else the robot) as
@@ -368,6 +361,11 @@ class Scenario:
         if (model.nq, model.nv) != (robot.nq, robot.nv):
             raise InputError(f"the controller's model has nq = {model.nq}, nv = {model.nv} but the robot has nq = {robot.nq}, "
                              f"nv = {robot.nv}")
+        if self.mode == "continuous" and type(controller).reset is not Controller.reset and (
+                type(controller).continuous_law is Controller.continuous_law):
+            raise InputError(f"{type(controller).__name__} keeps state (it has a reset) but no continuous form "
+                             "(continuous_law): mode='continuous' would advance its state at every solver evaluation; "
+                             "give it one (adsmc.Controller's doc, step 6) or run mode='sampled'")
         controller.reset()
         plant = self.new_plant()
         q_ref, v_ref, _ = self.reference(0.0)

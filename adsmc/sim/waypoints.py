@@ -66,6 +66,13 @@ def _robot(robot) -> Dynamics:
     return instance("robot", robot, Dynamics, "an adsmc Dynamics object (adsmc.load_robot)", TrajectoryError)
 
 
+def _holds_bool(value) -> bool:
+    """Whether a (nested) list or tuple ``value`` holds a boolean."""
+    if isinstance(value, (list, tuple)):
+        return any(isinstance(x, (bool, np.bool_)) or _holds_bool(x) for x in value)
+    return False
+
+
 def _table(name: str, value, count: int | None, widths, row: str, robot=None) -> np.ndarray:
     """``value`` as a finite float array of ``count`` rows (any number where None), one
     per ``row``, of one of ``widths`` numbers each (any number where None).
@@ -75,6 +82,8 @@ def _table(name: str, value, count: int | None, widths, row: str, robot=None) ->
     TrajectoryError
         Another shape or kind, or a number not finite (its row and joint named).
     """
+    if _holds_bool(value):  # numpy would read true as 1.0 beside numbers
+        raise TrajectoryError(f"{name} must hold numbers, got true or false in {shown(value)}")
     try:
         array = np.asarray(value)
     except (TypeError, ValueError):  # rows of different lengths
@@ -264,8 +273,9 @@ def _limits(robot, max_velocity, max_acceleration, max_jerk) -> tuple:
         if unlimited.size:
             k = unlimited[0]
             raise TrajectoryError(f"Waypoints needs max_velocity [rad/s, m/s]: the model file gives joint "
-                                  f"{shown(robot.joint_names[k])} no velocity limit ({robot.velocity_limit[k]:g}); pass "
-                                  "max_velocity= (a number or one per joint)")
+                                  f"{shown(robot.joint_names[k])} no velocity limit ({robot.velocity_limit[k]:g}); give "
+                                  "it (a number or one per joint: Waypoints(..., max_velocity=...), or `max_velocity = "
+                                  "...` in a waypoints file)")
         max_velocity = robot.velocity_limit
     limits = [per_joint("max_velocity", max_velocity, robot.nv, POSITIVE, "rad/s, m/s", TrajectoryError)]
     file_limits = getattr(robot, "motion_limits", {})
@@ -274,8 +284,9 @@ def _limits(robot, max_velocity, max_acceleration, max_jerk) -> tuple:
         if value is None:
             value = file_limits.get(key)
         if value is None:
-            raise TrajectoryError(f"Waypoints needs {name} [{unit}]: the robot file of {shown(robot.name)} gives none; pass "
-                                  f"{name}= (a number or one per joint) or add `[limits] {key} = ...` to its robot file")
+            raise TrajectoryError(f"Waypoints needs {name} [{unit}]: the robot file of {shown(robot.name)} gives none; give "
+                                  f"it (a number or one per joint: Waypoints(..., {name}=...), or `{name} = ...` in a "
+                                  f"waypoints file) or add `[limits] {key} = ...` to the robot file")
         limits.append(per_joint(name, value, robot.nv, POSITIVE, unit, TrajectoryError))
     return tuple(limits)
 

@@ -20,6 +20,7 @@ that no table mixes rows of two releases' arithmetic.
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import os
 from pathlib import Path
@@ -27,11 +28,13 @@ from pathlib import Path
 import numpy as np
 
 from ...checks import shown
+from ...controllers import controller_class
 from ...errors import StudyError
 from ...io import json_ready, read_input
+from ...robots import source_files
 from .study import Study
 
-__all__ = ["FORMAT", "LEFT", "fingerprint", "metadata_path", "metadata_text", "read_metadata", "record"]
+__all__ = ["FORMAT", "LEFT", "fingerprint", "metadata_path", "metadata_text", "read_metadata", "record", "study_inputs"]
 
 #: the ``format`` of a table's metadata
 FORMAT = "adsmc sweep table 3"
@@ -182,3 +185,27 @@ def read_metadata(path: Path, table: Path, expected: dict) -> dict:
             raise StudyError(f"{path}: {found[0]} is {_shown(found[1])} there and {_shown(found[2])} in this sweep: the "
                              f"table was made by another study, seed, robot file, plant, gains or versions; {LEFT}")
     return data
+
+
+def study_inputs(study: Study, robot) -> list:
+    """The files a study of the base scenario's ``robot`` is read from, as (label, path):
+    none may be an output, and the table records what each holds (a resumed sweep refuses
+    changed ones): the robot's, the trajectory (the study's or its robot file's) and the
+    Python file of each user's controller."""
+    trajectory = study.trajectory or getattr(robot, "scenario", {}).get("trajectory")
+    files = source_files(robot) + ([("the trajectory", trajectory)] if trajectory else [])
+    for name in study.controllers:  # a user's class: the file of its code
+        source = _source_of(controller_class(name))
+        files += [(f"the controller {name}", source)] if source else []
+    return files
+
+
+def _source_of(controller: type) -> str | None:
+    """The Python file of a user's ``controller`` class; None for one of adsmc's own
+    (the record has adsmc's version) or one without a file."""
+    if controller.__module__.split(".")[0] == "adsmc":
+        return None
+    try:
+        return inspect.getsourcefile(controller)
+    except TypeError:  # defined in no file (a notebook's cell, the interpreter)
+        return None

@@ -25,8 +25,7 @@ from ...errors import GainError, InputError, MissingDependencyError, StudyError
 from ...interrupts import sigterm_as_exit
 from ...io import check_file_name, check_outputs, exclusive, lock_path
 from ...resources import check_fits, cores
-from ...robots import source_files
-from .metadata import metadata_path, record
+from .metadata import metadata_path, record, study_inputs
 from .sampling import base_record, base_scenario, columns, run_sample, sample_parameters
 from .study import Study
 from .table import SweepResult, parquet_available, read_finished, sorted_rows, write_parquet, write_table
@@ -221,7 +220,7 @@ def sweep(study: Study, samples: int, seed: int = 0, out=None, executor: Executo
     _check_gain_ranges(study)
     check_fits(float(samples) * len(study.controllers) * len(layout.names) * _BYTES_PER_VALUE,
                f"the table of {samples} samples", "run fewer samples")
-    inputs = _inputs(study)
+    inputs = study_inputs(study, base_scenario(study).robot)
     if out is not None:
         outputs = sweep_outputs(out, plot)
         out = outputs["--out"]
@@ -263,16 +262,6 @@ def _check_gain_ranges(study: Study) -> None:
         if len(refused) == 2:
             raise StudyError(f"study parameter {name} = [{spec[0]:g}, {spec[1]:g}]: every value is refused "
                              f"({refused[0]})")
-
-
-def _inputs(study: Study) -> list:
-    """The files a study is read from, as (label, path): none may be an output, and the
-    table records what each holds (a resumed sweep refuses changed ones): the robot's,
-    the trajectory and the Python files of the controllers named ``file.py:Class``."""
-    files = source_files(base_scenario(study).robot) + ([("the trajectory", study.trajectory)] if study.trajectory else [])
-    files += [(f"the controller {name}", os.path.realpath(os.path.expanduser(name.rpartition(":")[0])))
-              for name in study.controllers if name.rpartition(":")[0].endswith(".py")]
-    return files
 
 
 def _run(study, samples, seed, layout, metadata, by_sample, out, before, executor, workers, progress,

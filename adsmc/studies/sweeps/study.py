@@ -25,8 +25,9 @@ spelling of a robot file's ``[gains.<controller>]``: a number or one per joint, 
 :func:`adsmc.load_robot` takes them), ``strict`` (a flagged run is a failure:
 :mod:`adsmc.sim.verdicts`), ``file_friction`` (false: the damping and friction the
 robot's file declares do not act on the plant) and ``trajectory`` (a reference file,
-:func:`adsmc.sim.trajectory_file.read_trajectory`, in place of the base scenario's; its
-duration is the runs' unless ``duration`` is given).
+:func:`adsmc.sim.trajectory_file.read_trajectory`, in place of the base scenario's; with
+``duration=None`` the runs last as long as it, as they do for a study file that gives a
+trajectory and no duration).
 """
 
 from __future__ import annotations
@@ -141,8 +142,8 @@ class Study:
         if self.trajectory is not None:
             if self.paper:
                 raise StudyError(f"study trajectory: {self.robot}'s study is the paper's, whose reference is q_d = (sin t, "
-                                 "sin t); to follow a trajectory on its arm, name its robot file: adsmc run paper_2dof "
-                                 "--trajectory FILE, or a study of a robot file of your own")
+                                 "sin t); to follow a trajectory on its arm, study a robot file of your own that names its "
+                                 "URDF (urdf/paper_2dof.urdf)")
             object.__setattr__(self, "trajectory", os.path.realpath(check_path("study trajectory", self.trajectory, StudyError)))
 
     @property
