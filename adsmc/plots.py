@@ -192,9 +192,10 @@ def plot_comparison(results: dict, title: str = "", joints=None):
             _scale_to(rows[2], [observed[0][1].d_true[steady, j]] + [r.d_hat[steady, j] for _, r in observed])
     for row in cells[0]:
         _legend(row)
-    figure.suptitle(title or f"{', '.join(name for name, _ in runs)} on {first.robot}", fontsize=10, **PLAIN)
+    heading = _wrapped(title or f"{', '.join(name for name, _ in runs)} on {first.robot}", figure, fontsize=10)
+    figure.suptitle(heading, fontsize=10, **PLAIN)
     figure.text(0.01, 0.005, _wrapped(_gains_caption(runs), figure, fontsize=6), fontsize=6, va="bottom", **PLAIN)
-    figure.tight_layout(rect=(0, 0.04, 1, _below_title(figure)))
+    figure.tight_layout(rect=(0, 0.04, 1, _below_title(figure, heading.count("\n") + 1)))
     return figure
 
 
@@ -212,13 +213,17 @@ def _wrapped(text: str, figure, fontsize: float) -> str:
     a character being 0.6 em wide (0.5-0.55 measured in a caption). matplotlib's own
     wrapping (``wrap=True``) measures each line as mathtext where it has two ``$``,
     whatever ``parse_math`` says, and failed on a name such as ``a$\\foo{$b``."""
-    return textwrap.fill(text, int(figure.get_figwidth() * 72 / (0.6 * fontsize)), break_long_words=False,
-                         break_on_hyphens=False, replace_whitespace=False, expand_tabs=False)
+    width = int(figure.get_figwidth() * 72 / (0.6 * fontsize))
+    if len(text) <= width:  # a text that fits is drawn as given
+        return text
+    return textwrap.fill(text, width, break_long_words=False, break_on_hyphens=False, replace_whitespace=False,
+                         expand_tabs=False)
 
 
-def _below_title(figure) -> float:
-    """The top of the axes' area: 0.45 inch below the figure's top, room for its title."""
-    return 1 - 0.45 / figure.get_size_inches()[1]
+def _below_title(figure, lines: int = 1) -> float:
+    """The top of the axes' area: room below the figure's top for its title of ``lines``
+    lines (0.45 inch for one, 0.17 more for each further line)."""
+    return 1 - (0.28 + 0.17 * lines) / figure.get_size_inches()[1]
 
 
 def _scale_to(axis, series, room_above: float = 0.0) -> None:

@@ -137,6 +137,9 @@ def test_the_comparison_figure_puts_every_controller_on_the_same_axes(tmp_path, 
     caption = figure.texts[-1].get_text()
     assert caption == "gains: adsmc: delta=15, c=[40, 41, 40, 40, 40, 40]; ctc: kp=100"
     assert save_figure(figure, tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+    long = "panda: " + "; ".join(f"a plant term number {k} the model does not know" for k in range(12))
+    lines = plot_comparison(runs, long)._suptitle.get_text().split("\n")  # the robot file's plant, as adsmc run writes it
+    assert len(lines) > 2 and " ".join(lines) == long and max(map(len, lines)) <= 14.4 * 72 / 6
 
 
 @pytest.mark.slow
